@@ -1,0 +1,41 @@
+"""Control config: the dual-rate servo (10 Hz estimator, 50 Hz IK) and its safety limits."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from research._validate import require
+
+
+@dataclass
+class ControlConfig:
+    """Rates in Hz, gains in 1/s, lengths in metres."""
+
+    estimator_hz: float = 10.0
+    control_hz: float = 50.0
+    physics_dt: float = 0.002  # simulator step under the controller, s
+    gain: float = 1.5  # P gain on (target - intermediate target), 1/s
+    max_speed: float = 0.05  # end-effector speed limit, m/s
+    inference_latency: float = 0.03  # simulated estimator latency, s
+    ik_tolerance: float = 1e-6  # IK residual judged a success, m
+    ik_restarts: int = 3
+    workspace_half_size: float = 0.2  # box around the screw the tool may not leave, m
+    max_estimate: float = 0.2  # an estimate longer than this (outside the trained range) stops the motion, m
+    converge_threshold: float = 0.0005  # estimated offset below this ...
+    converge_ticks: int = 5  # ... for this many estimator ticks: converged
+    time_limit: float = 15.0  # s
+
+    def __post_init__(self) -> None:
+        require(self.estimator_hz > 0, "control.estimator_hz", "must be > 0")
+        require(self.control_hz >= self.estimator_hz, "control.control_hz", "must be >= estimator_hz")
+        require(0 < self.physics_dt <= 1.0 / self.control_hz, "control.physics_dt",
+                "must be > 0 and at most one control period")
+        require(self.gain > 0, "control.gain", f"must be > 0, got {self.gain}")
+        require(self.max_speed > 0, "control.max_speed", "must be > 0")
+        require(0 <= self.inference_latency < 1.0 / self.estimator_hz, "control.inference_latency",
+                "must be in [0, one estimator period)")
+        require(self.ik_tolerance > 0 and self.ik_restarts >= 0, "control.ik_tolerance", "must be > 0")
+        require(self.workspace_half_size > 0, "control.workspace_half_size", "must be > 0")
+        require(self.max_estimate > 0, "control.max_estimate", "must be > 0")
+        require(self.converge_threshold > 0 and self.converge_ticks >= 1, "control.converge_threshold", "must be > 0")
+        require(self.time_limit > 0, "control.time_limit", "must be > 0")

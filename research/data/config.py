@@ -1,0 +1,45 @@
+"""Data config: how many measurement groups, how the data points are spread, splits, renderer."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from research._validate import require
+
+
+@dataclass
+class DataConfig:
+    """Measurement-group collection (paper Sec. II-D). Distances in metres."""
+
+    groups: int = 120  # measurement groups in the dataset (over all screw sizes)
+    points_min: int = 15  # data points per group, inclusive range
+    points_max: int = 25
+    # Distance distribution: equal shares of these bands (Table I head bands), plus `beyond_fraction`
+    # uniformly in [last edge, max_distance].
+    band_edges: list[float] = field(default_factory=lambda: [0.0, 0.016, 0.032, 0.064, 0.128])
+    beyond_fraction: float = 0.04
+    max_distance: float = 0.15
+    min_height: float = 0.0015  # the tip stays at least this far above the screw head top, m
+    alignment_noise: float = 0.0002  # benchmark tip-to-slot error left by "teleoperation", m (1 sigma)
+    val_fraction: float = 0.1
+    test_fraction: float = 0.1
+    renderer: str = "classic"  # 'classic' (CPU OpenGL) or 'warp' (MJX Warp batch renderer)
+    batch_groups: int = 64  # groups generated per batched call
+    path: str = ""  # dataset file; empty: runs/datasets/<content hash>.h5
+
+    def __post_init__(self) -> None:
+        require(self.groups >= 1, "data.groups", f"must be >= 1, got {self.groups}")
+        require(1 <= self.points_min <= self.points_max, "data.points_min",
+                f"need 1 <= points_min <= points_max, got {self.points_min}, {self.points_max}")
+        edges = self.band_edges
+        require(len(edges) >= 2 and all(a < b for a, b in zip(edges, edges[1:])) and edges[0] >= 0,
+                "data.band_edges", f"must be increasing and >= 0, got {edges}")
+        require(0 <= self.beyond_fraction < 1, "data.beyond_fraction", f"must be in [0, 1), got {self.beyond_fraction}")
+        require(self.max_distance >= edges[-1], "data.max_distance", "must be >= the last band edge")
+        require(self.alignment_noise >= 0, "data.alignment_noise", "must be >= 0")
+        require(0 <= self.val_fraction < 1 and 0 <= self.test_fraction < 1
+                and self.val_fraction + self.test_fraction < 1, "data.val_fraction",
+                "val_fraction + test_fraction must be in [0, 1)")
+        require(self.renderer in ("classic", "warp"), "data.renderer",
+                f"must be 'classic' or 'warp', got {self.renderer!r}")
+        require(self.batch_groups >= 1, "data.batch_groups", "must be >= 1")

@@ -1,0 +1,21 @@
+"""Process environment set before jax, mujoco or warp are imported (entry points and tests call it first)."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+
+FUSION_FLAG = "--xla_cpu_use_fusion_emitters=false"
+
+
+def configure(host_devices: int = 0) -> None:
+    """Set XLA/MuJoCo/Warp variables; idempotent. `host_devices` > 0 forces that many CPU devices."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if FUSION_FLAG not in flags:  # MJX hinge kinematics is ~150x slower without it on CPU (jax #33761)
+        flags += " " + FUSION_FLAG
+    if host_devices > 0 and "xla_force_host_platform_device_count" not in flags:
+        flags += f" --xla_force_host_platform_device_count={host_devices}"
+    os.environ["XLA_FLAGS"] = flags.strip()
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+    os.environ.setdefault("WARP_CACHE_PATH", str(pathlib.Path.home() / ".cache" / "warp"))

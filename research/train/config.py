@@ -1,0 +1,38 @@
+"""Train config: optimiser, schedule, epochs, batch, checkpoints (paper: AdamW, lr 1e-5, 125 epochs)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from research._validate import require
+
+
+@dataclass
+class TrainConfig:
+    """One canonical trainer's knobs."""
+
+    epochs: int = 125
+    batch_size: int = 32
+    lr: float = 1e-5
+    weight_decay: float = 1e-4
+    warmup_steps: int = 0
+    schedule: str = "constant"  # 'constant' (paper) or 'cosine'
+    grad_clip: float = 1.0  # global-norm clip; 0 disables
+    loss_k: float = 1.0  # weight k of the distance loss against the confidence loss
+    augment: bool = True  # small photometric augmentation of training images
+    eval_every: int = 1  # epochs between validation passes
+    prefetch: int = 2  # batches prepared ahead of the device
+    distributed: bool = False  # call jax.distributed.initialize() (multi-host) before training
+
+    def __post_init__(self) -> None:
+        require(self.epochs >= 1, "train.epochs", f"must be >= 1, got {self.epochs}")
+        require(self.batch_size >= 1, "train.batch_size", f"must be >= 1, got {self.batch_size}")
+        require(0 < self.lr < 1, "train.lr", f"must be in (0, 1), got {self.lr}")
+        require(self.weight_decay >= 0, "train.weight_decay", "must be >= 0")
+        require(self.warmup_steps >= 0, "train.warmup_steps", "must be >= 0")
+        require(self.schedule in ("constant", "cosine"), "train.schedule",
+                f"must be 'constant' or 'cosine', got {self.schedule!r}")
+        require(self.grad_clip >= 0, "train.grad_clip", "must be >= 0")
+        require(self.loss_k > 0, "train.loss_k", f"must be > 0, got {self.loss_k}")
+        require(self.eval_every >= 1, "train.eval_every", "must be >= 1")
+        require(self.prefetch >= 0, "train.prefetch", "must be >= 0")

@@ -1,0 +1,5 @@
+"""Test-wide environment: set before any test module imports jax or mujoco."""
+
+from research.env import configure
+
+configure()
