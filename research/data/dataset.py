@@ -1,0 +1,249 @@
+"""Reading and writing dataset files (schema in `research.data.schema`), and seeded batches.
+
+Writing is atomic: samples go to `<path>.partial`, which is renamed to `<path>` only once complete;
+an interrupted writer leaves only the `.partial` file, which `DatasetWriter(resume=True)` continues.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import queue
+import threading
+from typing import Iterator
+
+import h5py
+import numpy as np
+
+from research.data.schema import ATTRS, DATASETS, SCHEMA_VERSION, SPLITS, trailing_shape
+
+
+class DatasetError(RuntimeError):
+    """A dataset file is missing, truncated, incomplete or not in our format."""
+
+
+def partial_path(path: str | os.PathLike) -> pathlib.Path:
+    """Where an unfinished file lives while it is being written."""
+    path = pathlib.Path(path)
+    return path.with_name(path.name + ".partial")
+
+
+class DatasetWriter:
+    """Appends whole measurement groups to `<path>.partial`; `finish()` renames it to `path`."""
+
+    def __init__(self, path: str | os.PathLike, height: int, width: int, attrs: dict, resume: bool = False):
+        self.path = pathlib.Path(path)
+        self.tmp = partial_path(self.path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if resume and self.tmp.exists():
+            self.file = h5py.File(self.tmp, "a")
+            _check_schema(self.file, self.tmp, require_complete=False)
+            self._truncate_to_done_groups()
+        else:
+            self.file = h5py.File(self.tmp, "w")
+            self._create(height, width, attrs)
+
+    @property
+    def groups_done(self) -> int:
+        return int(self.file.attrs["groups_done"])
+
+    def _create(self, height: int, width: int, attrs: dict) -> None:
+        for name, (dtype, _) in DATASETS.items():
+            shape = trailing_shape(name, height, width)
+            image = name.startswith("images/")
+            self.file.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
+                                     chunks=(1 if image else 1024, *shape), compression="lzf" if image else None)
+        base = {"schema_version": SCHEMA_VERSION, "image_height": height, "image_width": width,
+                "groups_done": 0, "complete": False}
+        for key, value in {**attrs, **base}.items():
+            self.file.attrs[key] = value
+
+    def _truncate_to_done_groups(self) -> None:
+        """Drop samples of a group that was being written when the writer stopped."""
+        done = self.groups_done
+        groups = self.file["group"][:]
+        keep = int(np.sum(groups < done)) if len(groups) else 0
+        for name in DATASETS:
+            self.file[name].resize(keep, axis=0)
+
+    def append_group(self, samples: dict[str, np.ndarray]) -> None:
+        """Append all samples of one group (arrays keyed as in the schema), then count it done."""
+        n = len(samples["label"])
+        missing = set(DATASETS) - set(samples)
+        if missing:
+            raise DatasetError(f"append_group: missing arrays {sorted(missing)}")
+        for name in DATASETS:
+            ds = self.file[name]
+            start = ds.shape[0]
+            ds.resize(start + n, axis=0)
+            ds[start:] = np.asarray(samples[name], dtype=DATASETS[name][0])
+        self.file.attrs["groups_done"] = self.groups_done + 1
+        self.file.flush()
+
+    def finish(self) -> pathlib.Path:
+        """Mark complete, close, and rename into place. Returns the final path."""
+        self.file.attrs["complete"] = True
+        self.file.close()
+        os.replace(self.tmp, self.path)
+        return self.path
+
+    def close(self) -> None:
+        if self.file.id.valid:
+            self.file.close()
+
+
+def _check_schema(file: h5py.File, path: pathlib.Path, require_complete: bool = True) -> None:
+    missing = [a for a in ATTRS if a not in file.attrs]
+    if missing:
+        raise DatasetError(f"{path} is not a dataset of this project (attributes missing: {missing})")
+    if int(file.attrs["schema_version"]) != SCHEMA_VERSION:
+        raise DatasetError(f"{path} has schema version {file.attrs['schema_version']}, expected {SCHEMA_VERSION}")
+    if require_complete and not bool(file.attrs["complete"]):
+        raise DatasetError(f"{path} is incomplete ({file.attrs['groups_done']}/{file.attrs['groups_total']} "
+                           "groups): the writer stopped; re-run generation with --resume")
+    h, w = int(file.attrs["image_height"]), int(file.attrs["image_width"])
+    n = None
+    for name, (dtype, _) in DATASETS.items():
+        if name not in file:
+            raise DatasetError(f"{path} lacks dataset '{name}'")
+        ds = file[name]
+        want = trailing_shape(name, h, w)
+        if ds.dtype != np.dtype(dtype) or ds.shape[1:] != want:
+            raise DatasetError(f"{path}: '{name}' is {ds.dtype}{ds.shape[1:]}, expected {np.dtype(dtype)}{want}")
+        if n is None:
+            n = ds.shape[0]
+        elif ds.shape[0] != n:
+            raise DatasetError(f"{path}: '{name}' has {ds.shape[0]} rows, others {n} (truncated file?)")
+
+
+class Dataset:
+    """A complete dataset file, read into memory split by split (network inputs only)."""
+
+    def __init__(self, path: pathlib.Path, file: h5py.File):
+        self.path = path
+        self._file = file
+        self.attrs = {k: file.attrs[k] for k in file.attrs}
+        self.image_shape = (int(self.attrs["image_height"]), int(self.attrs["image_width"]))
+        self.split = file["split"][:]
+        self._cache: dict[str, dict[str, np.ndarray]] = {}
+
+    @classmethod
+    def open(cls, path: str | os.PathLike) -> "Dataset":
+        """Open and check a dataset file; `DatasetError` says what is wrong with it."""
+        path = pathlib.Path(path)
+        if not path.exists():
+            hint = f" (an unfinished {partial_path(path).name} exists: resume generation)" \
+                if partial_path(path).exists() else ""
+            raise DatasetError(f"dataset file not found: {path}{hint}")
+        try:
+            file = h5py.File(path, "r")
+        except OSError as err:
+            raise DatasetError(f"{path} is not a readable HDF5 file ({err})") from None
+        _check_schema(file, path)
+        return cls(path, file)
+
+    def __len__(self) -> int:
+        return len(self.split)
+
+    def indices(self, split: str) -> np.ndarray:
+        """Sample indices of one split ('train', 'val' or 'test'), sorted."""
+        if split not in SPLITS:
+            raise ValueError(f"unknown split {split!r}; known: {list(SPLITS)}")
+        return np.flatnonzero(self.split == SPLITS[split])
+
+    def array(self, name: str, split: str | None = None) -> np.ndarray:
+        """One dataset (all rows, or one split's rows) as a numpy array."""
+        rows = slice(None) if split is None else self.indices(split)
+        data = self._file[name]
+        return data[:] if split is None else data[rows]
+
+    def _split_arrays(self, split: str) -> dict[str, np.ndarray]:
+        if split not in self._cache:
+            idx = self.indices(split)
+            self._cache[split] = {
+                "head": self._file["images/head"][idx] if len(idx) else np.zeros((0, *self.image_shape, 3), np.uint8),
+                "torso": self._file["images/torso"][idx] if len(idx) else np.zeros((0, *self.image_shape, 3), np.uint8),
+                "head_angles": self._file["head_angles"][idx],
+                "label": self._file["label"][idx],
+                "screw": self._file["screw"][idx],
+            }
+        return self._cache[split]
+
+    def batches(self, split: str, batch_size: int, seed: int = 0, epoch: int = 0, shuffle: bool = True,
+                drop_last: bool | None = None) -> Iterator[dict[str, np.ndarray]]:
+        """Batches of one split: dicts of head, torso (uint8 B,H,W,3), head_angles (B,2), label (B,3) m, screw.
+
+        The order is a pure function of (seed, epoch) when shuffling. `drop_last` defaults to `shuffle`
+        (training drops the ragged tail, evaluation keeps it).
+        """
+        from research.seeding import stream
+
+        arrays = self._split_arrays(split)
+        n = len(arrays["label"])
+        order = stream(seed, "shuffle", epoch).permutation(n) if shuffle else np.arange(n)
+        drop = shuffle if drop_last is None else drop_last
+        stop = (n // batch_size) * batch_size if drop else n
+        for start in range(0, stop, batch_size):
+            rows = order[start:start + batch_size]
+            yield {key: value[rows] for key, value in arrays.items()}
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def prefetch(iterator: Iterator, size: int = 2) -> Iterator:
+    """Run `iterator` in a background thread, keeping up to `size` items ready."""
+    if size <= 0:
+        yield from iterator
+        return
+    items: queue.Queue = queue.Queue(maxsize=size)
+    done = object()
+
+    def work() -> None:
+        try:
+            for item in iterator:
+                items.put(item)
+        except BaseException as err:  # re-raised in the consumer
+            items.put(err)
+        items.put(done)
+
+    threading.Thread(target=work, daemon=True).start()
+    while (item := items.get()) is not done:
+        if isinstance(item, BaseException):
+            raise item
+        yield item
+
+
+def write_synthetic(path: str | os.PathLike, groups: int = 4, points: int = 8, height: int = 24, width: int = 32,
+                    seed: int = 0) -> pathlib.Path:
+    """A tiny dataset in the real format, for tests of readers and trainers.
+
+    Images are rendered procedurally: a bright dot (the 'tip') displaced from a dark dot (the 'screw') in
+    proportion to the label, so that a network can learn the offset from pixels.
+    """
+    rng = np.random.default_rng(seed)
+    attrs = {"config_yaml": "synthetic: true\n", "seed": seed, "provenance_json": json.dumps({"synthetic": True}),
+             "nominal_mjcf": "", "ee_frame": "ee", "preprocessing": "synthetic", "groups_total": groups}
+    writer = DatasetWriter(path, height, width, attrs)
+    for g in range(groups):
+        labels = rng.normal(0, 0.03, (points, 3)).astype(np.float32)
+        labels[0] = 0
+        head = np.zeros((points, height, width, 3), np.uint8)
+        torso = np.zeros_like(head)
+        for i, d in enumerate(labels):
+            for img, axes in ((head, (0, 1)), (torso, (0, 2))):
+                cy, cx = height // 2, width // 2
+                img[i, cy - 1:cy + 1, cx - 1:cx + 1] = 60
+                ty = int(np.clip(cy + d[axes[1]] * height * 4, 0, height - 2))
+                tx = int(np.clip(cx + d[axes[0]] * width * 4, 0, width - 2))
+                img[i, ty:ty + 2, tx:tx + 2] = 255
+        split = 0 if g < max(groups - 2, 1) else (1 if g == groups - 2 else 2)
+        q = rng.normal(0, 0.5, (points, 7))
+        writer.append_group({
+            "images/head": head, "images/torso": torso,
+            "head_angles": rng.normal(0, 0.1, (points, 2)), "q_arm": q, "q_arm_bench": np.repeat(q[:1], points, 0),
+            "label": labels, "true_offset": labels, "group": np.full(points, g), "screw": np.full(points, 4 + 2 * (g % 3)),
+            "split": np.full(points, split),
+        })
+    return writer.finish()

@@ -1,0 +1,52 @@
+"""The dataset file format (HDF5), fixed so that other tools can read it.
+
+One file holds N samples (benchmarks and data points of many measurement groups):
+
+| name            | dtype, shape          | meaning                                                      |
+|-----------------|-----------------------|--------------------------------------------------------------|
+| images/head     | uint8 (N, H, W, 3)    | preprocessed head-camera view                                |
+| images/torso    | uint8 (N, H, W, 3)    | preprocessed torso-camera view                               |
+| head_angles     | float32 (N, 2)        | yaw, pitch as the encoders read them, rad                    |
+| q_arm           | float64 (N, 7)        | encoder readings of the arm joints, rad                      |
+| q_arm_bench     | float64 (N, 7)        | encoder readings of that sample's group benchmark, rad       |
+| label           | float32 (N, 3)        | p_ee(q_arm) - p_ee(q_arm_bench), nominal model, torso frame, m |
+| true_offset     | float32 (N, 3)        | simulator truth: tool tip minus slot centre, torso frame, m  |
+| group           | int32 (N,)            | measurement-group id                                         |
+| screw           | int32 (N,)            | screw size, mm (4, 6, 8)                                     |
+| split           | uint8 (N,)            | 0 train, 1 val, 2 test (whole groups)                        |
+
+File attributes (`ATTRS`): the resolved config (YAML), the seed, provenance (package versions, git commit,
+machine; JSON), the controller's nominal kinematic model as MJCF text and the name of its end-effector
+frame (so `label` can be recomputed from `q_arm` and `q_arm_bench`), image size and preprocessing, and
+`complete` (true only once every group is written; the file is renamed into place only then).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SCHEMA_VERSION = 1
+SPLITS = {"train": 0, "val": 1, "test": 2}
+
+# name -> (dtype, trailing shape; "image" means (H, W, 3))
+DATASETS: dict[str, tuple[type, tuple | str]] = {
+    "images/head": (np.uint8, "image"),
+    "images/torso": (np.uint8, "image"),
+    "head_angles": (np.float32, (2,)),
+    "q_arm": (np.float64, (7,)),
+    "q_arm_bench": (np.float64, (7,)),
+    "label": (np.float32, (3,)),
+    "true_offset": (np.float32, (3,)),
+    "group": (np.int32, ()),
+    "screw": (np.int32, ()),
+    "split": (np.uint8, ()),
+}
+
+ATTRS = ("schema_version", "config_yaml", "seed", "provenance_json", "nominal_mjcf", "ee_frame",
+         "image_height", "image_width", "preprocessing", "groups_total", "groups_done", "complete")
+
+
+def trailing_shape(name: str, height: int, width: int) -> tuple[int, ...]:
+    """The per-sample shape of dataset `name` for images of height x width."""
+    shape = DATASETS[name][1]
+    return (height, width, 3) if shape == "image" else tuple(shape)

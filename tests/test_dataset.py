@@ -1,0 +1,78 @@
+"""The dataset file: atomic writes, resume, schema checks with clear errors, seeded batches."""
+
+import h5py
+import numpy as np
+import pytest
+
+from research.data.dataset import Dataset, DatasetError, DatasetWriter, partial_path, write_synthetic
+
+
+def test_synthetic_round_trip_and_splits(tmp_path):
+    path = write_synthetic(tmp_path / "d.h5", groups=5, points=6, seed=1)
+    ds = Dataset.open(path)
+    assert ds.image_shape == (24, 32) and len(ds) == 30
+    groups = ds.array("group")
+    for a, b in (("train", "val"), ("train", "test"), ("val", "test")):
+        assert not set(groups[ds.indices(a)]) & set(groups[ds.indices(b)])
+    batch = next(ds.batches("train", 4, seed=0, epoch=0))
+    assert batch["head"].shape == (4, 24, 32, 3) and batch["head"].dtype == np.uint8
+    assert batch["label"].shape == (4, 3) and batch["head_angles"].shape == (4, 2)
+
+
+def test_batches_are_a_function_of_seed_and_epoch(tmp_path):
+    ds = Dataset.open(write_synthetic(tmp_path / "d.h5", groups=6, points=8))
+    first = [b["label"] for b in ds.batches("train", 5, seed=3, epoch=2)]
+    again = [b["label"] for b in ds.batches("train", 5, seed=3, epoch=2)]
+    other = [b["label"] for b in ds.batches("train", 5, seed=3, epoch=3)]
+    assert all(np.array_equal(a, b) for a, b in zip(first, again))
+    assert not all(np.array_equal(a, b) for a, b in zip(first, other))
+
+
+def test_same_seed_gives_byte_identical_file_contents(tmp_path):
+    a = Dataset.open(write_synthetic(tmp_path / "a.h5", seed=4))
+    b = Dataset.open(write_synthetic(tmp_path / "b.h5", seed=4))
+    for name in ("images/head", "label", "q_arm"):
+        assert a.array(name).tobytes() == b.array(name).tobytes()
+
+
+def test_missing_file_names_the_path(tmp_path):
+    with pytest.raises(DatasetError, match="not found"):
+        Dataset.open(tmp_path / "nope.h5")
+
+
+def test_foreign_and_truncated_files_are_refused(tmp_path):
+    foreign = tmp_path / "foreign.h5"
+    with h5py.File(foreign, "w") as f:
+        f["x"] = np.zeros(3)
+    with pytest.raises(DatasetError, match="not a dataset of this project"):
+        Dataset.open(foreign)
+    garbage = tmp_path / "garbage.h5"
+    garbage.write_bytes(b"not hdf5 at all")
+    with pytest.raises(DatasetError, match="not a readable HDF5"):
+        Dataset.open(garbage)
+    path = write_synthetic(tmp_path / "t.h5")
+    with h5py.File(path, "a") as f:
+        f["label"].resize(3, axis=0)
+    with pytest.raises(DatasetError, match="'label' has 3 rows"):
+        Dataset.open(path)
+
+
+def test_interrupted_writer_leaves_no_whole_looking_file_and_resumes(tmp_path):
+    path = tmp_path / "r.h5"
+    attrs = {"config_yaml": "", "seed": 0, "provenance_json": "{}", "nominal_mjcf": "", "ee_frame": "ee",
+             "preprocessing": "", "groups_total": 2}
+    group = {"images/head": np.zeros((3, 4, 5, 3)), "images/torso": np.zeros((3, 4, 5, 3)),
+             "head_angles": np.zeros((3, 2)), "q_arm": np.zeros((3, 7)), "q_arm_bench": np.zeros((3, 7)),
+             "label": np.zeros((3, 3)), "true_offset": np.zeros((3, 3)), "screw": np.full(3, 4),
+             "split": np.zeros(3)}
+    writer = DatasetWriter(path, 4, 5, attrs)
+    writer.append_group({**group, "group": np.zeros(3)})
+    writer.close()  # killed here
+    assert not path.exists() and partial_path(path).exists()
+    with pytest.raises(DatasetError, match="resume"):
+        Dataset.open(path)
+    writer = DatasetWriter(path, 4, 5, attrs, resume=True)
+    assert writer.groups_done == 1
+    writer.append_group({**group, "group": np.ones(3)})
+    ds = Dataset.open(writer.finish())
+    assert len(ds) == 6 and not partial_path(path).exists()
