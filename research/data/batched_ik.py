@@ -1,0 +1,82 @@
+"""Batched inverse kinematics in JAX on MJX kinematics: place thousands of arms at once.
+
+Damped least squares on the pose of one site (position and orientation), over a chosen set of hinge
+joints; the other joints stay where the seed puts them. Runs jitted and vmapped over targets, on the
+CPU or a GPU. Used by the data generator to put the true robot's tool where a measurement group wants it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import mjx
+
+
+def kinematics_only(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of `model` without contacts (MJX's JAX backend lacks some collision pairs; IK needs none)."""
+    copy = model.__copy__()
+    copy.geom_contype[:] = 0
+    copy.geom_conaffinity[:] = 0
+    return copy
+
+
+@dataclass(frozen=True)
+class IKResult:
+    qpos: np.ndarray  # (B, nq) full joint vector, rad
+    position_error: np.ndarray  # (B,) |site position - target|, m
+    rotation_error: np.ndarray  # (B,) angle between site frame and target frame, rad
+
+
+class BatchedIK:
+    """Solve `site pose == target` for many targets at once by damped least squares."""
+
+    def __init__(self, model: mujoco.MjModel, site: str, joints: Sequence[str], iterations: int = 60,
+                 damping: float = 1e-3, rotation_weight: float = 0.1, max_step: float = 0.2):
+        self.site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+        if self.site_id < 0:
+            raise ValueError(f"site {site!r} not in the model")
+        joint_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
+        if min(joint_ids) < 0:
+            raise ValueError(f"joints {[j for j, i in zip(joints, joint_ids) if i < 0]} not in the model")
+        self.qpos_index = jnp.array([model.jnt_qposadr[j] for j in joint_ids])
+        self.lower = jnp.array([model.jnt_range[j, 0] for j in joint_ids])
+        self.upper = jnp.array([model.jnt_range[j, 1] for j in joint_ids])
+        self.mjx_model = mjx.put_model(kinematics_only(model))
+        self.iterations, self.damping = iterations, damping
+        self.rotation_weight, self.max_step = rotation_weight, max_step
+        self._solve = jax.jit(jax.vmap(self._solve_one))
+
+    def _site_pose(self, qpos: jnp.ndarray) -> tuple[jnp.ndarray, jnp.ndarray]:
+        data = mjx.make_data(self.mjx_model).replace(qpos=qpos)
+        data = mjx.kinematics(self.mjx_model, data)
+        return data.site_xpos[self.site_id], data.site_xmat[self.site_id].reshape(3, 3)
+
+    def _residual(self, q_arm: jnp.ndarray, qpos: jnp.ndarray, target_pos, target_mat) -> jnp.ndarray:
+        pos, mat = self._site_pose(qpos.at[self.qpos_index].set(q_arm))
+        rot = 0.5 * jnp.sum(jnp.cross(mat.T, target_mat.T), axis=0)  # small-angle rotation error, rad
+        return jnp.concatenate([target_pos - pos, self.rotation_weight * rot])
+
+    def _solve_one(self, qpos, target_pos, target_mat):
+        def step(_, q_arm):
+            err = self._residual(q_arm, qpos, target_pos, target_mat)
+            jac = -jax.jacfwd(self._residual)(q_arm, qpos, target_pos, target_mat)
+            lhs = jac @ jac.T + self.damping**2 * jnp.eye(6)
+            dq = jac.T @ jnp.linalg.solve(lhs, err)
+            dq = dq * jnp.minimum(1.0, self.max_step / (jnp.linalg.norm(dq) + 1e-12))
+            return jnp.clip(q_arm + dq, self.lower, self.upper)
+
+        q_arm = jax.lax.fori_loop(0, self.iterations, step, qpos[self.qpos_index])
+        full = qpos.at[self.qpos_index].set(q_arm)
+        pos, mat = self._site_pose(full)
+        cos = jnp.clip((jnp.trace(mat.T @ target_mat) - 1) / 2, -1.0, 1.0)
+        return full, jnp.linalg.norm(pos - target_pos), jnp.arccos(cos)
+
+    def solve(self, seed_qpos: np.ndarray, target_pos: np.ndarray, target_mat: np.ndarray) -> IKResult:
+        """Seeds (B, nq), target positions (B, 3) m and rotation matrices (B, 3, 3), world frame."""
+        q, pos_err, rot_err = self._solve(jnp.asarray(seed_qpos), jnp.asarray(target_pos), jnp.asarray(target_mat))
+        return IKResult(np.asarray(q, np.float64), np.asarray(pos_err), np.asarray(rot_err))
