@@ -17,8 +17,12 @@ class ControlConfig:
     gain: float = 1.5  # P gain on (target - intermediate target), 1/s
     max_speed: float = 0.05  # end-effector speed limit, m/s
     inference_latency: float = 0.03  # simulated estimator latency, s
-    ik_tolerance: float = 1e-6  # IK residual judged a success, m
-    ik_restarts: int = 3
+    reference: str = "command"  # the end effector that an estimate is subtracted from: "command" or "encoders"
+    ik_tolerance: float = 1e-6  # IK position residual judged a success, m
+    ik_restarts: int = 3  # extra solves from perturbed seeds when the residual is above tolerance
+    ik_restart_spread: float = 0.1  # std of the seed perturbation of a restart, rad
+    ik_rotation_weight: float = 0.1  # one radian of orientation error counts like this many metres
+    max_joint_speed: float = 1.0  # joint command speed limit, rad/s
     workspace_half_size: float = 0.2  # box around the screw the tool may not leave, m
     max_estimate: float = 0.2  # an estimate longer than this (outside the trained range) stops the motion, m
     converge_threshold: float = 0.0005  # estimated offset below this ...
@@ -28,14 +32,27 @@ class ControlConfig:
     def __post_init__(self) -> None:
         require(self.estimator_hz > 0, "control.estimator_hz", "must be > 0")
         require(self.control_hz >= self.estimator_hz, "control.control_hz", "must be >= estimator_hz")
+        ratio = self.control_hz / self.estimator_hz
+        require(abs(ratio - round(ratio)) < 1e-9, "control.control_hz",
+                f"must be a whole multiple of estimator_hz, got {self.control_hz} / {self.estimator_hz}")
         require(0 < self.physics_dt <= 1.0 / self.control_hz, "control.physics_dt",
                 "must be > 0 and at most one control period")
+        steps = 1.0 / (self.control_hz * self.physics_dt)
+        require(abs(steps - round(steps)) < 1e-6, "control.physics_dt",
+                f"must divide the control period 1/control_hz, got {self.physics_dt}")
         require(self.gain > 0, "control.gain", f"must be > 0, got {self.gain}")
         require(self.max_speed > 0, "control.max_speed", "must be > 0")
         require(0 <= self.inference_latency < 1.0 / self.estimator_hz, "control.inference_latency",
                 "must be in [0, one estimator period)")
-        require(self.ik_tolerance > 0 and self.ik_restarts >= 0, "control.ik_tolerance", "must be > 0")
+        require(self.reference in ("command", "encoders"), "control.reference",
+                f"must be 'command' or 'encoders', got {self.reference!r}")
+        require(self.ik_tolerance > 0, "control.ik_tolerance", f"must be > 0, got {self.ik_tolerance}")
+        require(self.ik_restarts >= 0, "control.ik_restarts", f"must be >= 0, got {self.ik_restarts}")
+        require(self.ik_restart_spread > 0, "control.ik_restart_spread", "must be > 0")
+        require(self.ik_rotation_weight > 0, "control.ik_rotation_weight", "must be > 0")
+        require(self.max_joint_speed > 0, "control.max_joint_speed", "must be > 0")
         require(self.workspace_half_size > 0, "control.workspace_half_size", "must be > 0")
         require(self.max_estimate > 0, "control.max_estimate", "must be > 0")
-        require(self.converge_threshold > 0 and self.converge_ticks >= 1, "control.converge_threshold", "must be > 0")
+        require(self.converge_threshold > 0, "control.converge_threshold", "must be > 0")
+        require(self.converge_ticks >= 1, "control.converge_ticks", f"must be >= 1, got {self.converge_ticks}")
         require(self.time_limit > 0, "control.time_limit", "must be > 0")
