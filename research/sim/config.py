@@ -17,8 +17,14 @@ class SceneConfig:
     # Robot realism.
     calibration_std: float = 0.003  # joint zero-point offset of the true robot vs the model, rad (1 sigma)
     encoder_bits: int = 14  # joint encoders quantise one turn into 2**bits steps
-    actuator_kp: float = 150.0  # position-actuator stiffness, N m / rad
-    actuator_damping: float = 8.0  # joint damping, N m s / rad
+    # Position-actuator stiffness (N m/rad) and joint damping (N m s/rad) for (shoulder, elbow, wrist, head).
+    actuator_kp: list[float] = field(default_factory=lambda: [600.0, 400.0, 100.0, 50.0])
+    actuator_damping: list[float] = field(default_factory=lambda: [30.0, 20.0, 4.0, 2.0])
+    # Cameras: torso camera fixed on the chest looking at a point; nominal head angles (yaw, pitch), rad.
+    torso_cam_pos: list[float] = field(default_factory=lambda: [0.10, -0.04, 0.15])
+    torso_cam_target: list[float] = field(default_factory=lambda: [0.36, -0.12, 0.075])
+    head_yaw: float = -0.40
+    head_pitch: float = 0.55
     # Per measurement group.
     grasp_offset: float = 0.004  # tool position in the hand, uniform +- this, m
     grasp_tilt: float = 0.03  # tool tilt in the hand, uniform +- this, rad
@@ -39,8 +45,13 @@ class SceneConfig:
                 f"must be a non-empty subset of [4, 6, 8], got {self.screws}")
         require(self.calibration_std >= 0, "scene.calibration_std", f"must be >= 0, got {self.calibration_std}")
         require(8 <= self.encoder_bits <= 24, "scene.encoder_bits", f"must be in [8, 24], got {self.encoder_bits}")
-        require(self.actuator_kp > 0, "scene.actuator_kp", f"must be > 0, got {self.actuator_kp}")
+        for key in ("actuator_kp", "actuator_damping"):
+            values = getattr(self, key)
+            require(len(values) == 4 and min(values) >= 0 and (key != "actuator_kp" or min(values) > 0),
+                    f"scene.{key}", f"must be 4 values (shoulder, elbow, wrist, head), > 0, got {values}")
+        for key in ("torso_cam_pos", "torso_cam_target"):
+            require(len(getattr(self, key)) == 3, f"scene.{key}", f"must be (x, y, z) in m, got {getattr(self, key)}")
         for key in ("grasp_offset", "grasp_tilt", "misalignment", "fixture_range", "head_yaw_range",
-                    "head_pitch_range", "camera_noise_std", "exposure_range", "actuator_damping"):
+                    "head_pitch_range", "camera_noise_std", "exposure_range"):
             require(getattr(self, key) >= 0, f"scene.{key}", f"must be >= 0, got {getattr(self, key)}")
         require(self.clutter_objects >= 0, "scene.clutter_objects", "must be >= 0")
