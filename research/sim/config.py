@@ -22,9 +22,9 @@ class SceneConfig:
     actuator_damping: list[float] = field(default_factory=lambda: [30.0, 20.0, 4.0, 2.0])
     # Cameras: torso camera fixed on the chest looking at a point; nominal head angles (yaw, pitch), rad.
     torso_cam_pos: list[float] = field(default_factory=lambda: [0.10, -0.04, 0.15])
-    torso_cam_target: list[float] = field(default_factory=lambda: [0.36, -0.12, 0.075])
-    head_yaw: float = -0.40
-    head_pitch: float = 0.55
+    torso_cam_target: list[float] = field(default_factory=lambda: [0.44, -0.14, 0.075])
+    head_yaw: float = -0.31
+    head_pitch: float = 0.49
     # Per measurement group.
     grasp_offset: float = 0.004  # tool position in the hand, uniform +- this, m
     grasp_tilt: float = 0.03  # tool tilt in the hand, uniform +- this, rad

@@ -110,7 +110,7 @@ BENCH_CENTRE = np.array([0.50, -0.05])
 BENCH_HALF = np.array([0.32, 0.45])
 PLATE_HALF = np.array([0.04, 0.075, 0.006])  # fixture plate half sizes, m
 SCREW_SPACING = 0.045  # along the plate's y axis, m
-WORK_POINT = np.array([0.36, -0.12])  # nominal (x, y) of the target screw, m
+WORK_POINT = np.array([0.44, -0.14])  # nominal (x, y) of the target screw, m
 SLOT_YAW = math.pi / 2  # nominal slot direction on the bench: across the robot (world y), rad
 
 
@@ -125,15 +125,29 @@ class World:
 
 def build(cfg: SceneConfig) -> World:
     """Compile the nominal world (no calibration offsets, nominal grasp, nominal fixture, all screws)."""
+    return World(model=compile_spec(build_spec(cfg)), kinematics_xml=robot_spec(cfg).to_xml(), cfg=cfg)
+
+
+def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
+    """The world's spec (robot, bench, fixture, cameras, lights), before compilation."""
     spec = _new_spec("det_world")
     _add_appearance_assets(spec)
     _add_robot(spec, cfg)
     _add_scene(spec, cfg)
     _add_cameras(spec, cfg)
-    model = mujoco.MjModel.from_xml_string(spec.to_xml())  # via text, as pinocchio reads it (6 digits)
-    kin = _new_spec("det_robot")
-    _add_robot(kin, cfg)
-    return World(model=model, kinematics_xml=kin.to_xml(), cfg=cfg)
+    return spec
+
+
+def robot_spec(cfg: SceneConfig) -> mujoco.MjSpec:
+    """The robot alone (anchor body at the origin): the source of `kinematics_xml`."""
+    spec = _new_spec("det_robot")
+    _add_robot(spec, cfg)
+    return spec
+
+
+def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    """Compile through the XML text, so MuJoCo reads the same (6-digit) numbers as pinocchio."""
+    return mujoco.MjModel.from_xml_string(spec.to_xml())
 
 
 # ---- Builders --------------------------------------------------------------------------------------
