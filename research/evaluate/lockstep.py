@@ -1,0 +1,101 @@
+"""Run several closed-loop trials in lockstep, so one estimator call serves all of them per 10 Hz tick.
+
+Clock (ControlConfig): control ticks at `control_hz` (50 Hz); every `control_hz / estimator_hz`-th
+tick (10 Hz) each running trial's two camera views, encoder head angles and true offset are taken,
+stacked, and passed to the estimator once; each estimate reaches its servo
+`ceil(inference_latency * control_hz)` ticks later (simulated inference time), subtracted from the end
+effector as it was when the images were taken. Every control tick each running servo produces a joint
+command, and the plant integrates physics for one control period at `physics_dt` steps.
+
+A trial stops being stepped once its servo has converged or stopped (safety or time limit); the
+plant is then left as it was at that moment, which is where CE and engagement are measured.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Protocol, Sequence
+
+import numpy as np
+
+from research.control.config import ControlConfig
+from research.control.estimators import Estimator
+from research.control.servo import Servo
+
+
+class Plant(Protocol):
+    """One simulated robot + scene, as the loop sees it (implemented by `research.evaluate.plant`)."""
+
+    def arm_encoders(self) -> np.ndarray: ...           # (7,) rad, what the controller reads
+
+    def head_encoders(self) -> np.ndarray: ...          # (2,) rad
+
+    def true_offset(self) -> np.ndarray: ...            # (3,) m, tool tip minus slot centre, torso frame
+
+    def render(self) -> tuple[np.ndarray, np.ndarray]: ...  # head, torso views uint8 (H, W, 3)
+
+    def command(self, q_arm: np.ndarray) -> None: ...   # joint command (controller's angles, rad)
+
+    def advance(self, seconds: float) -> None: ...      # integrate physics
+
+
+@dataclass
+class Pending:
+    """An estimate in flight: delivered to trial `index` at control tick `due`."""
+
+    due: int
+    index: int
+    offset: np.ndarray
+    reference: np.ndarray
+
+
+def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Estimator, cfg: ControlConfig,
+                 on_frame: Callable[[int, int, np.ndarray, np.ndarray], None] | None = None) -> list[float]:
+    """Step all trials until each has converged or stopped; returns each trial's elapsed time (s).
+
+    `on_frame(index, tick, head, torso)` is called with every rendered pair (for the GIF).
+    """
+    per_estimate = round(cfg.control_hz / cfg.estimator_hz)
+    latency_ticks = math.ceil(cfg.inference_latency * cfg.control_hz - 1e-9)
+    period = 1.0 / cfg.control_hz
+    max_ticks = math.ceil(cfg.time_limit * cfg.control_hz)
+    elapsed = [0.0] * len(plants)
+    pending: list[Pending] = []
+    for tick in range(max_ticks):
+        running = [i for i, s in enumerate(servos) if s.active]
+        if not running:
+            break
+        if tick % per_estimate == 0:
+            pending += _estimate(plants, servos, running, estimator, tick + latency_ticks, tick, on_frame)
+        for item in [p for p in pending if p.due == tick]:
+            servos[item.index].on_estimate(item.offset, item.reference)
+        pending = [p for p in pending if p.due > tick]
+        for i in running:
+            if servos[i].active:  # may have converged or stopped on this tick's estimate
+                plants[i].command(servos[i].step())
+                plants[i].advance(period)
+                elapsed[i] = (tick + 1) * period
+    for servo in servos:
+        servo.time_out()
+    return elapsed
+
+
+def _estimate(plants, servos, running, estimator, due, tick, on_frame) -> list[Pending]:
+    """One batched estimator call over the running trials' current observations."""
+    views = [plants[i].render() if estimator.uses_images or on_frame else (None, None) for i in running]
+    if on_frame:
+        for i, (head, torso) in zip(running, views):
+            on_frame(i, tick, head, torso)
+    if estimator.uses_images:
+        head = np.stack([v[0] for v in views])
+        torso = np.stack([v[1] for v in views])
+    else:
+        head = torso = np.zeros((len(running), 0, 0, 3), np.uint8)
+    angles = np.stack([plants[i].head_encoders() for i in running]).astype(np.float32)
+    truth = np.stack([plants[i].true_offset() for i in running])
+    offsets = np.asarray(estimator(head, torso, angles, truth), dtype=float)
+    if offsets.shape != (len(running), 3):
+        raise ValueError(f"estimator returned shape {offsets.shape}, expected ({len(running)}, 3)")
+    return [Pending(due, i, offsets[k], servos[i].reference(plants[i].arm_encoders()))
+            for k, i in enumerate(running)]

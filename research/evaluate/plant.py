@@ -1,0 +1,147 @@
+"""A trial's simulated robot and scene (CPU MuJoCo), and the servo that drives it.
+
+The true robot differs from the controller's model by joint zero-point offsets: the controller reads
+encoders  q_enc = quantise(q_true - offsets)  and its command  q_cmd  becomes the position actuators'
+target  q_cmd + offsets  (finite stiffness and gravity: the joints lag and sag). Geometry for CE and
+engagement is read from the true simulation state (tip site, slot site), never from the controller.
+
+Set-up of a trial (`setup_trial`): the world is randomised as in training (calibration offsets, screw
+placement, grasp, misalignment, lighting, head angles) from seed stream "eval" of the run seed; the
+tool tip is placed (CPU IK on the true model) `start_min`-`start_max` from the slot centre in a
+direction at least `start_elevation` above the head plane, the tool axis along the screw axis turned
+by the group's misalignment; the actuators hold that pose and the arm settles for `SETTLE_S`.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from research.config import Config
+from research.control.ik import IKSolver
+from research.control.kinematics import Kinematics
+from research.control.servo import Servo
+from research.evaluate.engagement import LateralOffset, lateral_offset
+from research.evaluate.trial import TrialSpec
+from research.seeding import stream
+from research.sim import placement, world
+
+SETTLE_S = 0.3  # simulated time the arm settles on its start pose before the servo starts, s
+READY_POSE = np.array([-0.8, -0.3, 0.0, -1.2, 0.0, 0.0, 0.0])  # IK seed of the placement (arm forward), rad
+
+
+class SimPlant:
+    """One randomised world in CPU MuJoCo, seen and driven only as the real robot would be."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, screw: int, offsets: np.ndarray,
+                 encoder_bits: int) -> None:
+        self.model, self.data, self.screw = model, data, screw
+        self.offsets = offsets  # (nq,) true minus model zero points, rad, in ROBOT_JOINTS order
+        self.step_size = 2 * np.pi / 2**encoder_bits
+        self.arm = np.array([model.joint(j).qposadr[0] for j in world.ARM_JOINTS])
+        self.head = np.array([model.joint(j).qposadr[0] for j in world.HEAD_JOINTS])
+        self.arm_act = np.array([model.actuator(j).id for j in world.ARM_JOINTS])
+        self.tip = model.site(world.TIP_SITE).id
+        self.slot = model.site(world.slot_site(screw)).id
+        self._renderer = None
+
+    def _encoders(self, qadr: np.ndarray) -> np.ndarray:
+        raw = self.data.qpos[qadr] - self.offsets[qadr]
+        return np.round(raw / self.step_size) * self.step_size
+
+    def arm_encoders(self) -> np.ndarray:
+        return self._encoders(self.arm)
+
+    def head_encoders(self) -> np.ndarray:
+        return self._encoders(self.head)
+
+    def arm_command_now(self) -> np.ndarray:
+        """The joint command currently held by the actuators, in the controller's angles (rad)."""
+        return self.data.ctrl[self.arm_act] - self.offsets[self.arm]
+
+    def command(self, q_arm: np.ndarray) -> None:
+        self.data.ctrl[self.arm_act] = q_arm + self.offsets[self.arm]
+
+    def advance(self, seconds: float) -> None:
+        for _ in range(round(seconds / self.model.opt.timestep)):
+            mujoco.mj_step(self.model, self.data)
+
+    def true_offset(self) -> np.ndarray:
+        return self.data.site_xpos[self.tip] - self.data.site_xpos[self.slot]
+
+    def render(self) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError("rendering needs research.sim.render (not landed yet)")
+
+    def outcome(self) -> tuple[LateralOffset, float]:
+        """The tip relative to the slot (along/across/height/tilt) and CE = |tip - slot centre| (m)."""
+        mujoco.mj_kinematics(self.model, self.data)
+        slot_axes = self.data.site_xmat[self.slot].reshape(3, 3)  # x along the slot, z the screw axis
+        tool_axis = self.data.site_xmat[self.tip].reshape(3, 3)[:, 2]
+        offset = lateral_offset(self.data.site_xpos[self.tip], self.data.site_xpos[self.slot], slot_axes[:, 0],
+                                slot_axes[:, 2], tool_axis)
+        return offset, float(np.linalg.norm(self.true_offset()))
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+@dataclass
+class Trial:
+    plant: SimPlant
+    servo: Servo
+    start_distance: float  # |tip - slot centre| when the servo starts, m
+
+
+def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinematics) -> Trial:
+    """The randomised world of `spec`, the tool placed at its start, and a fresh servo."""
+    rng = stream(config.seed, "eval", spec.seed, spec.screw)
+    model, offsets, head_angles, misalignment = _randomised_world(scene, config, spec.screw, rng)
+    model.opt.timestep = config.control.physics_dt
+    data = mujoco.MjData(model)
+    head = [model.joint(j).qposadr[0] for j in world.HEAD_JOINTS]
+    data.qpos[head] = head_angles
+    arm = [model.joint(j).qposadr[0] for j in world.ARM_JOINTS]
+    data.qpos[arm] = READY_POSE
+    tip_pos, tip_mat = placement.tool_target(model, data, spec.screw, _start_offset(config, rng), misalignment)
+    placed = placement.solve_ik(model, data, world.TIP_SITE, tip_pos, tip_mat)
+    if not placed.converged():
+        raise RuntimeError(f"trial {spec}: the start pose is unreachable (IK error {placed.position_error:.2e} m)")
+    data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
+    plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits)
+    plant.advance(SETTLE_S)
+    c = config.control
+    ik = IKSolver(kin, tolerance=c.ik_tolerance, restarts=c.ik_restarts, rotation_weight=c.ik_rotation_weight,
+                  restart_spread=c.ik_restart_spread, seed=spec.seed)
+    q_command = plant.arm_command_now()
+    workspace_center = kin.pose(q_command)[0] - plant.true_offset()  # where the set-up knows the screw to be
+    servo = Servo(c, ik, q_command, workspace_center)
+    return Trial(plant, servo, float(np.linalg.norm(plant.true_offset())))
+
+
+def _start_offset(config: Config, rng: np.random.Generator) -> np.ndarray:
+    """Tip start minus slot centre (m, torso frame): distance uniform in [start_min, start_max], direction
+    uniform over the part of the upper hemisphere at least `start_elevation` above the head plane."""
+    e = config.eval
+    distance = rng.uniform(e.start_min, e.start_max)
+    z = rng.uniform(np.sin(e.start_elevation), 1.0)  # uniform in z = uniform on the sphere's zone
+    phi = rng.uniform(0, 2 * np.pi)
+    r = np.sqrt(1 - z * z)
+    return distance * np.array([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def _randomised_world(scene: world.World, config: Config, screw: int, rng: np.random.Generator):
+    """INTERIM until research.sim.randomize lands: (model copy, joint offsets, head angles, misalignment)."""
+    s = config.scene
+    model = copy.deepcopy(scene.model)
+    offsets = rng.normal(0.0, s.calibration_std, model.nq)
+    head = np.array([s.head_yaw, s.head_pitch]) + rng.uniform(-1, 1, 2) * [s.head_yaw_range, s.head_pitch_range]
+    fixture = model.body(world.FIXTURE_BODY).id
+    model.body_pos[fixture, :2] = world.nominal_fixture_xy(screw) + rng.uniform(-1, 1, 2) * s.fixture_range
+    axis = rng.normal(size=3)
+    misalignment = axis / np.linalg.norm(axis) * rng.uniform(0, s.misalignment)
+    return model, offsets, head, misalignment

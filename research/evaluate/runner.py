@@ -1,0 +1,111 @@
+"""The evaluation job: closed-loop trials per screw for one estimator, then the table, figure and GIF.
+
+    evaluate(config, source, out_dir) -> summary dict
+
+`source` is a run directory holding a trained network (used when `eval.estimator == "model"`) or an
+estimator factory (a picklable zero-argument callable returning an estimator). With
+`eval.estimator == "oracle"` the true offset (plus `eval.oracle_noise`) is used and `source` ignored.
+
+Trials are split round-robin over `eval.workers` processes; each worker builds its estimator once and
+steps its trials in lockstep batches of `eval.batch`, calling the estimator once per 10 Hz tick on
+the stacked observations. Outputs in `out_dir`: trials.csv (one row per trial), summary.csv and
+table.md (Table II layout), engagement.png, trials.gif.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import multiprocessing
+import pathlib
+import time
+from concurrent.futures import ProcessPoolExecutor
+from typing import Sequence
+
+from research.config import Config
+from research.control.kinematics import Kinematics
+from research.control.estimators import EstimatorFactory, NetworkEstimator, OracleEstimator
+from research.evaluate import stats
+from research.evaluate.lockstep import run_lockstep
+from research.evaluate.media import record_gif
+from research.evaluate.plant import setup_trial
+from research.evaluate.trial import TrialSpec, bit_for, judge, trial_specs
+from research.seeding import stream
+from research.sim import world
+
+
+def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_dir: str | pathlib.Path) -> dict:
+    """Run every trial, write the outputs into `out_dir`, return the summary (JSON-serialisable)."""
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    factory = estimator_factory(config, source)
+    label = model_label(config)
+    specs = trial_specs(config.eval, list(config.scene.screws))
+    start = time.perf_counter()
+    rows = run_trials(config, factory, label, specs)
+    wall = time.perf_counter() - start
+    summary = stats.summarize(rows)
+    (out_dir / "trials.csv").write_text(stats.to_csv(rows))
+    (out_dir / "summary.csv").write_text(stats.to_csv(summary))
+    (out_dir / "table.md").write_text(stats.table_markdown(summary))
+    from research.plots.engagement import plot_engagement
+
+    bits = {size: bit_for(size, config.eval) for size in config.scene.screws}
+    plot_engagement(rows, bits, out_dir / "engagement.png", source="research.evaluate.runner.evaluate")
+    if config.eval.gif_trials:
+        gif_specs = [s for size in config.scene.screws for s in specs if s.screw == size][: config.eval.gif_trials]
+        record_gif(config, factory(), gif_specs, out_dir / "trials.gif")
+    result = {"model": label, "trials": len(rows), "wall_s": wall, "seconds_per_trial": wall / len(rows),
+              "workers": config.eval.workers, "summary": summary}
+    (out_dir / "summary.json").write_text(json.dumps(result, indent=2))
+    return result
+
+
+def estimator_factory(config: Config, source: str | pathlib.Path | EstimatorFactory) -> EstimatorFactory:
+    """The factory each worker calls once: oracle (seeded from the run seed) or the network of `source`."""
+    if config.eval.estimator == "oracle":
+        seed = int(stream(config.seed, "noise", config.eval.seed_offset).integers(2**31))
+        return functools.partial(OracleEstimator, config.eval.oracle_noise, seed)
+    if callable(source):
+        return source
+    return functools.partial(NetworkEstimator, str(source))
+
+
+def model_label(config: Config) -> str:
+    """The model column of the rows: the network's registry name, or 'oracle' (with its noise in mm)."""
+    if config.eval.estimator == "model":
+        return config.model.name
+    noise = config.eval.oracle_noise
+    return "oracle" if noise == 0 else f"oracle_noise{noise * 1e3:g}mm"
+
+
+def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec]) -> list[dict]:
+    """All trial rows, in `specs` order; over `eval.workers` processes when more than one."""
+    workers = min(config.eval.workers, len(specs))
+    shares = [list(specs[w::workers]) for w in range(workers)]
+    if workers == 1:
+        done = [run_share(config, factory, label, shares[0])]
+    else:
+        spawn = multiprocessing.get_context("spawn")  # never fork a process that may hold jax or GL state
+        with ProcessPoolExecutor(workers, mp_context=spawn) as pool:
+            done = list(pool.map(run_share, [config] * workers, [factory] * workers, [label] * workers, shares))
+    by_spec = {(r["screw"], r["seed"]): r for share in done for r in share}
+    return [by_spec[(s.screw, s.seed)] for s in specs]
+
+
+def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec]) -> list[dict]:
+    """One worker: build the estimator and the world once, run `specs` in lockstep batches."""
+    estimator = factory()
+    scene = world.build(config.scene)
+    kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
+    rows = []
+    for first in range(0, len(specs), config.eval.batch):
+        batch = specs[first:first + config.eval.batch]
+        trials = [setup_trial(scene, config, spec, kin) for spec in batch]
+        elapsed = run_lockstep([t.plant for t in trials], [t.servo for t in trials], estimator, config.control)
+        for spec, trial, seconds in zip(batch, trials, elapsed):
+            offset, ce = trial.plant.outcome()
+            rows.append(judge(label, spec, offset, ce, trial.start_distance, trial.servo.log, seconds,
+                              bit_for(spec.screw, config.eval), config.eval.max_tilt).row())
+            trial.plant.close()
+    return rows

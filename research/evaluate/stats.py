@@ -1,0 +1,79 @@
+"""SR/CE statistics over trial rows, and the paper's Table II as CSV and Markdown.
+
+A row is one trial's dict (see `research.evaluate.trial.TrialResult.row`); the keys used here are
+model, screw, success, success_strict, ce_mm, radial_mm.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from typing import Iterable, Sequence
+
+import numpy as np
+
+Z95 = 1.959963984540054  # two-sided 95% normal quantile
+
+
+def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval (lo, hi) of a success proportion, as fractions."""
+    if trials <= 0:
+        raise ValueError(f"trials must be > 0, got {trials}")
+    if not 0 <= successes <= trials:
+        raise ValueError(f"successes must be in [0, {trials}], got {successes}")
+    p = successes / trials
+    denom = 1 + z * z / trials
+    center = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    return max(0.0, center - half), min(1.0, center + half)
+
+
+def summarize(rows: Sequence[dict]) -> list[dict]:
+    """One summary per (model, screw): n, SR and its 95% Wilson interval, strict SR, CE mean/std (mm)."""
+    out = []
+    for model, screw in sorted({(r["model"], int(r["screw"])) for r in rows}):
+        group = [r for r in rows if r["model"] == model and int(r["screw"]) == screw]
+        n = len(group)
+        wins = sum(bool(r["success"]) for r in group)
+        lo, hi = wilson_interval(wins, n)
+        ce = np.array([float(r["ce_mm"]) for r in group])
+        out.append({"model": model, "screw": f"M{screw}", "trials": n, "sr": wins / n, "sr_lo": lo, "sr_hi": hi,
+                    "sr_strict": sum(bool(r["success_strict"]) for r in group) / n,
+                    "ce_mean_mm": float(ce.mean()), "ce_std_mm": float(ce.std(ddof=1)) if n > 1 else 0.0,
+                    "converged": sum(r["reason"] == "converged" for r in group) / n})
+    return out
+
+
+def success_curve(rows: Iterable[dict], tolerances_mm: np.ndarray) -> np.ndarray:
+    """SR (fraction) at each radial tolerance: radial lateral offset <= tolerance (mm)."""
+    radial = np.array([float(r["radial_mm"]) for r in rows])
+    return (radial[None, :] <= np.asarray(tolerances_mm)[:, None]).mean(axis=1)
+
+
+def to_csv(rows: Sequence[dict]) -> str:
+    """Rows of dicts (same keys) as CSV text."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0].keys()), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+def table_markdown(summary: Sequence[dict]) -> str:
+    """Table II layout: one row per model, per screw 'SR [95% CI]' and 'CE (mm) mean +- std'."""
+    screws = sorted({s["screw"] for s in summary}, key=lambda name: -int(name[1:]))  # M8, M6, M4 like the paper
+    models = list(dict.fromkeys(s["model"] for s in summary))
+    cells = {(s["model"], s["screw"]): s for s in summary}
+    head = "| model | " + " | ".join(f"{m} SR [95% CI] | {m} strict SR | {m} CE (mm)" for m in screws) + " |"
+    rule = "|---|" + "---|---|---|" * len(screws)
+    lines = [head, rule]
+    for model in models:
+        parts = []
+        for screw in screws:
+            s = cells.get((model, screw))
+            parts += (["", "", ""] if s is None else
+                      [f"{100 * s['sr']:.0f}% [{100 * s['sr_lo']:.0f}-{100 * s['sr_hi']:.0f}] (n={s['trials']})",
+                       f"{100 * s['sr_strict']:.0f}%", f"{s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f}"])
+        lines.append(f"| {model} | " + " | ".join(parts) + " |")
+    return "\n".join(lines) + "\n"

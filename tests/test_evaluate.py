@@ -1,0 +1,123 @@
+"""Evaluation: engagement geometry, statistics, and closed-loop oracle trials on the simulated humanoid."""
+
+import sys
+import types
+
+import numpy as np
+import pytest
+
+from research.config import load_config
+from research.control.estimators import NetworkEstimator
+from research.evaluate import stats
+from research.evaluate.engagement import Bit, LateralOffset, engages, lateral_offset
+from research.evaluate.runner import evaluate, run_trials, estimator_factory
+from research.evaluate.trial import bit_for, trial_specs
+
+M6 = Bit(slot_width=1.6e-3, head_diameter=10e-3, blade_thickness=1.28e-3, blade_width=8e-3)
+
+
+def test_lateral_offset_splits_along_and_across_the_slot():
+    slot_dir = np.array([np.cos(0.3), np.sin(0.3), 0.0])
+    across = np.array([-np.sin(0.3), np.cos(0.3), 0.0])
+    tip = 0.001 * slot_dir + 0.0004 * across + np.array([0, 0, 0.002])
+    tool = np.array([np.sin(0.05), 0, -np.cos(0.05)])  # pointing down, tilted 0.05 rad
+    off = lateral_offset(tip, np.zeros(3), slot_dir, np.array([0, 0, 1.0]), tool)
+    np.testing.assert_allclose([off.along, off.perpendicular, off.height, off.tilt], [0.001, 0.0004, 0.002, 0.05],
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("perp, along, tilt, tolerant, strict", [
+    (0.0, 0.0, 0.0, True, True),
+    (0.15e-3, 0.0, 0.0, True, True),  # strict bound (n - b)/2 = 0.16 mm
+    (0.5e-3, 0.0, 0.0, True, False),
+    (1.44e-3, 0.0, 0.0, True, False),  # tolerant bound (n + b)/2 = 1.44 mm
+    (1.50e-3, 0.0, 0.0, False, False),
+    (0.0, 2.2e-3, 0.0, True, True),  # along bound (dk - W)/2 + b = 2.28 mm
+    (0.0, 2.4e-3, 0.0, False, False),
+    (0.0, 0.0, 0.08, False, False),  # too tilted
+])
+def test_engagement_bounds(perp, along, tilt, tolerant, strict):
+    off = LateralOffset(along=along, perpendicular=perp, height=0.0, tilt=tilt)
+    assert engages(off, M6, max_tilt=0.07) is tolerant
+    assert engages(off, M6, max_tilt=0.07, strict=True) is strict
+
+
+def test_bits_follow_iso_1207():
+    cfg = load_config().eval
+    bit = bit_for(4, cfg)
+    assert bit.slot_width == pytest.approx(1.2e-3) and bit.head_diameter == pytest.approx(7e-3)
+    assert bit.perpendicular_bound == pytest.approx(0.5 * 1.2e-3 * 1.8)
+
+
+def test_wilson_interval_known_values():
+    lo, hi = stats.wilson_interval(93, 100)
+    assert lo == pytest.approx(0.8625, abs=1e-3) and hi == pytest.approx(0.9657, abs=1e-3)
+    assert stats.wilson_interval(100, 100)[1] == 1.0 and stats.wilson_interval(0, 10)[0] == 0.0
+    with pytest.raises(ValueError, match="successes"):
+        stats.wilson_interval(11, 10)
+
+
+def test_table_and_curve():
+    rows = [{"model": "det_mph", "screw": s, "success": k % 4 != 0, "success_strict": False, "ce_mm": 1.0 + k / 10,
+             "radial_mm": k / 10, "reason": "converged"} for s in (4, 8) for k in range(8)]
+    summary = stats.summarize(rows)
+    assert [s["screw"] for s in summary] == ["M4", "M8"] and summary[0]["sr"] == 0.75
+    table = stats.table_markdown(summary)
+    assert table.splitlines()[0].index("M8") < table.splitlines()[0].index("M4")  # paper's column order
+    assert "75% [" in table and "± " in table
+    np.testing.assert_allclose(stats.success_curve(rows, np.array([0.0, 0.35, 1.0])), [0.125, 0.5, 1.0])
+
+
+def test_network_estimator_adapts_the_predictor(monkeypatch):
+    class FakePredictor:
+        @staticmethod
+        def load(run_dir):
+            assert run_dir == "runs/x"
+            return lambda head, torso, angles: np.full((len(head), 3), 0.01, np.float32)
+
+    monkeypatch.setitem(sys.modules, "research.train.predictor", types.SimpleNamespace(Predictor=FakePredictor))
+    est = NetworkEstimator("runs/x")
+    out = est(np.zeros((2, 4, 4, 3), np.uint8), np.zeros((2, 4, 4, 3), np.uint8), np.zeros((2, 2)), None)
+    assert out.shape == (2, 3) and out.dtype == np.float64
+
+
+def oracle_config(noise=0.0, trials=2, **extra):
+    overrides = [f"eval.trials={trials}", "eval.workers=1", "eval.gif_trials=0", "eval.estimator=oracle",
+                 f"eval.oracle_noise={noise}"] + [f"{k}={v}" for k, v in extra.items()]
+    return load_config(overrides=overrides)
+
+
+def test_oracle_servo_succeeds_on_every_screw_with_sub_0_3_mm_error():
+    config = oracle_config(trials=2)
+    rows = run_trials(config, estimator_factory(config, None), "oracle", trial_specs(config.eval, [4, 6, 8]))
+    assert len(rows) == 6
+    for r in rows:
+        assert r["reason"] == "converged", r
+        assert r["success"] and r["ce_mm"] < 0.3, r
+        assert 15 <= r["start_mm"] <= 115  # placed 30-100 mm away, then the arm sags under gravity
+
+
+def test_oracle_noise_grows_the_error_as_expected():
+    """Per axis the command low-passes the estimate noise (std s): each 10 Hz tick moves it a share
+    k = 1 - exp(-gain / 10 Hz) of the way, so its std is s sqrt(k / (2 - k)) ~ 0.27 s, and the 3D
+    error about sqrt(3) 0.27 s ~ 0.47 s (the servo never 'converges' and runs to the time limit)."""
+    noise = 0.002
+    config = oracle_config(noise=noise, trials=2, **{"control.time_limit": 6.0})
+    rows = run_trials(config, estimator_factory(config, None), "noisy", trial_specs(config.eval, [6, 8]))
+    ce = np.mean([r["ce_mm"] for r in rows]) / 1e3
+    k = 1 - np.exp(-config.control.gain / config.control.estimator_hz)
+    expected = np.sqrt(3 * k / (2 - k)) * noise
+    assert 0.3 * expected < ce < 2.5 * expected, (ce, expected)
+    assert all(r["reason"] == "timeout" for r in rows)
+
+
+def test_evaluate_writes_rows_table_and_figure(tmp_path):
+    config = oracle_config(trials=1, **{"scene.screws": "[6]"})
+    result = evaluate(config, None, tmp_path)
+    assert result["trials"] == 1 and result["summary"][0]["sr"] == 1.0
+    header = (tmp_path / "trials.csv").read_text().splitlines()[0].split(",")
+    for key in ("model", "screw", "seed", "success", "success_strict", "ce_mm", "perpendicular_mm", "along_mm",
+                "steps", "time_s", "reason"):
+        assert key in header
+    assert "| oracle |" in (tmp_path / "table.md").read_text()
+    assert (tmp_path / "engagement.png").stat().st_size > 1000
