@@ -22,7 +22,7 @@ class EvalConfig:
     max_tilt: float = 0.07  # tool tilt beyond this fails engagement, rad (~4 deg)
     workers: int = 2  # processes over which trials run (each steps its share in lockstep)
     batch: int = 25  # trials a worker steps in lockstep (one estimator call per tick for all of them)
-    gif_trials: int = 2  # trials per screw recorded into a GIF of both cameras and a side view (0: none)
+    gif_trials: int = 3  # trials (screws taking turns) recorded into a GIF: both cameras and a side view (0: none)
     estimator: str = "model"  # 'model' (the run's trained network) or 'oracle' (the true offset)
     oracle_noise: float = 0.0  # std of Gaussian noise added to the oracle's estimate per axis, m
 

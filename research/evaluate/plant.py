@@ -27,7 +27,7 @@ from research.control.servo import Servo
 from research.evaluate.engagement import LateralOffset, lateral_offset
 from research.evaluate.trial import TrialSpec
 from research.seeding import stream
-from research.sim import placement, world
+from research.sim import placement, render, world
 
 SETTLE_S = 0.3  # simulated time the arm settles on its start pose before the servo starts, s
 READY_POSE = np.array([-0.8, -0.3, 0.0, -1.2, 0.0, 0.0, 0.0])  # IK seed of the placement (arm forward), rad
@@ -37,16 +37,18 @@ class SimPlant:
     """One randomised world in CPU MuJoCo, seen and driven only as the real robot would be."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, screw: int, offsets: np.ndarray,
-                 encoder_bits: int) -> None:
+                 encoder_bits: int, exposure: float, noise_std: float, rng: np.random.Generator) -> None:
         self.model, self.data, self.screw = model, data, screw
-        self.offsets = offsets  # (nq,) true minus model zero points, rad, in ROBOT_JOINTS order
+        self.offsets = offsets  # (nq,) true minus model zero points, rad, in qpos order
+        self.exposure, self.noise_std, self.rng = exposure, noise_std, rng  # camera effects (gain, 0-255 std)
         self.step_size = 2 * np.pi / 2**encoder_bits
         self.arm = np.array([model.joint(j).qposadr[0] for j in world.ARM_JOINTS])
         self.head = np.array([model.joint(j).qposadr[0] for j in world.HEAD_JOINTS])
         self.arm_act = np.array([model.actuator(j).id for j in world.ARM_JOINTS])
         self.tip = model.site(world.TIP_SITE).id
         self.slot = model.site(world.slot_site(screw)).id
-        self._renderer = None
+        self._renderer: render.ClassicRenderer | None = None  # made on the first render
+        self._side: mujoco.Renderer | None = None
 
     def _encoders(self, qadr: np.ndarray) -> np.ndarray:
         raw = self.data.qpos[qadr] - self.offsets[qadr]
@@ -73,7 +75,24 @@ class SimPlant:
         return self.data.site_xpos[self.tip] - self.data.site_xpos[self.slot]
 
     def render(self) -> tuple[np.ndarray, np.ndarray]:
-        raise NotImplementedError("rendering needs research.sim.render (not landed yet)")
+        """Head and torso views (uint8 (H, W, 3)) as the training data saw them: the classic renderer's
+        preprocessed views, then exposure gain and camera noise."""
+        if self._renderer is None:
+            self._renderer = render.ClassicRenderer(self.model)
+        views = self._renderer.views(self.data)
+        return tuple(render.sensor_effects(views[c], self.rng, self.noise_std, self.exposure) for c in world.CAMERAS)
+
+    def render_side(self, size: tuple[int, int]) -> np.ndarray:
+        """A third view (uint8 (H, W, 3)) for the GIF: from the side, framing the tip and the slot."""
+        if self._side is None:
+            self._side = mujoco.Renderer(self.model, *size)
+        tip, slot = self.data.site_xpos[self.tip], self.data.site_xpos[self.slot]
+        camera = mujoco.MjvCamera()
+        camera.lookat[:] = 0.5 * (tip + slot)
+        camera.distance = 0.04 + 1.5 * float(np.linalg.norm(tip - slot))
+        camera.azimuth, camera.elevation = 90.0, -15.0
+        self._side.update_scene(self.data, camera)
+        return self._side.render().copy()
 
     def outcome(self) -> tuple[LateralOffset, float]:
         """The tip relative to the slot (along/across/height/tilt) and CE = |tip - slot centre| (m)."""
@@ -85,9 +104,10 @@ class SimPlant:
         return offset, float(np.linalg.norm(self.true_offset()))
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for r in (self._renderer, self._side):
+            if r is not None:
+                r.close()
+        self._renderer = self._side = None
 
 
 @dataclass
@@ -100,19 +120,21 @@ class Trial:
 def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinematics) -> Trial:
     """The randomised world of `spec`, the tool placed at its start, and a fresh servo."""
     rng = stream(config.seed, "eval", spec.seed, spec.screw)
-    model, offsets, head_angles, misalignment = _randomised_world(scene, config, spec.screw, rng)
+    draw = _randomised_world(scene, config, spec.screw, rng)
+    model = draw.model
     model.opt.timestep = config.control.physics_dt
     data = mujoco.MjData(model)
     head = [model.joint(j).qposadr[0] for j in world.HEAD_JOINTS]
-    data.qpos[head] = head_angles
+    data.qpos[head] = draw.head_angles
     arm = [model.joint(j).qposadr[0] for j in world.ARM_JOINTS]
     data.qpos[arm] = READY_POSE
-    tip_pos, tip_mat = placement.tool_target(model, data, spec.screw, _start_offset(config, rng), misalignment)
+    tip_pos, tip_mat = placement.tool_target(model, data, spec.screw, _start_offset(config, rng), draw.misalignment)
     placed = placement.solve_ik(model, data, world.TIP_SITE, tip_pos, tip_mat)
     if not placed.converged():
         raise RuntimeError(f"trial {spec}: the start pose is unreachable (IK error {placed.position_error:.2e} m)")
     data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
-    plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits)
+    plant = SimPlant(model, data, spec.screw, draw.offsets, config.scene.encoder_bits, draw.exposure,
+                     config.scene.camera_noise_std, rng)
     plant.advance(SETTLE_S)
     c = config.control
     ik = IKSolver(kin, tolerance=c.ik_tolerance, restarts=c.ik_restarts, rotation_weight=c.ik_rotation_weight,
@@ -134,8 +156,20 @@ def _start_offset(config: Config, rng: np.random.Generator) -> np.ndarray:
     return distance * np.array([r * np.cos(phi), r * np.sin(phi), z])
 
 
-def _randomised_world(scene: world.World, config: Config, screw: int, rng: np.random.Generator):
-    """INTERIM until research.sim.randomize lands: (model copy, joint offsets, head angles, misalignment)."""
+@dataclass
+class Draw:
+    """One trial's randomisation: the true model, joint offsets (qpos order, rad), head angles (rad),
+    tool-to-screw misalignment (rotation vector, rad) and camera exposure gain."""
+
+    model: mujoco.MjModel
+    offsets: np.ndarray
+    head_angles: np.ndarray
+    misalignment: np.ndarray
+    exposure: float
+
+
+def _randomised_world(scene: world.World, config: Config, screw: int, rng: np.random.Generator) -> Draw:
+    """INTERIM until research.sim.randomize lands."""
     s = config.scene
     model = copy.deepcopy(scene.model)
     offsets = rng.normal(0.0, s.calibration_std, model.nq)
@@ -144,4 +178,4 @@ def _randomised_world(scene: world.World, config: Config, screw: int, rng: np.ra
     model.body_pos[fixture, :2] = world.nominal_fixture_xy(screw) + rng.uniform(-1, 1, 2) * s.fixture_range
     axis = rng.normal(size=3)
     misalignment = axis / np.linalg.norm(axis) * rng.uniform(0, s.misalignment)
-    return model, offsets, head, misalignment
+    return Draw(model, offsets, head, misalignment, 1.0 + rng.uniform(-1, 1) * s.exposure_range)

@@ -53,7 +53,8 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     bits = {size: bit_for(size, config.eval) for size in config.scene.screws}
     plot_engagement(rows, bits, out_dir / "engagement.png", source="research.evaluate.runner.evaluate")
     if config.eval.gif_trials:
-        gif_specs = [s for size in config.scene.screws for s in specs if s.screw == size][: config.eval.gif_trials]
+        per_screw = [[s for s in specs if s.screw == size] for size in config.scene.screws]
+        gif_specs = [s for group in zip(*per_screw) for s in group][: config.eval.gif_trials]  # screws take turns
         record_gif(config, factory(), gif_specs, out_dir / "trials.gif")
     result = {"model": label, "trials": len(rows), "wall_s": wall, "seconds_per_trial": wall / len(rows),
               "workers": config.eval.workers, "summary": summary}
