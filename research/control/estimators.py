@@ -22,7 +22,7 @@ class Estimator(Protocol):
                  true_offset: np.ndarray) -> np.ndarray: ...
 
 
-EstimatorFactory = Callable[[], Estimator]  # built once per worker process
+EstimatorFactory = Callable[[int], Estimator]  # called once per worker process with the worker's index
 
 
 class OracleEstimator:
@@ -58,3 +58,13 @@ class NetworkEstimator:
         if out.shape != (len(head), 3):
             raise ValueError(f"predictor returned shape {out.shape}, expected ({len(head)}, 3)")
         return out
+
+
+def make_oracle(noise: float, seed: int, worker: int) -> OracleEstimator:
+    """An oracle factory (partial over noise and seed): each worker draws its own noise stream."""
+    return OracleEstimator(noise, seed + worker)
+
+
+def make_network(run_dir: str, worker: int) -> NetworkEstimator:
+    """A network factory (partial over run_dir): each worker loads the predictor once."""
+    return NetworkEstimator(run_dir)

@@ -3,7 +3,7 @@
     evaluate(config, source, out_dir) -> summary dict
 
 `source` is a run directory holding a trained network (used when `eval.estimator == "model"`) or an
-estimator factory (a picklable zero-argument callable returning an estimator). With
+estimator factory (a picklable callable of the worker index returning an estimator). With
 `eval.estimator == "oracle"` the true offset (plus `eval.oracle_noise`) is used and `source` ignored.
 
 Trials are split round-robin over `eval.workers` processes; each worker builds its estimator once and
@@ -24,7 +24,7 @@ from typing import Sequence
 
 from research.config import Config
 from research.control.kinematics import Kinematics
-from research.control.estimators import EstimatorFactory, NetworkEstimator, OracleEstimator
+from research.control.estimators import EstimatorFactory, make_network, make_oracle
 from research.evaluate import stats
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
@@ -55,7 +55,7 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     if config.eval.gif_trials:
         per_screw = [[s for s in specs if s.screw == size] for size in config.scene.screws]
         gif_specs = [s for group in zip(*per_screw) for s in group][: config.eval.gif_trials]  # screws take turns
-        record_gif(config, factory(), gif_specs, out_dir / "trials.gif")
+        record_gif(config, factory(0), gif_specs, out_dir / "trials.gif")
     result = {"model": label, "trials": len(rows), "wall_s": wall, "seconds_per_trial": wall / len(rows),
               "workers": config.eval.workers, "summary": summary}
     (out_dir / "summary.json").write_text(json.dumps(result, indent=2))
@@ -66,10 +66,10 @@ def estimator_factory(config: Config, source: str | pathlib.Path | EstimatorFact
     """The factory each worker calls once: oracle (seeded from the run seed) or the network of `source`."""
     if config.eval.estimator == "oracle":
         seed = int(stream(config.seed, "noise", config.eval.seed_offset).integers(2**31))
-        return functools.partial(OracleEstimator, config.eval.oracle_noise, seed)
+        return functools.partial(make_oracle, config.eval.oracle_noise, seed)
     if callable(source):
         return source
-    return functools.partial(NetworkEstimator, str(source))
+    return functools.partial(make_network, str(source))
 
 
 def model_label(config: Config) -> str:
@@ -85,18 +85,20 @@ def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Seq
     workers = min(config.eval.workers, len(specs))
     shares = [list(specs[w::workers]) for w in range(workers)]
     if workers == 1:
-        done = [run_share(config, factory, label, shares[0])]
+        done = [run_share(config, factory, label, shares[0], 0)]
     else:
         spawn = multiprocessing.get_context("spawn")  # never fork a process that may hold jax or GL state
         with ProcessPoolExecutor(workers, mp_context=spawn) as pool:
-            done = list(pool.map(run_share, [config] * workers, [factory] * workers, [label] * workers, shares))
+            done = list(pool.map(run_share, [config] * workers, [factory] * workers, [label] * workers, shares,
+                                 range(workers)))
     by_spec = {(r["screw"], r["seed"]): r for share in done for r in share}
     return [by_spec[(s.screw, s.seed)] for s in specs]
 
 
-def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec]) -> list[dict]:
+def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
+              worker: int) -> list[dict]:
     """One worker: build the estimator and the world once, run `specs` in lockstep batches."""
-    estimator = factory()
+    estimator = factory(worker)
     scene = world.build(config.scene)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
     rows = []
