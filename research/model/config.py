@@ -8,6 +8,11 @@ from research._validate import require
 
 MODEL_NAMES = ("det_mph", "det_sph", "resnet_mlp")
 
+# Dotted overrides for a tiny network that keeps tests and CPU smoke runs to seconds (e.g. 32x24 images).
+TINY = ["model.stage_sizes=[1,1]", "model.base_width=8", "model.norm_groups=4", "model.d_model=32",
+        "model.num_heads=2", "model.enc_layers=1", "model.dec_layers=1", "model.ff_dim=64", "model.mlp_hidden=32",
+        "model.dropout=0.0"]
+
 
 @dataclass
 class ModelConfig:
@@ -32,16 +37,18 @@ class ModelConfig:
     head_gain: str = "inverse_mu"  # 'inverse_mu' (paper: gain 1/mu per head) or 'shared' (one gain for all)
     single_head_gain: float = 20.0  # output gain of DET-SPH / ResNet18+MLP, and the 'shared' gain, 1/m
     output_clip: float = 3.0  # targets clipped to +- this (paper: 3)
+    norm_groups: int = 32  # GroupNorm groups in the ResNet (capped to a divisor of each layer's width)
     pretrained_backbone: str = ""  # optional local .npz of ResNet weights; empty: train from scratch
-    compute_dtype: str = "float32"  # 'float32' or 'bfloat16'
+    compute_dtype: str = "float32"  # 'float32' or 'bfloat16' (parameters stay float32)
 
     def __post_init__(self) -> None:
         require(self.name in MODEL_NAMES, "model.name", f"must be one of {MODEL_NAMES}, got {self.name!r}")
         require(len(self.stage_sizes) >= 1 and all(s >= 1 for s in self.stage_sizes), "model.stage_sizes",
                 f"must be a non-empty list of positive ints, got {self.stage_sizes}")
-        for key in ("base_width", "d_model", "num_heads", "ff_dim", "mlp_hidden"):
+        for key in ("base_width", "d_model", "num_heads", "ff_dim", "mlp_hidden", "norm_groups"):
             require(getattr(self, key) >= 1, f"model.{key}", f"must be >= 1, got {getattr(self, key)}")
         require(self.d_model % self.num_heads == 0, "model.num_heads", "must divide model.d_model")
+        require(self.d_model % 4 == 0, "model.d_model", f"must be a multiple of 4 (2D sinusoidal embedding), got {self.d_model}")
         require(self.enc_layers >= 0 and self.dec_layers >= 1, "model.dec_layers", "need enc_layers >= 0, dec_layers >= 1")
         require(0 <= self.dropout < 1, "model.dropout", f"must be in [0, 1), got {self.dropout}")
         n = len(self.head_mu)

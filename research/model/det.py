@@ -1,0 +1,80 @@
+"""Distance Estimation Transformer (paper Sec. II-B): two camera images and the head angles -> per
+perception head an offset (in units of 1/gain of that head) and a confidence logit.
+
+Tokens: each image's ResNet feature map, flattened row-major, projected to d_model, plus a 2D sinusoidal
+position embedding and a learned per-camera embedding; one more token from the head yaw/pitch (Linear
+plus a learned embedding). A Transformer encoder over all tokens gives the memory; a decoder with one
+learned query per perception head attends to all of it. With one head (DET-SPH) there is no confidence
+layer and the logit is 0.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import nnx
+
+from research.model.config import ModelConfig
+from research.model.heads import PerHeadLinear, PerHeadMLP
+from research.model.resnet import ResNet
+from research.model.transformer import DecoderLayer, EncoderLayer, sinusoidal_2d
+
+
+def make_backbones(cfg: ModelConfig, dtype: jnp.dtype, rngs: nnx.Rngs) -> nnx.List:
+    """One ResNet per camera (head, torso), or a single one used for both when `share_backbone`."""
+    count = 1 if cfg.share_backbone else 2
+    return nnx.List([ResNet(cfg.stage_sizes, cfg.base_width, cfg.norm_groups, dtype, rngs) for _ in range(count)])
+
+
+class DET(nnx.Module):
+    """DET with `n_heads` perception heads (4: DET-MPH; 1: DET-SPH)."""
+
+    def __init__(self, cfg: ModelConfig, n_heads: int, rngs: nnx.Rngs):
+        dtype = jnp.dtype(cfg.compute_dtype)
+        d = cfg.d_model
+        small = jax.nn.initializers.normal(0.02)
+        self.backbones = make_backbones(cfg, dtype, rngs)
+        self.proj = nnx.Linear(self.backbones[0].out_channels, d, dtype=dtype, rngs=rngs)
+        self.camera_embed = nnx.Param(small(rngs.params(), (2, d)))
+        self.angle_proj = nnx.Linear(2, d, dtype=dtype, rngs=rngs)
+        self.angle_embed = nnx.Param(small(rngs.params(), (d,)))
+        layer = dict(d_model=d, num_heads=cfg.num_heads, ff_dim=cfg.ff_dim, dropout=cfg.dropout, dtype=dtype,
+                     rngs=rngs)
+        self.encoder = nnx.List([EncoderLayer(**layer) for _ in range(cfg.enc_layers)])
+        self.enc_norm = nnx.LayerNorm(d, dtype=dtype, rngs=rngs)
+        self.queries = nnx.Param(small(rngs.params(), (n_heads, d)))
+        self.decoder = nnx.List([DecoderLayer(**layer) for _ in range(cfg.dec_layers)])
+        self.dec_norm = nnx.LayerNorm(d, dtype=dtype, rngs=rngs)
+        self.offset_mlp = PerHeadMLP(n_heads, d, cfg.mlp_hidden, 3, dtype, rngs)
+        self.confidence = PerHeadLinear(n_heads, d, 1, dtype, rngs) if n_heads > 1 else None
+        self.dtype = dtype
+
+    def image_tokens(self, images: jax.Array, camera: int) -> jax.Array:
+        """uint8 (B, H, W, 3) -> (B, h*w, d_model) tokens of camera 0 (head) or 1 (torso)."""
+        features = self.backbones[camera % len(self.backbones)](images)
+        b, h, w, c = features.shape
+        tokens = self.proj(features.reshape(b, h * w, c))
+        embed = jnp.asarray(sinusoidal_2d(h, w, tokens.shape[-1])) + self.camera_embed[camera]
+        return tokens + embed.astype(self.dtype)
+
+    def __call__(self, head: jax.Array, torso: jax.Array, head_angles: jax.Array,
+                 rngs: nnx.Rngs | None = None) -> dict[str, jax.Array]:
+        """Images uint8 (B, H, W, 3), head_angles (B, 2) rad -> {"offset": (B, n, 3), "logits": (B, n)}.
+
+        `rngs` (with a 'dropout' stream) turns on dropout for training; None is inference.
+        """
+        angle_token = self.angle_proj(head_angles.astype(self.dtype)) + self.angle_embed[...].astype(self.dtype)
+        x = jnp.concatenate([self.image_tokens(head, 0), self.image_tokens(torso, 1), angle_token[:, None]], axis=1)
+        for layer in self.encoder:
+            x = layer(x, rngs)
+        memory = self.enc_norm(x)
+        q = jnp.broadcast_to(self.queries[...].astype(self.dtype), (x.shape[0], *self.queries.shape))
+        for layer in self.decoder:
+            q = layer(q, memory, rngs)
+        q = self.dec_norm(q)
+        offset = self.offset_mlp(q).astype(jnp.float32)
+        if self.confidence is None:
+            logits = jnp.zeros(offset.shape[:2], jnp.float32)
+        else:
+            logits = self.confidence(q)[..., 0].astype(jnp.float32)
+        return {"offset": offset, "logits": logits}

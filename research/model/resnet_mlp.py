@@ -1,0 +1,34 @@
+"""ResNet18+MLP baseline: globally pooled ResNet features of both images and the head angles -> MLP ->
+one offset (in units of 1/gain, gain `single_head_gain`), shaped like a one-head DET output."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import nnx
+
+from research.model.config import ModelConfig
+from research.model.det import make_backbones
+
+
+class ResNetMLP(nnx.Module):
+    """[pool(ResNet(head)), pool(ResNet(torso)), yaw, pitch] -> Linear/ReLU x2 -> Linear(3)."""
+
+    def __init__(self, cfg: ModelConfig, rngs: nnx.Rngs):
+        dtype = jnp.dtype(cfg.compute_dtype)
+        self.backbones = make_backbones(cfg, dtype, rngs)
+        width = 2 * self.backbones[0].out_channels + 2
+        self.mlp = nnx.List([nnx.Linear(width, cfg.mlp_hidden, dtype=dtype, rngs=rngs),
+                             nnx.Linear(cfg.mlp_hidden, cfg.mlp_hidden, dtype=dtype, rngs=rngs),
+                             nnx.Linear(cfg.mlp_hidden, 3, dtype=dtype, rngs=rngs)])
+        self.dtype = dtype
+
+    def __call__(self, head: jax.Array, torso: jax.Array, head_angles: jax.Array,
+                 rngs: nnx.Rngs | None = None) -> dict[str, jax.Array]:
+        """Same call and output as `DET` with one head; `rngs` is accepted and unused (no dropout)."""
+        pooled = [self.backbones[i % len(self.backbones)](img).mean(axis=(1, 2)) for i, img in enumerate((head, torso))]
+        x = jnp.concatenate([*pooled, head_angles.astype(self.dtype)], axis=-1)
+        for layer in self.mlp[:-1]:
+            x = nnx.relu(layer(x))
+        offset = self.mlp[-1](x).astype(jnp.float32)[:, None, :]
+        return {"offset": offset, "logits": jnp.zeros(offset.shape[:2], jnp.float32)}

@@ -1,0 +1,93 @@
+"""Transformer pieces for DET: attention on `jax.nn.dot_product_attention` (fused on GPU where it can),
+pre-norm encoder and decoder layers, and the 2D sinusoidal position embedding.
+
+Pre-norm (LayerNorm before each sub-layer) rather than DETR's post-norm: it trains from scratch without
+warm-up tricks. Dropout follows the attention and feed-forward outputs; it is active only when the
+caller passes `rngs` (training), so inference is deterministic.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import nnx
+
+
+def sinusoidal_2d(h: int, w: int, d_model: int) -> np.ndarray:
+    """(h*w, d_model) embedding of a row-major h x w grid: d/4 sin and d/4 cos frequencies per axis."""
+    quarter = d_model // 4
+    freqs = 1.0 / (10000.0 ** (np.arange(quarter) / quarter))
+    ys, xs = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
+    parts = []
+    for pos in (ys.reshape(-1), xs.reshape(-1)):
+        angle = pos[:, None] * freqs[None, :]
+        parts += [np.sin(angle), np.cos(angle)]
+    return np.concatenate(parts, axis=1).astype(np.float32)
+
+
+class Attention(nnx.Module):
+    """Multi-head attention: queries from `x`, keys and values from `memory`."""
+
+    def __init__(self, d_model: int, num_heads: int, dtype: jnp.dtype, rngs: nnx.Rngs):
+        self.num_heads = num_heads
+        self.q = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
+        self.kv = nnx.Linear(d_model, 2 * d_model, dtype=dtype, rngs=rngs)
+        self.out = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
+
+    def __call__(self, x: jax.Array, memory: jax.Array) -> jax.Array:
+        b, t, d = x.shape
+        split = lambda y: y.reshape(*y.shape[:2], self.num_heads, d // self.num_heads)  # noqa: E731
+        q = split(self.q(x))
+        k, v = (split(y) for y in jnp.split(self.kv(memory), 2, axis=-1))
+        return self.out(jax.nn.dot_product_attention(q, k, v).reshape(b, t, d))
+
+
+class FeedForward(nnx.Module):
+    """Linear -> GELU -> Linear."""
+
+    def __init__(self, d_model: int, ff_dim: int, dtype: jnp.dtype, rngs: nnx.Rngs):
+        self.up = nnx.Linear(d_model, ff_dim, dtype=dtype, rngs=rngs)
+        self.down = nnx.Linear(ff_dim, d_model, dtype=dtype, rngs=rngs)
+
+    def __call__(self, x: jax.Array) -> jax.Array:
+        return self.down(nnx.gelu(self.up(x)))
+
+
+class EncoderLayer(nnx.Module):
+    """Self-attention over all tokens, then feed-forward (pre-norm residuals)."""
+
+    def __init__(self, d_model: int, num_heads: int, ff_dim: int, dropout: float, dtype: jnp.dtype,
+                 rngs: nnx.Rngs):
+        self.norm1 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
+        self.attn = Attention(d_model, num_heads, dtype, rngs)
+        self.norm2 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
+        self.ff = FeedForward(d_model, ff_dim, dtype, rngs)
+        self.drop = nnx.Dropout(dropout)
+
+    def __call__(self, x: jax.Array, rngs: nnx.Rngs | None) -> jax.Array:
+        train = rngs is not None
+        y = self.norm1(x)
+        x = x + self.drop(self.attn(y, y), deterministic=not train, rngs=rngs)
+        return x + self.drop(self.ff(self.norm2(x)), deterministic=not train, rngs=rngs)
+
+
+class DecoderLayer(nnx.Module):
+    """Self-attention among the queries, cross-attention to the whole memory, then feed-forward."""
+
+    def __init__(self, d_model: int, num_heads: int, ff_dim: int, dropout: float, dtype: jnp.dtype,
+                 rngs: nnx.Rngs):
+        self.norm1 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
+        self.self_attn = Attention(d_model, num_heads, dtype, rngs)
+        self.norm2 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
+        self.cross_attn = Attention(d_model, num_heads, dtype, rngs)
+        self.norm3 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
+        self.ff = FeedForward(d_model, ff_dim, dtype, rngs)
+        self.drop = nnx.Dropout(dropout)
+
+    def __call__(self, queries: jax.Array, memory: jax.Array, rngs: nnx.Rngs | None) -> jax.Array:
+        train = rngs is not None
+        y = self.norm1(queries)
+        x = queries + self.drop(self.self_attn(y, y), deterministic=not train, rngs=rngs)
+        x = x + self.drop(self.cross_attn(self.norm2(x), memory), deterministic=not train, rngs=rngs)
+        return x + self.drop(self.ff(self.norm3(x)), deterministic=not train, rngs=rngs)

@@ -1,0 +1,95 @@
+"""Every registered network: output shapes, decoding into metres, options (shared backbone, bf16,
+local backbone weights), and clear errors."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from flax import nnx
+
+from research.config import load_config
+from research.loss import decode, head_spec
+from research.model import registry
+from research.model.config import MODEL_NAMES, TINY
+from research.model.weights import save_backbone
+
+H, W = 24, 32
+
+
+@nnx.jit
+def forward(net, head, torso, angles, rngs=None):
+    """Jitted call (one compile instead of one per op); `rngs` turns dropout on."""
+    return net(head, torso, angles, rngs=rngs)
+
+
+def tiny(*overrides):
+    return load_config(None, [*TINY, *overrides]).model
+
+
+def inputs(batch=2, seed=0):
+    rng = np.random.default_rng(seed)
+    img = lambda: jnp.asarray(rng.integers(0, 256, (batch, H, W, 3), dtype=np.uint8))  # noqa: E731
+    return img(), img(), jnp.asarray(rng.normal(0, 0.2, (batch, 2)), jnp.float32)
+
+
+@pytest.mark.parametrize("name", MODEL_NAMES)
+def test_shapes_and_decoding(name):
+    cfg = tiny(f"model.name={name}")
+    net = registry.build(cfg, (H, W), registry.init_rngs(0))
+    out = forward(net, *inputs())
+    n = 4 if name == "det_mph" else 1
+    assert out["offset"].shape == (2, n, 3) and out["logits"].shape == (2, n)
+    assert out["offset"].dtype == jnp.float32
+    metres = decode(out, head_spec(cfg))
+    assert metres.shape == (2, 3) and np.all(np.isfinite(np.asarray(metres)))
+
+
+def test_inference_is_deterministic_and_dropout_is_not():
+    net = registry.build(tiny("model.dropout=0.5"), (H, W), registry.init_rngs(0))
+    x = inputs()
+    assert np.array_equal(forward(net, *x)["offset"], forward(net, *x)["offset"])
+    assert not np.allclose(forward(net, *x, nnx.Rngs(dropout=1))["offset"], forward(net, *x)["offset"])
+
+
+def test_samples_do_not_interact():
+    """GroupNorm: a sample's output does not depend on the rest of the batch."""
+    net = registry.build(tiny(), (H, W), registry.init_rngs(0))
+    head, torso, angles = inputs(batch=3)
+    full = forward(net, head, torso, angles)["offset"]
+    alone = forward(net, head[:1], torso[:1], angles[:1])["offset"]
+    assert np.allclose(full[:1], alone, atol=1e-5)
+
+
+def test_shared_backbone_has_fewer_parameters():
+    count = lambda cfg: sum(x.size for x in jax.tree.leaves(nnx.state(registry.build(cfg, (H, W), registry.init_rngs(0)))))  # noqa: E731
+    assert count(tiny("model.share_backbone=true")) < count(tiny())
+
+
+def test_bfloat16_compute_keeps_float32_params_and_outputs():
+    net = registry.build(tiny("model.compute_dtype=bfloat16"), (H, W), registry.init_rngs(0))
+    assert {x.dtype for x in jax.tree.leaves(nnx.state(net))} == {jnp.dtype(jnp.float32)}
+    out = forward(net, *inputs())
+    assert out["offset"].dtype == jnp.float32 and np.all(np.isfinite(np.asarray(out["offset"])))
+
+
+def test_pretrained_backbone_round_trip_and_errors(tmp_path):
+    source = registry.build(tiny(), (H, W), registry.init_rngs(1))
+    path = tmp_path / "resnet.npz"
+    save_backbone(source.backbones[0], path)
+    net = registry.build(tiny(f"model.pretrained_backbone={path}"), (H, W), registry.init_rngs(0))
+    for backbone in net.backbones:
+        assert np.array_equal(backbone.stem.kernel[...], source.backbones[0].stem.kernel[...])
+    with pytest.raises(FileNotFoundError, match="missing.npz"):
+        registry.build(tiny(f"model.pretrained_backbone={tmp_path / 'missing.npz'}"), (H, W), registry.init_rngs(0))
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="bad.npz"):
+        registry.build(tiny(f"model.pretrained_backbone={tmp_path / 'bad.npz'}"), (H, W), registry.init_rngs(0))
+    with pytest.raises(ValueError, match="resnet.npz.*shape"):
+        registry.build(tiny(f"model.pretrained_backbone={path}", "model.base_width=16"), (H, W), registry.init_rngs(0))
+
+
+def test_default_det_mph_feature_grid():
+    """ResNet18 on 240x320 gives an 8x10 grid: 2 * 80 image tokens + 1 angle token."""
+    net = nnx.eval_shape(lambda: registry.build(load_config().model, (240, 320), registry.init_rngs(0)))
+    assert net.backbones[0].feature_shape((240, 320)) == (8, 10)
+    assert len(net.backbones) == 2 and len(net.encoder) == 4 and net.queries.shape == (4, 256)
