@@ -5,8 +5,10 @@ encoders  q_enc = quantise(q_true - offsets)  and its command  q_cmd  becomes th
 target  q_cmd + offsets  (finite stiffness and gravity: the joints lag and sag). Geometry for CE and
 engagement is read from the true simulation state (tip site, slot site), never from the controller.
 
-Set-up of a trial (`setup_trial`): the world is randomised as in training (calibration offsets, screw
-placement, grasp, misalignment, lighting, head angles) from seed stream "eval" of the run seed; the
+Set-up of a trial (`setup_trial`): the robot is the one the training data came from (its calibration
+offsets drawn from seed stream "scene", as `research.data.generate` does); the world is randomised as
+a training group is (`research.sim.randomize.sample_group`: screw placement and slot direction, grasp,
+misalignment, lighting, materials, clutter, head angles, exposure) from seed stream "eval"; the
 tool tip is placed (CPU IK on the true model) `start_min`-`start_max` from the slot centre in a
 direction at least `start_elevation` above the head plane, the tool axis along the screw axis turned
 by the group's misalignment; the actuators hold that pose and the arm settles for `SETTLE_S`.
@@ -14,7 +16,6 @@ by the group's misalignment; the actuators hold that pose and the arm settles fo
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import mujoco
@@ -27,7 +28,7 @@ from research.control.servo import Servo
 from research.evaluate.engagement import LateralOffset, lateral_offset
 from research.evaluate.trial import TrialSpec
 from research.seeding import stream
-from research.sim import placement, render, world
+from research.sim import placement, randomize, render, robot, world
 
 SETTLE_S = 0.3  # simulated time the arm settles on its start pose before the servo starts, s
 READY_POSE = np.array([-0.8, -0.3, 0.0, -1.2, 0.0, 0.0, 0.0])  # IK seed of the placement (arm forward), rad
@@ -39,33 +40,32 @@ class SimPlant:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, screw: int, offsets: np.ndarray,
                  encoder_bits: int, exposure: float, noise_std: float, rng: np.random.Generator) -> None:
         self.model, self.data, self.screw = model, data, screw
-        self.offsets = offsets  # (nq,) true minus model zero points, rad, in qpos order
+        self.offsets = offsets  # (16,) true minus model zero points, rad, in world.ROBOT_JOINTS order
+        self.bits = encoder_bits
         self.exposure, self.noise_std, self.rng = exposure, noise_std, rng  # camera effects (gain, 0-255 std)
-        self.step_size = 2 * np.pi / 2**encoder_bits
-        self.arm = np.array([model.joint(j).qposadr[0] for j in world.ARM_JOINTS])
-        self.head = np.array([model.joint(j).qposadr[0] for j in world.HEAD_JOINTS])
+        qpos = robot.robot_qpos_addresses(model)
+        self.arm = [world.ROBOT_JOINTS.index(j) for j in world.ARM_JOINTS]  # indices into ROBOT_JOINTS
+        self.head = [world.ROBOT_JOINTS.index(j) for j in world.HEAD_JOINTS]
+        self.arm_qpos, self.head_qpos = qpos[self.arm], qpos[self.head]
         self.arm_act = np.array([model.actuator(j).id for j in world.ARM_JOINTS])
         self.tip = model.site(world.TIP_SITE).id
         self.slot = model.site(world.slot_site(screw)).id
         self._renderer: render.ClassicRenderer | None = None  # made on the first render
         self._side: mujoco.Renderer | None = None
 
-    def _encoders(self, qadr: np.ndarray) -> np.ndarray:
-        raw = self.data.qpos[qadr] - self.offsets[qadr]
-        return np.round(raw / self.step_size) * self.step_size
-
     def arm_encoders(self) -> np.ndarray:
-        return self._encoders(self.arm)
+        return robot.read_encoders(self.data.qpos[self.arm_qpos], self.offsets[self.arm], self.bits)
 
     def head_encoders(self) -> np.ndarray:
-        return self._encoders(self.head)
+        return robot.read_encoders(self.data.qpos[self.head_qpos], self.offsets[self.head], self.bits)
 
     def arm_command_now(self) -> np.ndarray:
         """The joint command currently held by the actuators, in the controller's angles (rad)."""
         return self.data.ctrl[self.arm_act] - self.offsets[self.arm]
 
     def command(self, q_arm: np.ndarray) -> None:
-        self.data.ctrl[self.arm_act] = q_arm + self.offsets[self.arm]
+        lo, hi = self.model.actuator_ctrlrange[self.arm_act].T
+        self.data.ctrl[self.arm_act] = np.clip(robot.true_targets(q_arm, self.offsets[self.arm]), lo, hi)
 
     def advance(self, seconds: float) -> None:
         for _ in range(round(seconds / self.model.opt.timestep)):
@@ -120,20 +120,21 @@ class Trial:
 def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinematics) -> Trial:
     """The randomised world of `spec`, the tool placed at its start, and a fresh servo."""
     rng = stream(config.seed, "eval", spec.seed, spec.screw)
-    draw = _randomised_world(scene, config, spec.screw, rng)
-    model = draw.model
+    group = randomize.sample_group(config.scene, rng, spec.screw)
+    model = randomize.apply(scene.model, group)
     model.opt.timestep = config.control.physics_dt
     data = mujoco.MjData(model)
     head = [model.joint(j).qposadr[0] for j in world.HEAD_JOINTS]
-    data.qpos[head] = draw.head_angles
+    data.qpos[head] = group.head_angles
     arm = [model.joint(j).qposadr[0] for j in world.ARM_JOINTS]
     data.qpos[arm] = READY_POSE
-    tip_pos, tip_mat = placement.tool_target(model, data, spec.screw, _start_offset(config, rng), draw.misalignment)
+    tip_pos, tip_mat = placement.tool_target(model, data, spec.screw, _start_offset(config, rng), group.misalignment)
     placed = placement.solve_ik(model, data, world.TIP_SITE, tip_pos, tip_mat)
     if not placed.converged():
         raise RuntimeError(f"trial {spec}: the start pose is unreachable (IK error {placed.position_error:.2e} m)")
     data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
-    plant = SimPlant(model, data, spec.screw, draw.offsets, config.scene.encoder_bits, draw.exposure,
+    offsets = randomize.sample_robot(config.scene, stream(config.seed, "scene")).joint_offsets  # the data's robot
+    plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits, group.exposure,
                      config.scene.camera_noise_std, rng)
     plant.advance(SETTLE_S)
     c = config.control
@@ -154,28 +155,3 @@ def _start_offset(config: Config, rng: np.random.Generator) -> np.ndarray:
     phi = rng.uniform(0, 2 * np.pi)
     r = np.sqrt(1 - z * z)
     return distance * np.array([r * np.cos(phi), r * np.sin(phi), z])
-
-
-@dataclass
-class Draw:
-    """One trial's randomisation: the true model, joint offsets (qpos order, rad), head angles (rad),
-    tool-to-screw misalignment (rotation vector, rad) and camera exposure gain."""
-
-    model: mujoco.MjModel
-    offsets: np.ndarray
-    head_angles: np.ndarray
-    misalignment: np.ndarray
-    exposure: float
-
-
-def _randomised_world(scene: world.World, config: Config, screw: int, rng: np.random.Generator) -> Draw:
-    """INTERIM until research.sim.randomize lands."""
-    s = config.scene
-    model = copy.deepcopy(scene.model)
-    offsets = rng.normal(0.0, s.calibration_std, model.nq)
-    head = np.array([s.head_yaw, s.head_pitch]) + rng.uniform(-1, 1, 2) * [s.head_yaw_range, s.head_pitch_range]
-    fixture = model.body(world.FIXTURE_BODY).id
-    model.body_pos[fixture, :2] = world.nominal_fixture_xy(screw) + rng.uniform(-1, 1, 2) * s.fixture_range
-    axis = rng.normal(size=3)
-    misalignment = axis / np.linalg.norm(axis) * rng.uniform(0, s.misalignment)
-    return Draw(model, offsets, head, misalignment, 1.0 + rng.uniform(-1, 1) * s.exposure_range)
