@@ -22,16 +22,19 @@ class SceneConfig:
     actuator_damping: list[float] = field(default_factory=lambda: [30.0, 20.0, 4.0, 2.0])
     # Cameras: torso camera fixed on the chest looking at a point; nominal head angles (yaw, pitch), rad.
     torso_cam_pos: list[float] = field(default_factory=lambda: [0.10, -0.04, 0.15])
-    torso_cam_target: list[float] = field(default_factory=lambda: [0.44, -0.14, 0.075])
-    head_yaw: float = -0.31
-    head_pitch: float = 0.49
+    torso_cam_target: list[float] = field(default_factory=lambda: [0.42, -0.06, 0.075])
+    head_yaw: float = -0.14
+    head_pitch: float = 0.54
     # Per measurement group.
     grasp_offset: float = 0.004  # tool position in the hand, uniform +- this, m
     grasp_tilt: float = 0.03  # tool tilt in the hand, uniform +- this, rad
     misalignment: float = 0.035  # tool-to-screw rotational misalignment bound, rad
-    fixture_range: float = 0.04  # fixture placement on the bench, uniform +- this in x and y, m
-    head_yaw_range: float = 0.25  # head yaw about its nominal value, uniform +- this, rad
-    head_pitch_range: float = 0.15  # head pitch about its nominal value, uniform +- this, rad
+    fixture_range: float = 0.03  # fixture placement on the bench, uniform +- this in x and y, m
+    fixture_yaw_range: float = 0.15  # fixture rotation on the bench, uniform +- this, rad
+    slot_angle_range: float = 0.5  # each screw's slot direction about its nominal one, uniform +- this, rad
+    # Head angles about the nominal ones; the cropped head view spans only +-8.2 deg x +-6.3 deg.
+    head_yaw_range: float = 0.05  # uniform +- this, rad
+    head_pitch_range: float = 0.04  # uniform +- this, rad
     # Appearance.
     randomize_lighting: bool = True
     randomize_materials: bool = True
@@ -41,6 +44,9 @@ class SceneConfig:
 
     def __post_init__(self) -> None:
         require(0.05 <= self.image_scale <= 1.0, "scene.image_scale", f"must be in [0.05, 1], got {self.image_scale}")
+        require(all(abs(n * self.image_scale - round(n * self.image_scale)) < 1e-9 for n in (320, 240)),
+                "scene.image_scale", f"must give whole pixels (320 * scale and 240 * scale integers), "
+                f"got {self.image_scale}")
         require(len(self.screws) > 0 and set(self.screws) <= {4, 6, 8}, "scene.screws",
                 f"must be a non-empty subset of [4, 6, 8], got {self.screws}")
         require(self.calibration_std >= 0, "scene.calibration_std", f"must be >= 0, got {self.calibration_std}")
@@ -51,7 +57,9 @@ class SceneConfig:
                     f"scene.{key}", f"must be 4 values (shoulder, elbow, wrist, head), > 0, got {values}")
         for key in ("torso_cam_pos", "torso_cam_target"):
             require(len(getattr(self, key)) == 3, f"scene.{key}", f"must be (x, y, z) in m, got {getattr(self, key)}")
-        for key in ("grasp_offset", "grasp_tilt", "misalignment", "fixture_range", "head_yaw_range",
+        for key in ("grasp_offset", "grasp_tilt", "misalignment", "fixture_range", "fixture_yaw_range",
+                    "slot_angle_range", "head_yaw_range",
                     "head_pitch_range", "camera_noise_std", "exposure_range"):
             require(getattr(self, key) >= 0, f"scene.{key}", f"must be >= 0, got {getattr(self, key)}")
+        require(self.exposure_range < 1, "scene.exposure_range", f"must be < 1, got {self.exposure_range}")
         require(self.clutter_objects >= 0, "scene.clutter_objects", "must be >= 0")

@@ -96,7 +96,7 @@ _LINK_MASS = {"shoulder_pitch": 0.3, "shoulder_roll": 0.3, "shoulder_yaw": 1.5, 
               "wrist_yaw": 0.1, "wrist_pitch": 0.1, "wrist_roll": 0.4}  # kg
 
 # ---- Tool: electric screwdriver, tool frame at the grasp point, z along the tool (tip at -z) ------
-TOOL_TIP = np.array([0.0, 0.0, -0.13])  # tip of the blade in the tool frame
+TOOL_TIP = np.array([0.0, 0.0, -0.16])  # tip of the blade in the tool frame
 # The hand frame (wrist-roll link) has z along the forearm (to the elbow) and y out of the palm (the
 # palm faces the body when the arm hangs); the tool lies across the fist along the hand's x axis, tip
 # out of the little-finger side (hand -x). Tool frame: x = hand y (blade across), z = hand x (up).
@@ -110,8 +110,14 @@ BENCH_CENTRE = np.array([0.50, -0.05])
 BENCH_HALF = np.array([0.32, 0.45])
 PLATE_HALF = np.array([0.04, 0.075, 0.006])  # fixture plate half sizes, m
 SCREW_SPACING = 0.045  # along the plate's y axis, m
-WORK_POINT = np.array([0.44, -0.14])  # nominal (x, y) of the target screw, m
-SLOT_YAW = math.pi / 2  # nominal slot direction on the bench: across the robot (world y), rad
+# The work point is in front of the body, left of the right shoulder, so that the right forearm comes in
+# diagonally and leaves the head camera's line of sight to the tool tip free.
+WORK_POINT = np.array([0.42, -0.06])  # nominal (x, y) of the target screw, m
+SLOT_YAW = 2.1  # nominal slot direction (angle of the slot from world x), matching the hand there, rad
+# Ready pose (rad, ROBOT_JOINTS order): the tool tip on the nominal slot, head looking at it; an IK seed.
+READY_POSE = np.array([-0.68, -0.05, 0.27, -1.6, -0.26, 0.66, 0.18,  # right arm
+                       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,  # left arm, hanging
+                       -0.14, 0.54])  # head yaw, pitch
 
 
 @dataclass
@@ -261,9 +267,9 @@ def _add_tool(tool: mujoco.MjsBody) -> None:
     cyl = mujoco.mjtGeom.mjGEOM_CYLINDER
     _visual(tool, (0.10, 0.25, 0.55, 1), type=cyl, size=[0.019, 0, 0], fromto=[0, 0, -0.05, 0, 0, 0.11])
     _visual(tool, DARK, type=cyl, size=[0.011, 0, 0], fromto=[0, 0, -0.065, 0, 0, -0.05])
-    _visual(tool, (0.55, 0.55, 0.58, 1), type=cyl, size=[0.003, 0, 0],
-            fromto=[0, 0, -0.12, 0, 0, -0.065])
     half_w, half_t, length = BLADE
+    _visual(tool, (0.55, 0.55, 0.58, 1), type=cyl, size=[0.003, 0, 0],
+            fromto=[0, 0, TOOL_TIP[2] + length, 0, 0, -0.065])
     _visual(tool, (0.62, 0.62, 0.66, 1), type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, half_t, length / 2],
             pos=TOOL_TIP + [0, 0, length / 2], name="blade")
     tool.add_site(name=TIP_SITE, pos=TOOL_TIP, size=[0.001] * 3)
@@ -315,6 +321,13 @@ def _add_appearance_assets(spec: mujoco.MjSpec) -> None:
     spec.add_material(name="mat_screw", rgba=[0.55, 0.56, 0.6, 1], specular=0.3, shininess=0.5)
 
 
+# Directional lights (direction, colours); the randomiser varies direction, intensity and colour.
+LIGHTS = {
+    "key": dict(pos=[0.3, -0.3, 1.5], dir=[0.0, 0.2, -1.0], diffuse=[0.7, 0.7, 0.7],
+                specular=[0.2, 0.2, 0.2], ambient=[0.25, 0.25, 0.25]),
+    "fill": dict(pos=[0.4, 0.5, 1.0], dir=[0.0, -0.5, -1.0], diffuse=[0.3, 0.3, 0.3],
+                 specular=[0.0, 0.0, 0.0], ambient=[0.0, 0.0, 0.0]),
+}
 BENCH_MATERIALS = ("mat_bench_wood", "mat_bench_checker", "mat_bench_grain")
 FIXTURE_MATERIALS = ("mat_fixture_grain", "mat_fixture_checker", "mat_fixture_wood")
 
@@ -338,11 +351,8 @@ def _add_scene(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         shape = (mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER)[i % 2]
         body.add_geom(name=f"clutter_{i}_geom", type=shape, size=[0.025, 0.02, 0.03], pos=[0, 0, 0.03],
                       rgba=[0.5, 0.3 + 0.1 * i, 0.2, 1])
-    wb.add_light(name="key", pos=[0.3, -0.3, 1.5], dir=[0.0, 0.2, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                 diffuse=[0.7, 0.7, 0.7], specular=[0.2, 0.2, 0.2], ambient=[0.25, 0.25, 0.25],
-                 castshadow=False)
-    wb.add_light(name="fill", pos=[0.4, 0.5, 1.0], dir=[0.0, -0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                 diffuse=[0.3, 0.3, 0.3], specular=[0, 0, 0], castshadow=False)
+    for name, light in LIGHTS.items():
+        wb.add_light(name=name, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=False, **light)
 
 
 def screw_xy_on_plate(size: int) -> np.ndarray:
