@@ -57,7 +57,7 @@ class GroupParams:
     light_ambient: np.ndarray  # (nlight, 3)
     bench_material: int  # index into world.BENCH_MATERIALS
     fixture_material: int  # index into world.FIXTURE_MATERIALS
-    bench_tint: np.ndarray  # (4,) rgba of the bench material
+    bench_tint: np.ndarray  # (4,) rgba of the bench material (times its texture)
     fixture_tint: np.ndarray  # (4,) rgba of the fixture material
     clutter_pos: np.ndarray  # (n, 3) clutter body positions, world
     clutter_rgba: np.ndarray  # (n, 4)
@@ -140,13 +140,14 @@ def _sample_lights(cfg: SceneConfig, rng: np.random.Generator) -> dict[str, np.n
 
 
 def _sample_materials(cfg: SceneConfig, rng: np.random.Generator) -> dict:
-    """Bench and fixture materials (textures) and colour tints (the first material, white, if off)."""
+    """Bench and fixture materials (textures) and colours (the first materials, nominal colours, if off)."""
+    bench, fixture = np.array(world.BENCH_RGBA), np.array(world.FIXTURE_RGBA)
     if not cfg.randomize_materials:
-        return dict(bench_material=0, fixture_material=0, bench_tint=np.ones(4), fixture_tint=np.ones(4))
+        return dict(bench_material=0, fixture_material=0, bench_tint=bench, fixture_tint=fixture)
     return dict(bench_material=int(rng.integers(len(world.BENCH_MATERIALS))),
                 fixture_material=int(rng.integers(len(world.FIXTURE_MATERIALS))),
-                bench_tint=np.r_[rng.uniform(*MATERIAL_TINT, size=3).clip(0, 1), 1.0],
-                fixture_tint=np.r_[rng.uniform(*MATERIAL_TINT, size=3).clip(0, 1), 1.0])
+                bench_tint=(bench * np.r_[rng.uniform(*MATERIAL_TINT, size=3), 1.0]).clip(0, 1),
+                fixture_tint=(fixture * np.r_[rng.uniform(*MATERIAL_TINT, size=3), 1.0]).clip(0, 1))
 
 
 def _sample_clutter(cfg: SceneConfig, rng: np.random.Generator) -> np.ndarray:
@@ -200,6 +201,8 @@ def batch_fields(model: mujoco.MjModel, groups: list[GroupParams]) -> dict[str, 
     scratch = copy.deepcopy(model)
     stacked = {name: [] for name in FIELDS}
     for group in groups:
+        for name in FIELDS:  # start from `model` each time (a group writes only some materials)
+            getattr(scratch, name)[...] = getattr(model, name)
         _write(scratch, group)
         for name in FIELDS:
             stacked[name].append(np.array(getattr(scratch, name)))

@@ -315,9 +315,10 @@ def _add_appearance_assets(spec: mujoco.MjSpec) -> None:
     }
     for name, kw in textures.items():
         spec.add_texture(name=f"tex_{name}", type=tex2d, width=256, height=256, **kw)
-        spec.add_material(name=f"mat_bench_{name}", textures=["", f"tex_{name}"], texrepeat=[3, 3])
+        spec.add_material(name=f"mat_bench_{name}", textures=["", f"tex_{name}"], texrepeat=[3, 3],
+                          rgba=BENCH_RGBA)
         spec.add_material(name=f"mat_fixture_{name}", textures=["", f"tex_{name}"], texrepeat=[8, 8],
-                          rgba=[0.8, 0.8, 0.85, 1])
+                          rgba=FIXTURE_RGBA)
     spec.add_material(name="mat_screw", rgba=[0.55, 0.56, 0.6, 1], specular=0.3, shininess=0.5)
 
 
@@ -328,6 +329,8 @@ LIGHTS = {
     "fill": dict(pos=[0.4, 0.5, 1.0], dir=[0.0, -0.5, -1.0], diffuse=[0.3, 0.3, 0.3],
                  specular=[0.0, 0.0, 0.0], ambient=[0.0, 0.0, 0.0]),
 }
+BENCH_RGBA = (1.0, 1.0, 1.0, 1.0)  # nominal colour of the bench materials (times the texture)
+FIXTURE_RGBA = (0.8, 0.8, 0.85, 1.0)
 BENCH_MATERIALS = ("mat_bench_wood", "mat_bench_checker", "mat_bench_grain")
 FIXTURE_MATERIALS = ("mat_fixture_grain", "mat_fixture_checker", "mat_fixture_wood")
 

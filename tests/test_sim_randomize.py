@@ -1,0 +1,79 @@
+"""Randomisation: deterministic per seed, applied to a copy, identical on one model and in a batch."""
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from research.sim import randomize, world
+from research.sim.config import SceneConfig
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return world.build(SceneConfig()).model
+
+
+def _draw(seed):
+    cfg = SceneConfig()
+    rng = np.random.default_rng(seed)
+    return randomize.sample_robot(cfg, rng), randomize.sample_group(cfg, rng, 4)
+
+
+def _equal(a, b):
+    return all(np.array_equal(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
+
+
+def test_same_seed_same_randomisation(nominal):
+    robot_a, group_a = _draw(3)
+    robot_b, group_b = _draw(3)
+    assert _equal(robot_a, robot_b) and _equal(group_a, group_b)
+    assert not _equal(group_a, _draw(4)[1])
+    model_a, model_b = randomize.apply(nominal, group_a), randomize.apply(nominal, group_b)
+    for name in randomize.FIELDS:
+        np.testing.assert_array_equal(getattr(model_a, name), getattr(model_b, name))
+
+
+def test_apply_changes_a_copy_within_bounds(nominal):
+    cfg = SceneConfig()
+    before = {name: np.array(getattr(nominal, name)) for name in randomize.FIELDS}
+    group = randomize.sample_group(cfg, np.random.default_rng(0), 8)
+    model = randomize.apply(nominal, group)
+    for name in randomize.FIELDS:
+        np.testing.assert_array_equal(getattr(nominal, name), before[name])  # the nominal is untouched
+    tool = model.body(world.TOOL_BODY).id
+    assert np.abs(model.body_pos[tool] - world.TOOL_GRASP_POS).max() <= cfg.grasp_offset
+    assert 0 < np.linalg.norm(group.misalignment) <= cfg.misalignment
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    slot = data.site(world.slot_site(8)).xpos
+    assert np.abs(slot[:2] - world.WORK_POINT).max() < cfg.fixture_range + 0.01  # the target stays near
+
+
+def test_knobs_off_give_the_nominal_world(nominal):
+    cfg = SceneConfig(grasp_offset=0, grasp_tilt=0, fixture_range=0, fixture_yaw_range=0, slot_angle_range=0,
+                      randomize_lighting=False, randomize_materials=False, screws=[4, 6, 8])
+    group = randomize.sample_group(cfg, np.random.default_rng(0), 4)
+    model = randomize.apply(nominal, group)
+    for name in ("light_dir", "light_diffuse", "light_ambient"):
+        np.testing.assert_allclose(getattr(model, name), getattr(nominal, name), atol=1e-6)
+    np.testing.assert_allclose(model.body_quat, nominal.body_quat, atol=1e-6)
+    rest = [i for i in range(nominal.nbody) if not nominal.body(i).name.startswith(("clutter", world.FIXTURE_BODY))]
+    np.testing.assert_allclose(model.body_pos[rest], nominal.body_pos[rest], atol=1e-6)
+
+
+def test_batch_fields_equal_apply(nominal):
+    cfg = SceneConfig()
+    rng = np.random.default_rng(1)
+    groups = [randomize.sample_group(cfg, rng, s) for s in (4, 6, 8)]
+    fields = randomize.batch_fields(nominal, groups)
+    for i, group in enumerate(groups):
+        model = randomize.apply(nominal, group)
+        for name in randomize.FIELDS:
+            np.testing.assert_array_equal(fields[name][i], getattr(model, name))
+
+
+def test_unknown_screw_is_a_clear_error():
+    with pytest.raises(ValueError, match="M5"):
+        randomize.sample_group(SceneConfig(), np.random.default_rng(0), 5)
