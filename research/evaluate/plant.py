@@ -31,6 +31,7 @@ from research.seeding import stream
 from research.sim import placement, randomize, render, robot, world
 
 SETTLE_S = 0.3  # simulated time the arm settles on its start pose before the servo starts, s
+PLACEMENT_TRIES = 10  # start offsets drawn before a trial is declared impossible
 READY_POSE = np.array([-0.8, -0.3, 0.0, -1.2, 0.0, 0.0, 0.0])  # IK seed of the placement (arm forward), rad
 
 
@@ -126,12 +127,7 @@ def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinema
     data = mujoco.MjData(model)
     head = [model.joint(j).qposadr[0] for j in world.HEAD_JOINTS]
     data.qpos[head] = group.head_angles
-    arm = [model.joint(j).qposadr[0] for j in world.ARM_JOINTS]
-    data.qpos[arm] = READY_POSE
-    tip_pos, tip_mat = placement.tool_target(model, data, spec.screw, _start_offset(config, rng), group.misalignment)
-    placed = placement.solve_ik(model, data, world.TIP_SITE, tip_pos, tip_mat)
-    if not placed.converged():
-        raise RuntimeError(f"trial {spec}: the start pose is unreachable (IK error {placed.position_error:.2e} m)")
+    _place_tool(model, data, spec, group.misalignment, config, rng)
     data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
     offsets = randomize.sample_robot(config.scene, stream(config.seed, "scene")).joint_offsets  # the data's robot
     plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits, group.exposure,
@@ -144,6 +140,23 @@ def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinema
     workspace_center = kin.pose(q_command)[0] - plant.true_offset()  # where the set-up knows the screw to be
     servo = Servo(c, ik, q_command, workspace_center)
     return Trial(plant, servo, float(np.linalg.norm(plant.true_offset())))
+
+
+def _place_tool(model: mujoco.MjModel, data: mujoco.MjData, spec: TrialSpec, misalignment: np.ndarray,
+                config: Config, rng: np.random.Generator) -> None:
+    """Set the true arm joints so the tip is at a random start offset from the slot (CPU IK seeded with the
+    ready pose, then via a pose straight above the slot); an unreachable start is redrawn."""
+    arm = [model.joint(j).qposadr[0] for j in world.ARM_JOINTS]
+    above = placement.tool_target(model, data, spec.screw, (0.0, 0.0, config.eval.start_min), misalignment)
+    for _ in range(PLACEMENT_TRIES):
+        target = placement.tool_target(model, data, spec.screw, _start_offset(config, rng), misalignment)
+        for via_above in (False, True):
+            data.qpos[arm] = READY_POSE
+            if via_above:
+                placement.solve_ik(model, data, world.TIP_SITE, *above)
+            if placement.solve_ik(model, data, world.TIP_SITE, *target).converged():
+                return
+    raise RuntimeError(f"trial {spec}: no reachable start pose in {PLACEMENT_TRIES} draws")
 
 
 def _start_offset(config: Config, rng: np.random.Generator) -> np.ndarray:
