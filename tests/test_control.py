@@ -153,3 +153,23 @@ def test_bad_control_config_names_the_key(override, key):
 
     with pytest.raises(ConfigError, match=f"'{key}'"):
         load_config(overrides=[override])
+
+
+def test_ik_on_the_simulated_humanoid_arm():
+    """The controller's kinematics of the real world's right arm agree with MuJoCo, and IK from trial-like
+    poses reaches 1 cm targets at the held orientation within a micrometre."""
+    from research.config import load_config
+    from research.sim import world
+
+    scene = world.build(load_config().scene)
+    kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
+    data = mujoco.MjData(scene.model)
+    q0 = np.array([-0.52, 0.23, 0.28, -1.88, 0.08, 0.87, -0.29])  # tool above the M6 screw
+    data.qpos[[scene.model.joint(j).qposadr[0] for j in world.ARM_JOINTS]] = q0
+    mujoco.mj_kinematics(scene.model, data)
+    np.testing.assert_allclose(kin.pose(q0)[0], data.site(world.EE_SITE).xpos, atol=1e-9)
+    ik = IKSolver(kin)
+    p0, r0 = kin.pose(q0)
+    for step in np.random.default_rng(2).normal(size=(20, 3)):
+        result = ik.solve(p0 + 0.01 * step / np.linalg.norm(step), r0, q0)
+        assert result.position_error < 1e-6 and result.rotation_error < 1e-5, result

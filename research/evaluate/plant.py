@@ -90,8 +90,8 @@ class SimPlant:
         tip, slot = self.data.site_xpos[self.tip], self.data.site_xpos[self.slot]
         camera = mujoco.MjvCamera()
         camera.lookat[:] = 0.5 * (tip + slot)
-        camera.distance = 0.04 + 1.5 * float(np.linalg.norm(tip - slot))
-        camera.azimuth, camera.elevation = 90.0, -15.0
+        camera.distance = 0.08 + 1.2 * float(np.linalg.norm(tip - slot))
+        camera.azimuth, camera.elevation = 90.0, -8.0
         self._side.update_scene(self.data, camera)
         return self._side.render().copy()
 
