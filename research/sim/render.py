@@ -77,3 +77,74 @@ class ClassicRenderer:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class WarpRenderer:
+    """MJX Warp batch renderer of `batch_size` worlds of one model (optionally each with its own
+    randomised model fields, `randomize.batch_fields`). Runs on the default Warp device (CPU or GPU).
+
+    MJX kinematics leaves world-fixed geoms, cameras and lights where `make_data` put them (the nominal
+    model's poses), so all their world poses are recomputed here from the body poses (FACTS.md)."""
+
+    def __init__(self, model: mujoco.MjModel, batch_size: int):
+        from mujoco import mjx
+
+        if np.any(model.light_bodyid != 0):
+            raise ValueError("WarpRenderer expects all lights on the world body")
+        self.model, self.batch_size = model, batch_size
+        self.width, self.height = view_size(model)
+        self._mx = mjx.put_model(model, impl="warp")
+        self._context = mjx.create_render_context(
+            model, nworld=batch_size, cam_res=(self.width, self.height), use_textures=True,
+            use_shadows=False, render_rgb=True, render_depth=False)
+        self._compiled: dict[tuple[str, ...], object] = {}
+
+    def render(self, qpos: np.ndarray, fields: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+        """Views {camera: uint8 (B, H, W, 3)} of the worlds at joint angles `qpos` (B, nq), rad."""
+        import jax.numpy as jnp
+        from mujoco import mjx
+
+        from research.sim import randomize
+
+        if qpos.shape != (self.batch_size, self.model.nq):
+            raise ValueError(f"qpos must have shape {(self.batch_size, self.model.nq)}, got {qpos.shape}")
+        fields = fields or {}
+        key = tuple(sorted(fields))
+        if key not in self._compiled:
+            self._compiled[key] = self._build(randomize.mjx_batch(self._mx, fields)[1] if fields else None)
+        mx = randomize.mjx_batch(self._mx, fields)[0] if fields else self._mx
+        rgb = self._compiled[key](mx, jnp.asarray(qpos, jnp.float32))
+        context = self._context.pytree()
+        return {camera: np.asarray(jnp.round(mjx.get_rgb(context, self.model.camera(camera).id, rgb) * 255))
+                .astype(np.uint8) for camera in world.CAMERAS}
+
+    def _build(self, model_axes):
+        import jax
+        from mujoco import mjx
+
+        context, model = self._context.pytree(), self.model
+
+        def one(mx, qpos):
+            d = mjx.kinematics(mx, mjx.make_data(model, impl="warp").replace(qpos=qpos))
+            d = mjx.refit_bvh(mx, _world_frames(mx, d), context)
+            return mjx.render(mx, d, context)[0]
+
+        return jax.jit(jax.vmap(one, in_axes=(model_axes, 0)))
+
+
+def _world_frames(mx, d):
+    """Data with geom, camera and light world poses computed from the body poses (fixed cameras/lights)."""
+    import jax
+    import jax.numpy as jnp
+    from mujoco.mjx._src import math as mjx_math
+
+    def place(body, pos, quat):
+        rot = d.xmat[body]
+        return (d.xpos[body] + jnp.einsum("nij,nj->ni", rot, pos),
+                jnp.einsum("nij,njk->nik", rot, jax.vmap(mjx_math.quat_to_mat)(quat)))
+
+    geom_xpos, geom_xmat = place(mx.geom_bodyid, mx.geom_pos, mx.geom_quat)
+    cam_xpos, cam_xmat = place(mx.cam_bodyid, mx.cam_pos, mx.cam_quat)
+    light_xdir = mx.light_dir / jnp.linalg.norm(mx.light_dir, axis=-1, keepdims=True)
+    d = d.replace(geom_xpos=geom_xpos, geom_xmat=geom_xmat, cam_xpos=cam_xpos, cam_xmat=cam_xmat)
+    return d.tree_replace({"_impl.light_xpos": mx.light_pos, "_impl.light_xdir": light_xdir})

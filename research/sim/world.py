@@ -265,11 +265,12 @@ def _add_tool(tool: mujoco.MjsBody) -> None:
     """Electric screwdriver: body, chuck, bit shaft and slotted blade; tip site at the blade end."""
     _inertial(tool, 0.5, np.array([0, 0, 0.02]), 0.05)
     cyl = mujoco.mjtGeom.mjGEOM_CYLINDER
-    _visual(tool, (0.10, 0.25, 0.55, 1), type=cyl, size=[0.019, 0, 0], fromto=[0, 0, -0.05, 0, 0, 0.11])
-    _visual(tool, DARK, type=cyl, size=[0.011, 0, 0], fromto=[0, 0, -0.065, 0, 0, -0.05])
+    _visual(tool, (0.10, 0.25, 0.55, 1), type=cyl, size=[0.019, 0, 0], fromto=[0, 0, -0.05, 0, 0, 0.11],
+            name="tool_housing")
+    _visual(tool, DARK, type=cyl, size=[0.011, 0, 0], fromto=[0, 0, -0.065, 0, 0, -0.05], name="chuck")
     half_w, half_t, length = BLADE
     _visual(tool, (0.55, 0.55, 0.58, 1), type=cyl, size=[0.003, 0, 0],
-            fromto=[0, 0, TOOL_TIP[2] + length, 0, 0, -0.065])
+            fromto=[0, 0, TOOL_TIP[2] + length, 0, 0, -0.065], name="bit")
     _visual(tool, (0.62, 0.62, 0.66, 1), type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, half_t, length / 2],
             pos=TOOL_TIP + [0, 0, length / 2], name="blade")
     tool.add_site(name=TIP_SITE, pos=TOOL_TIP, size=[0.001] * 3)

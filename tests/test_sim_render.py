@@ -1,0 +1,73 @@
+"""Renderers: preprocessed uint8 views; the tool tip on the same pixel in the classic and Warp renderers."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from research.sim import randomize, render, world
+from research.sim.config import SceneConfig
+
+
+def _red_tip_model(cfg):
+    """The world with the bit and blade painted pure red (a marker at the tool tip)."""
+    model = world.build(cfg).model
+    for name in ("bit", "blade"):
+        model.geom_rgba[model.geom(name).id] = (1, 0, 0, 1)
+    return model
+
+
+def _centroid(image):
+    red = (image[..., 0] > 120) & (image[..., 1] < 70) & (image[..., 2] < 70)
+    ys, xs = np.nonzero(red)
+    assert len(xs) >= 3, "tip marker not visible"
+    return np.array([xs.mean() + 0.5, ys.mean() + 0.5])
+
+
+def _qpos(model, groups):
+    qs = np.tile(world.READY_POSE, (len(groups), 1))
+    qs[:, [world.ROBOT_JOINTS.index(j) for j in world.HEAD_JOINTS]] = [g.head_angles for g in groups]
+    return qs
+
+
+def test_classic_views_are_preprocessed_uint8():
+    cfg = SceneConfig()
+    model = world.build(cfg).model
+    data = mujoco.MjData(model)
+    data.qpos[:] = world.READY_POSE
+    with render.ClassicRenderer(model) as renderer:
+        views = renderer.views(data)
+    assert set(views) == set(world.CAMERAS)
+    for image in views.values():
+        assert image.shape == (120, 160, 3) and image.dtype == np.uint8
+        assert image.std() > 5  # not blank
+
+
+def test_sensor_effects_are_deterministic_per_rng():
+    image = np.full((4, 5, 3), 100, np.uint8)
+    a = render.sensor_effects(image, np.random.default_rng(1), 3.0, 1.1)
+    b = render.sensor_effects(image, np.random.default_rng(1), 3.0, 1.1)
+    np.testing.assert_array_equal(a, b)
+    assert abs(a.mean() - 110) < 2 and a.std() > 1
+
+
+def test_tool_tip_on_the_same_pixel_in_classic_and_warp():
+    cfg = SceneConfig(image_scale=0.5)
+    model = _red_tip_model(cfg)
+    rng = np.random.default_rng(2)
+    groups = [randomize.sample_group(cfg, rng, size) for size in (4, 8)]
+    fields = randomize.batch_fields(model, groups)
+    qpos = _qpos(model, groups)
+    warp = render.WarpRenderer(model, len(groups)).render(qpos, fields)
+    worst = 0.0
+    for i, group in enumerate(groups):
+        m = randomize.apply(model, group)
+        data = mujoco.MjData(m)
+        data.qpos[:] = qpos[i]
+        with render.ClassicRenderer(m) as renderer:
+            classic = renderer.views(data)
+        mujoco.mj_forward(m, data)
+        for camera in world.CAMERAS:
+            a, b = _centroid(classic[camera]), _centroid(warp[camera][i])
+            worst = max(worst, np.abs(a - b).max())
+            assert np.abs(a - b).max() < 1.0, (camera, a, b)
+    print(f"tip marker classic vs Warp: max {worst:.3f} px")
