@@ -17,7 +17,6 @@ import sys  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.evaluate.runner import evaluate  # noqa: E402
-from research.runs import run_dir  # noqa: E402
 
 
 def main() -> None:
@@ -27,7 +26,7 @@ def main() -> None:
     args, config = cli.parse(p)
     if config.eval.estimator == "model" and args.run is None:
         sys.exit("error: --run RUN_DIR is needed unless eval.estimator=oracle")
-    out = pathlib.Path(args.out) if args.out else (pathlib.Path(args.run) if args.run else run_dir(config, "eval")) / "eval"
+    out = pathlib.Path(args.out) if args.out else pathlib.Path(args.run or pathlib.Path(config.run_root) / config.name) / "eval"
     result = evaluate(config, args.run, out)
     print((out / "table.md").read_text())
     print(json.dumps({k: v for k, v in result.items() if k != "summary"}))

@@ -24,7 +24,7 @@ class ControlConfig:
     ik_rotation_weight: float = 0.1  # one radian of orientation error counts like this many metres
     max_joint_speed: float = 1.0  # joint command speed limit, rad/s
     workspace_half_size: float = 0.2  # box around the screw the tool may not leave, m
-    max_estimate: float = 0.2  # an estimate longer than this (outside the trained range) stops the motion, m
+    max_estimate: float = 0.18  # an estimate longer than this stops the motion: data.max_distance (0.15 m) + 20%, m
     converge_threshold: float = 0.0005  # estimated offset below this ...
     converge_ticks: int = 5  # ... for this many estimator ticks: converged
     time_limit: float = 15.0  # s

@@ -9,7 +9,7 @@ estimator factory (a picklable callable of the worker index returning an estimat
 Trials are split round-robin over `eval.workers` processes; each worker builds its estimator once and
 steps its trials in lockstep batches of `eval.batch`, calling the estimator once per 10 Hz tick on
 the stacked observations. Outputs in `out_dir`: trials.csv (one row per trial), summary.csv and
-table.md (Table II layout), engagement.png, trials.gif.
+table.md (Table II layout), engagement.png, trials.gif, summary.json, config.yaml, provenance.json.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Sequence
 
-from research.config import Config
+from research.config import Config, to_yaml
 from research.control.kinematics import Kinematics
 from research.control.estimators import EstimatorFactory, make_network, make_oracle
 from research.evaluate import stats
@@ -30,6 +30,7 @@ from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
 from research.evaluate.plant import setup_trial
 from research.evaluate.trial import TrialSpec, bit_for, judge, trial_specs
+from research.runs import provenance
 from research.seeding import stream
 from research.sim import world
 
@@ -38,6 +39,8 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     """Run every trial, write the outputs into `out_dir`, return the summary (JSON-serialisable)."""
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.yaml").write_text(to_yaml(config))
+    (out_dir / "provenance.json").write_text(json.dumps(provenance(), indent=2))
     factory = estimator_factory(config, source)
     label = model_label(config)
     specs = trial_specs(config.eval, list(config.scene.screws))
