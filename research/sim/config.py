@@ -22,7 +22,7 @@ class SceneConfig:
     actuator_damping: list[float] = field(default_factory=lambda: [30.0, 20.0, 4.0, 2.0])
     # Cameras: torso camera fixed on the chest looking at a point; nominal head angles (yaw, pitch), rad.
     torso_cam_pos: list[float] = field(default_factory=lambda: [0.10, -0.04, 0.15])
-    torso_cam_target: list[float] = field(default_factory=lambda: [0.42, -0.06, 0.075])
+    torso_cam_target: list[float] = field(default_factory=lambda: [0.42, -0.06, 0.09])
     head_yaw: float = -0.14
     head_pitch: float = 0.54
     # Per measurement group.

@@ -40,6 +40,7 @@ CAMERAS = ("head", "torso")
 TOOL_BODY = "tool"
 FIXTURE_BODY = "fixture"
 ROBOT_BODY = "robot"  # the anchor body at the origin
+SITE_GROUP = 4  # sites live in a group the renderers do not draw
 
 
 def slot_site(size: int) -> str:
@@ -196,7 +197,7 @@ def _add_robot(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     _inertial(robot, 10.0, np.array([0, 0, 0.2]), 0.15)
     _visual(robot, SKIN, type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.08, 0.15, 0.20], pos=[-0.02, 0, 0.18])
     torso_cam_pos, torso_cam_quat = _look_at(np.array(cfg.torso_cam_pos), np.array(cfg.torso_cam_target))
-    robot.add_site(name=TORSO_CAM_SITE, pos=torso_cam_pos, quat=torso_cam_quat, size=[0.005] * 3)
+    robot.add_site(name=TORSO_CAM_SITE, pos=torso_cam_pos, quat=torso_cam_quat, size=[0.005] * 3, group=SITE_GROUP)
     _visual(robot, DARK, type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.012, 0.03, 0.012],
             pos=torso_cam_pos - np.array([0.012, 0, 0]))
     _add_arm(spec, robot, "r", cfg)
@@ -256,7 +257,7 @@ def _add_hand(spec: mujoco.MjSpec, wrist: mujoco.MjsBody, side: str) -> None:
                 fromto=[x, palm * 0.062, -0.072, x, palm * 0.058, -0.11])
     if side != "r":
         return
-    wrist.add_site(name=EE_SITE, pos=[0, 0, -HAND], size=[0.006] * 3)
+    wrist.add_site(name=EE_SITE, pos=[0, 0, -HAND], size=[0.006] * 3, group=SITE_GROUP)
     tool = wrist.add_body(name=TOOL_BODY, pos=TOOL_GRASP_POS, quat=TOOL_GRASP_QUAT)
     _add_tool(tool)
 
@@ -273,7 +274,7 @@ def _add_tool(tool: mujoco.MjsBody) -> None:
             fromto=[0, 0, TOOL_TIP[2] + length, 0, 0, -0.065], name="bit")
     _visual(tool, (0.62, 0.62, 0.66, 1), type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, half_t, length / 2],
             pos=TOOL_TIP + [0, 0, length / 2], name="blade")
-    tool.add_site(name=TIP_SITE, pos=TOOL_TIP, size=[0.001] * 3)
+    tool.add_site(name=TIP_SITE, pos=TOOL_TIP, size=[0.001] * 3, group=SITE_GROUP)
 
 
 def _add_head(spec: mujoco.MjSpec, robot: mujoco.MjsBody, cfg: SceneConfig) -> None:
@@ -288,7 +289,7 @@ def _add_head(spec: mujoco.MjSpec, robot: mujoco.MjsBody, cfg: SceneConfig) -> N
     _visual(pitch, SKIN, type=mujoco.mjtGeom.mjGEOM_ELLIPSOID, size=[0.08, 0.075, 0.09], pos=[0.0, 0, 0.07])
     _visual(pitch, DARK, type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.012, 0.01, 0],
             pos=HEAD_CAM_POS - [0.005, 0, 0], quat=_quat_axis_angle([0, 1, 0], math.pi / 2 + HEAD_CAM_TILT))
-    pitch.add_site(name=HEAD_CAM_SITE, pos=HEAD_CAM_POS, quat=_head_cam_quat(), size=[0.005] * 3)
+    pitch.add_site(name=HEAD_CAM_SITE, pos=HEAD_CAM_POS, quat=_head_cam_quat(), size=[0.005] * 3, group=SITE_GROUP)
 
 
 def _add_cameras(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
@@ -382,7 +383,7 @@ def _add_screw(spec: mujoco.MjSpec, fixture: mujoco.MjsBody, size: int) -> None:
         spec.add_mesh(name=mesh, uservert=_half_head_vertices(iso, side).ravel().tolist())
         screw.add_geom(name=mesh, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh, material="mat_screw",
                        pos=[0, 0, top - iso.t])
-    screw.add_site(name=slot_site(size), pos=[0, 0, top], size=[0.0005] * 3)
+    screw.add_site(name=slot_site(size), pos=[0, 0, top], size=[0.0005] * 3, group=SITE_GROUP)
 
 
 def _half_head_vertices(iso: ScrewSize, side: int, segments: int = 24) -> np.ndarray:
