@@ -52,9 +52,11 @@ class TrialResult:
     tilt_deg: float
     start_mm: float  # |tip - slot centre| at the start
     steps: int  # 50 Hz control ticks run
+    estimates: int  # 10 Hz estimates received
     time_s: float  # simulated time until convergence or stop
     reason: str  # 'converged', 'timeout', or the safety stop's reason
-    ik_failures: int
+    ik_failures: int  # 50 Hz IK solves whose residual stayed above tolerance
+    ik_worst_um: float  # largest IK position residual, micrometres
 
     def row(self) -> dict:
         return asdict(self)
@@ -72,5 +74,6 @@ def judge(model: str, spec: TrialSpec, offset: LateralOffset, ce: float, start: 
         success_strict=pressed and engages(offset, bit, max_tilt, strict=True),
         ce_mm=ce * mm, along_mm=offset.along * mm, perpendicular_mm=offset.perpendicular * mm,
         radial_mm=offset.radial * mm, height_mm=offset.height * mm, tilt_deg=float(np.degrees(offset.tilt)),
-        start_mm=start * mm, steps=log.steps, time_s=time_s,
-        reason="converged" if log.status == "converged" else log.reason, ik_failures=log.ik_failures)
+        start_mm=start * mm, steps=log.steps, estimates=log.estimates, time_s=time_s,
+        reason="converged" if log.status == "converged" else log.reason, ik_failures=log.ik_failures,
+        ik_worst_um=log.worst_ik_error * 1e6)
