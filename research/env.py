@@ -19,3 +19,6 @@ def configure(host_devices: int = 0) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
     os.environ.setdefault("WARP_CACHE_PATH", str(pathlib.Path.home() / ".cache" / "warp"))
+    # Compiled XLA programs are cached across processes (the batched IK takes ~20 s to compile on CPU).
+    os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", str(pathlib.Path.home() / ".cache" / "jax"))
+    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "2")

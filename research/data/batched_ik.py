@@ -73,8 +73,10 @@ class BatchedIK:
         q_arm = jax.lax.fori_loop(0, self.iterations, step, qpos[self.qpos_index])
         full = qpos.at[self.qpos_index].set(q_arm)
         pos, mat = self._site_pose(full)
-        cos = jnp.clip((jnp.trace(mat.T @ target_mat) - 1) / 2, -1.0, 1.0)
-        return full, jnp.linalg.norm(pos - target_pos), jnp.arccos(cos)
+        skew = mat.T @ target_mat - target_mat.T @ mat  # 2 sin(angle) [axis]x: exact near zero in float32
+        sin = 0.5 * jnp.linalg.norm(jnp.array([skew[2, 1], skew[0, 2], skew[1, 0]]))
+        cos = 0.5 * (jnp.trace(mat.T @ target_mat) - 1)
+        return full, jnp.linalg.norm(pos - target_pos), jnp.arctan2(sin, cos)
 
     def solve(self, seed_qpos: np.ndarray, target_pos: np.ndarray, target_mat: np.ndarray) -> IKResult:
         """Seeds (B, nq), target positions (B, 3) m and rotation matrices (B, 3, 3), world frame."""

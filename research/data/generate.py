@@ -1,0 +1,285 @@
+"""Measurement groups (paper Sec. II-D), generated in simulation and written to a dataset file.
+
+For each group: randomise the scene (screw, fixture placement, grasp, tool-to-screw misalignment,
+lighting, materials, head angles); put the true tool tip on the slot centre (what teleoperation leaves,
+up to `data.alignment_noise`) and record the benchmark; then move the end effector, at the benchmark's
+orientation *as the controller's model sees it*, by random offsets, and turn the head at random; keep a
+point only if tip and screw are in both views. Each point is recorded as the encoders read it.
+
+Label of a point: `p_ee(q_enc) - p_ee(q_enc_bench)` with the controller's nominal model (the MuJoCo model
+without calibration offsets) at the encoder readings: never the simulator's truth. The truth
+(tip minus slot centre, torso frame) is stored beside it as `true_offset`.
+
+The true robot is the nominal kinematics at `q_true = q_enc + offsets` (joint zero-point errors), so
+one batched IK (`research.data.batched_ik`) serves both the true benchmark and the commanded points.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from tqdm import tqdm
+
+from research.config import Config, to_yaml
+from research.data.batched_ik import BatchedIK
+from research.data.dataset import DatasetWriter
+from research.data.distances import assign_splits, sample_offsets
+from research.runs import provenance
+from research.seeding import stream
+from research.sim import cameras, placement, randomize, render, robot, world
+
+VIEW_MARGIN = 0.04  # tip and slot must lie this fraction of the image size inside every border
+IK_POSITION_TOL = 2e-5  # m; a point's label is computed from where it really went, so this is loose
+IK_ROTATION_TOL = 2e-4  # rad
+IK_ITERATIONS = 25  # damped least squares steps; >99% of points converge, rejects are replaced
+CANDIDATES_PER_POINT = 1.5  # candidate placements drawn per wanted data point (rejects are replaced)
+
+
+@dataclass
+class Group:
+    """One planned measurement group before IK: its scene and where its points should go."""
+
+    index: int
+    screw: int
+    split: int
+    params: randomize.GroupParams
+    model: mujoco.MjModel  # the nominal model with this group's randomisation applied
+    tip_in_ee: np.ndarray  # (3,) tool tip in the ee frame, m (true grasp)
+    tool_in_ee: np.ndarray  # (3, 3) tip-site axes in the ee frame (true grasp)
+    slot_pos: np.ndarray  # (3,) slot centre, torso frame, m
+    offsets: np.ndarray  # (C, 3) candidate ee displacements from the benchmark, m (row 0: zero)
+    head_q: np.ndarray  # (C, 2) true head yaw, pitch of each candidate, rad
+    points: int  # data points wanted (besides the benchmark)
+
+
+class Generator:
+    """Holds the nominal world, the robot instance, the IK and the renderer for one dataset."""
+
+    def __init__(self, config: Config):
+        self.config = config
+        self.scene, self.data_cfg = config.scene, config.data
+        self.world = world.build(self.scene)
+        self.model = self.world.model
+        self.offsets = randomize.sample_robot(self.scene, stream(config.seed, "scene")).joint_offsets
+        self.ik = BatchedIK(self.model, world.EE_SITE, world.ARM_JOINTS, iterations=IK_ITERATIONS)
+        self.arm_adr = np.array([self.model.joint(j).qposadr[0] for j in world.ARM_JOINTS])
+        self.head_adr = np.array([self.model.joint(j).qposadr[0] for j in world.HEAD_JOINTS])
+        self.ee_id = self.model.site(world.EE_SITE).id
+        self.home = self._home_pose()
+        self.height, self.width = cameras.crop_size(self.scene.image_scale)[::-1]
+        if self.data_cfg.renderer != "classic":
+            raise NotImplementedError(f"data.renderer={self.data_cfg.renderer!r}: only 'classic' is wired so far")
+        self.render_model = randomize.apply(self.model, randomize.sample_group(
+            self.scene, stream(config.seed, "scene", 1), self.scene.screws[0]))  # overwritten per group
+        self.renderer = render.ClassicRenderer(self.render_model)
+        self.splits = assign_splits(self.data_cfg, stream(config.seed, "data"), self.data_cfg.groups)
+        candidates = 1 + int(np.ceil(self.data_cfg.points_max * CANDIDATES_PER_POINT))
+        self.ik_batch = self.data_cfg.batch_groups * candidates
+
+    # ---- planning (CPU, per group) ------------------------------------------------------------------
+    def _home_pose(self) -> np.ndarray:
+        """Nominal qpos with the tool tip over the first screw, tool along the screw axis."""
+        data = mujoco.MjData(self.model)
+        data.qpos[self.head_adr] = self.scene.head_yaw, self.scene.head_pitch
+        target = placement.tool_target(self.model, data, self.scene.screws[0], offset=(0, 0, 0.03))
+        result = placement.solve_ik(self.model, data, world.TIP_SITE, *target)
+        if not result.converged():
+            raise RuntimeError(f"cannot place the tool over the work point (IK error {result.position_error:.2e} m)")
+        return data.qpos.copy()
+
+    def plan(self, index: int) -> Group:
+        rng = stream(self.config.seed, "data", index)
+        screw = self.scene.screws[index % len(self.scene.screws)]
+        params = randomize.sample_group(self.scene, rng, screw)
+        model = randomize.apply(self.model, params)
+        data = mujoco.MjData(model)
+        data.qpos[:] = self.home
+        mujoco.mj_kinematics(model, data)
+        ee_pos, ee_mat = data.site_xpos[self.ee_id], data.site_xmat[self.ee_id].reshape(3, 3)
+        tip = data.site(world.TIP_SITE)
+        tip_in_ee = ee_mat.T @ (tip.xpos - ee_pos)
+        tool_in_ee = ee_mat.T @ tip.xmat.reshape(3, 3)
+        slot_pos = data.site(world.slot_site(screw)).xpos.copy()
+        points = int(rng.integers(self.data_cfg.points_min, self.data_cfg.points_max + 1))
+        candidates = int(np.ceil(points * CANDIDATES_PER_POINT))  # extra ones replace rejected points
+        offsets = np.concatenate([np.zeros((1, 3)), sample_offsets(self.data_cfg, rng, candidates)])
+        head_q = np.stack([
+            self.scene.head_yaw + rng.uniform(-1, 1, candidates) * self.scene.head_yaw_range,
+            self.scene.head_pitch + rng.uniform(-1, 1, candidates) * self.scene.head_pitch_range], axis=1)
+        head_q = np.concatenate([params.head_angles[None], head_q])
+        return Group(index, screw, int(self.splits[index]), params, model, tip_in_ee, tool_in_ee,
+                     slot_pos, offsets, head_q, points)
+
+    def _bench_targets(self, groups: list[Group]) -> tuple[np.ndarray, np.ndarray]:
+        """True ee poses that put each group's tip on its slot centre (plus alignment noise), the tool
+        axis along the screw axis turned by the group's misalignment. The bit spins, so its turn about
+        the tool axis is free: the one closest to the home pose is taken (least wrist motion)."""
+        pos, mat = [], []
+        for g in groups:
+            data = mujoco.MjData(g.model)
+            data.qpos[:] = self.home
+            mujoco.mj_kinematics(g.model, data)
+            slot = data.site(world.slot_site(g.screw))
+            tip_home = data.site(world.TIP_SITE).xmat.reshape(3, 3)
+            axis = rotation_matrix(g.params.misalignment) @ slot.xmat.reshape(3, 3)[:, 2]
+            tip_mat = minimal_rotation(tip_home[:, 2], axis) @ tip_home
+            noise = stream(self.config.seed, "noise", g.index).normal(0, self.data_cfg.alignment_noise, 3)
+            noise[2] = abs(noise[2])
+            ee_mat = tip_mat @ g.tool_in_ee.T
+            pos.append(slot.xpos + noise - ee_mat @ g.tip_in_ee)
+            mat.append(ee_mat)
+        return np.array(pos), np.array(mat)
+
+    # ---- batched kinematics --------------------------------------------------------------------------
+    def _solve(self, seeds: np.ndarray, pos: np.ndarray, mat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Batched IK, padded to one fixed batch size so that it compiles once per dataset."""
+        n, size = len(seeds), self.ik_batch
+        if n > size:
+            raise ValueError(f"IK batch of {n} exceeds the planned {size}")
+        pad = lambda a: np.concatenate([a, np.repeat(a[-1:], size - n, 0)])  # noqa: E731
+        result = self.ik.solve(pad(seeds), pad(pos), pad(mat))
+        ok = (result.position_error < IK_POSITION_TOL) & (result.rotation_error < IK_ROTATION_TOL)
+        return result.qpos[:n], ok[:n]
+
+    def _ee_nominal(self, q_enc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Nominal-model ee positions (N, 3) and rotations (N, 3, 3) at encoder readings (N, nq)."""
+        data = mujoco.MjData(self.model)
+        pos, mat = np.empty((len(q_enc), 3)), np.empty((len(q_enc), 3, 3))
+        for i, q in enumerate(q_enc):
+            data.qpos[:] = q
+            mujoco.mj_kinematics(self.model, data)
+            pos[i], mat[i] = data.site_xpos[self.ee_id], data.site_xmat[self.ee_id].reshape(3, 3)
+        return pos, mat
+
+    def _encoders(self, q_true: np.ndarray) -> np.ndarray:
+        return robot.read_encoders(q_true, self.offsets, self.scene.encoder_bits)
+
+    def batch(self, groups: list[Group]) -> list[dict[str, np.ndarray]]:
+        """IK, encoder readings, labels, visibility and images of a batch of groups."""
+        offsets = self.offsets
+        # Benchmark: the true robot (teleoperated) puts the tip on the slot.
+        bench_pos, bench_mat = self._bench_targets(groups)
+        seeds = np.repeat(self.home[None], len(groups), 0)
+        q_bench, bench_ok = self._solve(seeds, bench_pos, bench_mat)
+        enc_bench = self._encoders(q_bench)
+        nom_pos, nom_mat = self._ee_nominal(enc_bench)
+        # Points: the controller moves its model's ee by the offsets at fixed (model) orientation.
+        counts = [len(g.offsets) for g in groups]
+        target_pos = np.concatenate([nom_pos[i] + g.offsets for i, g in enumerate(groups)])
+        target_mat = np.concatenate([np.repeat(nom_mat[i][None], c, 0) for i, c in enumerate(counts)])
+        seeds = np.concatenate([np.repeat(enc_bench[i][None], c, 0) for i, c in enumerate(counts)])
+        q_cmd, cmd_ok = self._solve(seeds, target_pos, target_mat)
+        q_cmd[np.cumsum([0, *counts[:-1]])] = enc_bench  # row 0 of each group is the benchmark itself
+        out, start = [], 0
+        for i, g in enumerate(groups):
+            rows = slice(start, start + counts[i])
+            start += counts[i]
+            if not bench_ok[i]:
+                raise RuntimeError(f"group {g.index}: the benchmark IK failed; the target is out of reach "
+                                   "(check scene.fixture_range and the work point)")
+            q_true = q_cmd[rows] + offsets  # what the true joints are at the commanded readings
+            q_true[:, self.head_adr] = g.head_q
+            out.append(self._record(g, q_true, enc_bench[i], cmd_ok[rows]))
+        return out
+
+    # ---- recording (CPU, per group) ----------------------------------------------------------------
+    def _record(self, g: Group, q_true: np.ndarray, enc_bench: np.ndarray, ok: np.ndarray) -> dict:
+        data = mujoco.MjData(g.model)
+        tip_id, slot_id = g.model.site(world.TIP_SITE).id, g.model.site(world.slot_site(g.screw)).id
+        keep, true_offset = [], []
+        for j, q in enumerate(q_true):
+            data.qpos[:] = q
+            mujoco.mj_kinematics(g.model, data)
+            mujoco.mj_camlight(g.model, data)
+            tip, slot = data.site_xpos[tip_id].copy(), data.site_xpos[slot_id].copy()
+            if (ok[j] or j == 0) and self._visible(g.model, data, (tip, slot)):
+                keep.append(j)
+                true_offset.append(tip - slot)
+            if len(keep) > g.points:
+                break
+        q_true = q_true[keep]
+        enc = self._encoders(q_true)
+        label = self._ee_nominal(enc)[0] - self._ee_nominal(enc_bench[None])[0]
+        head, torso = self._render(g, q_true)
+        n = len(keep)
+        return {"images/head": head, "images/torso": torso, "head_angles": enc[:, self.head_adr],
+                "q_arm": enc[:, self.arm_adr], "q_arm_bench": np.repeat(enc_bench[None, self.arm_adr], n, 0),
+                "label": label, "true_offset": np.array(true_offset), "group": np.full(n, g.index),
+                "screw": np.full(n, g.screw), "split": np.full(n, g.split), "q_true": q_true}
+
+    def _render(self, g: Group, q_true: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Head and torso views (N, H, W, 3) of the group's world at true joints `q_true`, with sensor effects."""
+        for name in randomize.FIELDS:  # the group's world, in the renderer's model
+            getattr(self.render_model, name)[:] = getattr(g.model, name)
+        rng = stream(self.config.seed, "noise", g.index, 1)
+        data = mujoco.MjData(self.render_model)
+        views = {cam: [] for cam in world.CAMERAS}
+        for q in q_true:
+            data.qpos[:] = q
+            for cam in world.CAMERAS:
+                clean = self.renderer.render(data, cam)
+                views[cam].append(render.sensor_effects(clean, rng, self.scene.camera_noise_std, g.params.exposure))
+        return np.array(views["head"]), np.array(views["torso"])
+
+    def _visible(self, model: mujoco.MjModel, data: mujoco.MjData, points) -> bool:
+        """True if every point projects inside both preprocessed views (with a margin); needs mj_camlight."""
+        for cam in world.CAMERAS:
+            k = cameras.crop_intrinsics(cam, self.scene.image_scale)
+            cam_id = model.camera(cam).id
+            for p in points:
+                try:
+                    u, v = cameras.project(k, data.cam_xpos[cam_id], data.cam_xmat[cam_id], p)
+                except ValueError:
+                    return False
+                if not (VIEW_MARGIN * k.width <= u <= (1 - VIEW_MARGIN) * k.width
+                        and VIEW_MARGIN * k.height <= v <= (1 - VIEW_MARGIN) * k.height):
+                    return False
+        return True
+
+    def attrs(self) -> dict:
+        return {"config_yaml": to_yaml(self.config), "seed": self.config.seed,
+                "provenance_json": json.dumps(provenance()), "nominal_mjcf": self.world.kinematics_xml,
+                "ee_frame": world.EE_SITE, "groups_total": self.data_cfg.groups,
+                "preprocessing": f"resize {cameras.RESIZED} * {self.scene.image_scale}, central crop "
+                                 f"{cameras.CROP} * {self.scene.image_scale} (opencv), renderer "
+                                 f"{self.data_cfg.renderer}"}
+
+
+def rotation_matrix(rotvec: np.ndarray) -> np.ndarray:
+    """3x3 rotation of rotation vector `rotvec` (rad)."""
+    angle = float(np.linalg.norm(rotvec))
+    quat, mat = np.zeros(4), np.zeros(9)
+    mujoco.mju_axisAngle2Quat(quat, rotvec / angle if angle > 0 else np.array([1.0, 0, 0]), angle)
+    mujoco.mju_quat2Mat(mat, quat)
+    return mat.reshape(3, 3)
+
+
+def minimal_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector `a` onto unit vector `b`."""
+    cross = np.cross(a, b)
+    return rotation_matrix(cross / max(np.linalg.norm(cross), 1e-12) * np.arctan2(np.linalg.norm(cross), a @ b))
+
+
+def generate(config: Config, path: str | pathlib.Path, resume: bool = False, progress: bool = True) -> pathlib.Path:
+    """Write the dataset of `config` to `path` (atomically; `resume` continues a `.partial` file)."""
+    gen = Generator(config)
+    writer = DatasetWriter(path, gen.height, gen.width, gen.attrs(), resume=resume)
+    total = config.data.groups
+    try:
+        with tqdm(total=total, initial=writer.groups_done, unit="group", desc="generate",
+                  disable=not progress) as bar:
+            while writer.groups_done < total:
+                start = writer.groups_done
+                stop = min(total, start + config.data.batch_groups)
+                for samples in gen.batch([gen.plan(i) for i in range(start, stop)]):
+                    writer.append_group(samples)
+                    bar.update(1)
+                    bar.set_postfix(samples=writer.file["label"].shape[0])
+        return writer.finish()
+    finally:
+        writer.close()
+        gen.renderer.close()

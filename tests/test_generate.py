@@ -1,0 +1,94 @@
+"""Generated measurement groups: labels equal the nominal kinematics, same seed same bytes, clean splits,
+and every image shows both the tool tip and the screw."""
+
+import pathlib
+import tempfile
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from research.config import load_config
+from research.data.dataset import Dataset
+from research.data.generate import generate
+
+TINY = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=3",
+        "data.val_fraction=0.2", "data.test_fraction=0.2", "scene.image_scale=0.125"]
+
+
+@pytest.fixture(scope="module")
+def dataset_pair(tmp_path_factory):
+    root = tmp_path_factory.mktemp("gen")
+    config = load_config(overrides=TINY)
+    a = generate(config, root / "a.h5", progress=False)
+    b = generate(config, root / "b.h5", progress=False)
+    return Dataset.open(a), Dataset.open(b)
+
+
+def test_same_seed_gives_byte_identical_arrays(dataset_pair):
+    a, b = dataset_pair
+    for name in ("images/head", "images/torso", "label", "q_arm", "true_offset", "head_angles"):
+        assert a.array(name).tobytes() == b.array(name).tobytes(), name
+
+
+def test_label_recomputed_with_pinocchio_from_the_stored_model(dataset_pair):
+    ds, _ = dataset_pair
+    with tempfile.TemporaryDirectory() as tmp:
+        path = pathlib.Path(tmp) / "nominal.xml"
+        path.write_text(str(ds.attrs["nominal_mjcf"]))
+        model = pin.buildModelFromMJCF(str(path))
+    data = model.createData()
+    frame = model.getFrameId(str(ds.attrs["ee_frame"]))
+    arm = [model.joints[model.getJointId(f"r_{p}")].idx_q for p in
+           ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_yaw", "wrist_pitch", "wrist_roll")]
+
+    def ee(q_arm):
+        q = pin.neutral(model)
+        q[arm] = q_arm
+        pin.framesForwardKinematics(model, data, q)
+        return data.oMf[frame].translation.copy()
+
+    q_arm, q_bench, label = ds.array("q_arm"), ds.array("q_arm_bench"), ds.array("label")
+    recomputed = np.array([ee(a) - ee(b) for a, b in zip(q_arm, q_bench)])
+    assert np.abs(recomputed - label).max() < 1e-6
+
+
+def test_groups_never_cross_splits_and_points_per_group(dataset_pair):
+    ds, _ = dataset_pair
+    group, split = ds.array("group"), ds.array("split")
+    for g in np.unique(group):
+        assert len(np.unique(split[group == g])) == 1
+    assert set(np.unique(split)) == {0, 1, 2}
+
+
+def test_labels_track_the_truth_and_span_the_bands(dataset_pair):
+    ds, _ = dataset_pair
+    label, truth = ds.array("label"), ds.array("true_offset")
+    err = np.linalg.norm(label - truth, axis=1)
+    assert np.median(err) < 3e-3  # calibration leaves millimetres at most, not centimetres
+    assert np.linalg.norm(label, axis=1).max() > 0.03
+
+
+def test_every_image_shows_tip_and_screw():
+    """Re-render the kept points with segmentation: the blade and the target screw's head are seen by both
+    cameras in every sample (the generator keeps only points whose tip and slot project into both views)."""
+    from research.data.generate import Generator
+    from research.sim import render, world
+
+    gen = Generator(load_config(overrides=TINY))
+    try:
+        groups = [gen.plan(i) for i in range(2)]
+        for group, samples in zip(groups, gen.batch(groups)):
+            model = group.model
+            blade = model.geom("blade").id
+            head = {model.geom(n).id for n in (f"head_M{group.screw}", f"half_head_M{group.screw}_a")}
+            with render.ClassicRenderer(model) as renderer:
+                data = mujoco.MjData(model)
+                for q in samples["q_true"]:
+                    data.qpos[:] = q
+                    for cam in world.CAMERAS:
+                        seen = set(np.unique(renderer.segment(data, cam)))
+                        assert blade in seen and head & seen, (cam, group.index)
+    finally:
+        gen.renderer.close()
