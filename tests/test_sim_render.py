@@ -8,18 +8,13 @@ from research.sim import randomize, render, world
 from research.sim.config import SceneConfig
 
 
-def _red_tip_model(cfg):
-    """The world with the bit and blade painted pure red (a marker at the tool tip)."""
-    model = world.build(cfg).model
-    for name in ("bit", "blade"):
-        model.geom_rgba[model.geom(name).id] = (1, 0, 0, 1)
-    return model
+TIP_GEOMS = ("bit", "blade")
 
 
-def _centroid(image):
-    red = (image[..., 0] > 120) & (image[..., 1] < 70) & (image[..., 2] < 70)
-    ys, xs = np.nonzero(red)
-    assert len(xs) >= 3, "tip marker not visible"
+def _tip_centroid(segmentation, model):
+    """Centroid (u, v) of the pixels showing the bit and blade, continuous pixel coordinates."""
+    ys, xs = np.nonzero(np.isin(segmentation, [model.geom(g).id for g in TIP_GEOMS]))
+    assert len(xs) >= 10, f"tool tip not visible ({len(xs)} pixels)"
     return np.array([xs.mean() + 0.5, ys.mean() + 0.5])
 
 
@@ -51,23 +46,27 @@ def test_sensor_effects_are_deterministic_per_rng():
 
 
 def test_tool_tip_on_the_same_pixel_in_classic_and_warp():
-    cfg = SceneConfig(image_scale=0.5)
-    model = _red_tip_model(cfg)
+    cfg = SceneConfig()
+    model = world.build(cfg).model
     rng = np.random.default_rng(2)
     groups = [randomize.sample_group(cfg, rng, size) for size in (4, 8)]
     fields = randomize.batch_fields(model, groups)
     qpos = _qpos(model, groups)
-    warp = render.WarpRenderer(model, len(groups)).render(qpos, fields)
+    warp = render.WarpRenderer(model, len(groups), segmentation=True)
+    warp_seg = warp.segment(qpos, fields)
+    warp_rgb = warp.render(qpos, fields)
     worst = 0.0
     for i, group in enumerate(groups):
         m = randomize.apply(model, group)
         data = mujoco.MjData(m)
         data.qpos[:] = qpos[i]
         with render.ClassicRenderer(m) as renderer:
-            classic = renderer.views(data)
-        mujoco.mj_forward(m, data)
+            classic = {camera: renderer.segment(data, camera) for camera in world.CAMERAS}
+            classic_rgb = renderer.views(data)
         for camera in world.CAMERAS:
-            a, b = _centroid(classic[camera]), _centroid(warp[camera][i])
+            a, b = _tip_centroid(classic[camera], m), _tip_centroid(warp_seg[camera][i], m)
             worst = max(worst, np.abs(a - b).max())
             assert np.abs(a - b).max() < 1.0, (camera, a, b)
-    print(f"tip marker classic vs Warp: max {worst:.3f} px")
+            assert warp_rgb[camera][i].shape == classic_rgb[camera].shape
+            assert np.abs(warp_rgb[camera][i].astype(float) - classic_rgb[camera]).mean() < 40  # same scene
+    print(f"tool tip (bit + blade pixels) classic vs Warp: max {worst:.3f} px")

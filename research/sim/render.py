@@ -86,7 +86,7 @@ class WarpRenderer:
     MJX kinematics leaves world-fixed geoms, cameras and lights where `make_data` put them (the nominal
     model's poses), so all their world poses are recomputed here from the body poses (FACTS.md)."""
 
-    def __init__(self, model: mujoco.MjModel, batch_size: int):
+    def __init__(self, model: mujoco.MjModel, batch_size: int, segmentation: bool = False):
         from mujoco import mjx
 
         if np.any(model.light_bodyid != 0):
@@ -96,13 +96,34 @@ class WarpRenderer:
         self._mx = mjx.put_model(model, impl="warp")
         self._context = mjx.create_render_context(
             model, nworld=batch_size, cam_res=(self.width, self.height), use_textures=True,
-            use_shadows=False, render_rgb=True, render_depth=False)
+            use_shadows=False, render_rgb=True, render_depth=False, render_seg=segmentation)
+        self._segmentation = segmentation
         self._compiled: dict[tuple[str, ...], object] = {}
 
     def render(self, qpos: np.ndarray, fields: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
         """Views {camera: uint8 (B, H, W, 3)} of the worlds at joint angles `qpos` (B, nq), rad."""
         import jax.numpy as jnp
         from mujoco import mjx
+
+        rgb, _ = self._run(qpos, fields)
+        context = self._context.pytree()
+        return {camera: np.asarray(jnp.round(mjx.get_rgb(context, self.model.camera(camera).id, rgb) * 255))
+                .astype(np.uint8) for camera in world.CAMERAS}
+
+    def segment(self, qpos: np.ndarray, fields: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+        """Geom id seen at each pixel {camera: int (B, H, W)} (-1: background); needs segmentation=True."""
+        from mujoco import mjx
+
+        if not self._segmentation:
+            raise ValueError("this WarpRenderer was made with segmentation=False")
+        _, seg = self._run(qpos, fields)
+        context = self._context.pytree()
+        return {camera: np.asarray(mjx.get_segmentation(context, self.model.camera(camera).id, seg))
+                for camera in world.CAMERAS}
+
+    def _run(self, qpos: np.ndarray, fields: dict[str, np.ndarray] | None):
+        """Packed (rgb, segmentation) buffers of the batch (segmentation None unless enabled)."""
+        import jax.numpy as jnp
 
         from research.sim import randomize
 
@@ -113,21 +134,21 @@ class WarpRenderer:
         if key not in self._compiled:
             self._compiled[key] = self._build(randomize.mjx_batch(self._mx, fields)[1] if fields else None)
         mx = randomize.mjx_batch(self._mx, fields)[0] if fields else self._mx
-        rgb = self._compiled[key](mx, jnp.asarray(qpos, jnp.float32))
-        context = self._context.pytree()
-        return {camera: np.asarray(jnp.round(mjx.get_rgb(context, self.model.camera(camera).id, rgb) * 255))
-                .astype(np.uint8) for camera in world.CAMERAS}
+        return self._compiled[key](mx, jnp.asarray(qpos, jnp.float32))
 
     def _build(self, model_axes):
         import jax
         from mujoco import mjx
 
-        context, model = self._context.pytree(), self.model
+        context, model, segmentation = self._context.pytree(), self.model, self._segmentation
 
         def one(mx, qpos):
             d = mjx.kinematics(mx, mjx.make_data(model, impl="warp").replace(qpos=qpos))
             d = mjx.refit_bvh(mx, _world_frames(mx, d), context)
-            return mjx.render(mx, d, context)[0]
+            if segmentation:
+                rgb, _, seg, _ = mjx.render_with_segmentation(mx, d, context)
+                return rgb, seg
+            return mjx.render(mx, d, context)[0], None
 
         return jax.jit(jax.vmap(one, in_axes=(model_axes, 0)))
 
