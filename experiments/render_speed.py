@@ -1,0 +1,61 @@
+"""Measure renderer throughput (views per second, both cameras counted) at 160x120 and 640x480.
+
+    python experiments/render_speed.py [--batch 16] [--repeats 3]
+
+Classic: one model, frames rendered one after another. Warp: a batch of randomised worlds per call
+(compile and first call excluded).
+"""
+
+from research.env import configure
+
+configure()
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from research.sim import randomize, render, world  # noqa: E402
+from research.sim.config import SceneConfig  # noqa: E402
+
+
+def classic_rate(cfg: SceneConfig, frames: int) -> float:
+    model = world.build(cfg).model
+    data = mujoco.MjData(model)
+    data.qpos[:] = world.READY_POSE
+    with render.ClassicRenderer(model) as renderer:
+        renderer.views(data)
+        start = time.perf_counter()
+        for _ in range(frames):
+            renderer.views(data)
+        return 2 * frames / (time.perf_counter() - start)
+
+
+def warp_rate(cfg: SceneConfig, batch: int, repeats: int) -> float:
+    model = world.build(cfg).model
+    rng = np.random.default_rng(0)
+    fields = randomize.batch_fields(model, [randomize.sample_group(cfg, rng, 6) for _ in range(batch)])
+    qpos = np.tile(world.READY_POSE, (batch, 1))
+    renderer = render.WarpRenderer(model, batch)
+    renderer.render(qpos, fields)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        renderer.render(qpos, fields)
+    return 2 * batch * repeats / (time.perf_counter() - start)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--batch", type=int, default=16)
+    p.add_argument("--repeats", type=int, default=3)
+    args = p.parse_args()
+    for scale in (0.25, 1.0):
+        cfg = SceneConfig(image_scale=scale)
+        size = f"{round(640 * scale)}x{round(480 * scale)}"
+        print(f"{size}: classic {classic_rate(cfg, 100):.0f} views/s, "
+              f"warp {warp_rate(cfg, args.batch, args.repeats):.1f} views/s (batch {args.batch})", flush=True)
+
+
+if __name__ == "__main__":
+    main()
