@@ -121,3 +121,29 @@ def test_evaluate_writes_rows_table_and_figure(tmp_path):
         assert key in header
     assert "| oracle |" in (tmp_path / "table.md").read_text()
     assert (tmp_path / "engagement.png").stat().st_size > 1000
+
+
+class ImageCheckingOracle:
+    """Uses images: checks what the loop hands a network, then answers with the truth."""
+
+    uses_images = True
+    calls: list = []
+
+    def __init__(self, worker: int) -> None:
+        pass
+
+    def __call__(self, head, torso, head_angles, true_offset):
+        self.calls.append((head.shape, torso.shape, head.dtype, head_angles.dtype, len(true_offset)))
+        return np.asarray(true_offset)
+
+
+def test_the_loop_hands_an_image_estimator_batched_views(tmp_path):
+    from research.sim import cameras
+
+    config = load_config(overrides=["eval.trials=2", "eval.workers=1", "eval.gif_trials=0", "scene.screws=[8]",
+                                    "scene.image_scale=0.1"])
+    rows = run_trials(config, ImageCheckingOracle, "checker", trial_specs(config.eval, [8]))
+    width, height = cameras.crop_size(0.1)
+    head, torso, dtype, angle_dtype, batch = ImageCheckingOracle.calls[0]
+    assert head == torso == (2, height, width, 3) and dtype == np.uint8 and angle_dtype == np.float32 and batch == 2
+    assert all(r["success"] for r in rows)
