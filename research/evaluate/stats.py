@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import pathlib
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -49,6 +50,19 @@ def success_curve(rows: Iterable[dict], tolerances_mm: np.ndarray) -> np.ndarray
     """SR (fraction) at each radial tolerance: radial lateral offset <= tolerance (mm)."""
     radial = np.array([float(r["radial_mm"]) for r in rows])
     return (radial[None, :] <= np.asarray(tolerances_mm)[:, None]).mean(axis=1)
+
+
+def read_rows(paths: Iterable[str | pathlib.Path]) -> list[dict]:
+    """Trial rows from trials.csv files (several models' files may be concatenated), typed back."""
+    rows = []
+    for path in paths:
+        with pathlib.Path(path).open() as f:
+            for row in csv.DictReader(f):
+                for key in ("success", "success_strict"):
+                    row[key] = row[key] == "True"
+                row["screw"] = int(row["screw"])
+                rows.append(row)
+    return rows
 
 
 def to_csv(rows: Sequence[dict]) -> str:

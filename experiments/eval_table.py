@@ -1,0 +1,28 @@
+"""Table II (SR with 95% Wilson interval, strict SR, CE mean +- std per model and screw) from trial rows.
+
+    python experiments/eval_table.py --trials A/trials.csv [B/trials.csv ...] [--out results/tables/table2]
+
+Writes OUT.csv and OUT.md and prints the Markdown.
+"""
+
+import argparse
+import pathlib
+
+from research.evaluate import stats
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--trials", nargs="+", required=True, help="trials.csv files written by experiments/evaluate.py")
+    p.add_argument("--out", default="results/tables/table2")
+    args = p.parse_args()
+    summary = stats.summarize(stats.read_rows(args.trials))
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".csv").write_text(stats.to_csv(summary))
+    out.with_suffix(".md").write_text(stats.table_markdown(summary))
+    print(stats.table_markdown(summary))
+
+
+if __name__ == "__main__":
+    main()
