@@ -113,3 +113,18 @@ def test_crop_intrinsics_of_the_paper():
         cameras.crop_size(0.33)
     head = cameras.crop_intrinsics("head", 1.0)
     assert 2 * math.degrees(math.atan(320 / head.fx)) == pytest.approx(16.5, abs=0.1)  # about half of 40 deg, horizontally
+
+
+def test_m4_slot_spans_several_pixels_in_the_head_view_at_640x480():
+    from research.sim import placement
+
+    model = world.build(SceneConfig(image_scale=1.0)).model
+    data = mujoco.MjData(model)
+    data.qpos[:] = world.READY_POSE
+    mujoco.mj_kinematics(model, data)
+    slot = data.site(world.slot_site(4)).xpos
+    placement.aim_head(model, data, slot)
+    distance = np.linalg.norm(data.site(world.HEAD_CAM_SITE).xpos - slot)
+    span = cameras.crop_intrinsics("head", 1.0).fx * world.ISO1207[4].n / distance
+    print(f"head camera {distance:.3f} m from the M4 slot; slot width {span:.1f} px at 640x480")
+    assert 0.4 < distance < 0.6 and span >= 4
