@@ -147,3 +147,20 @@ def test_the_loop_hands_an_image_estimator_batched_views(tmp_path):
     head, torso, dtype, angle_dtype, batch = ImageCheckingOracle.calls[0]
     assert head == torso == (2, height, width, 3) and dtype == np.uint8 and angle_dtype == np.float32 and batch == 2
     assert all(r["success"] for r in rows)
+
+
+class NaNEstimator:
+    uses_images = False
+
+    def __init__(self, worker: int) -> None:
+        pass
+
+    def __call__(self, head, torso, head_angles, true_offset):
+        return np.full((len(true_offset), 3), np.nan)
+
+
+def test_a_nan_estimate_stops_the_trial_and_fails_it():
+    config = load_config(overrides=["eval.trials=1", "eval.workers=1", "scene.screws=[6]"])
+    (row,) = run_trials(config, NaNEstimator, "nan", trial_specs(config.eval, [6]))
+    assert row["reason"] == "estimate_nan" and not row["success"]
+    assert row["time_s"] < 0.2 and abs(row["ce_mm"] - row["start_mm"]) < 1.0  # stopped where it started
