@@ -2,7 +2,8 @@
 
 Clock (ControlConfig): control ticks at `control_hz` (50 Hz); every `control_hz / estimator_hz`-th
 tick (10 Hz) each running trial's two camera views, encoder head angles and true offset are taken,
-stacked, and passed to the estimator once; each estimate reaches its servo
+stacked (padded to the batch's full size for image estimators, so a jitted network is compiled once),
+and passed to the estimator once; each estimate reaches its servo
 `ceil(inference_latency * control_hz)` ticks later (simulated inference time), subtracted from the end
 effector as it was when the images were taken. Every control tick each running servo produces a joint
 command, and the plant integrates physics for one control period at `physics_dt` steps.
@@ -87,15 +88,16 @@ def _estimate(plants, servos, running, estimator, due, tick, on_frame) -> list[P
     if on_frame:
         for i, (head, torso) in zip(running, views):
             on_frame(i, tick, head, torso)
-    if estimator.uses_images:
-        head = np.stack([v[0] for v in views])
-        torso = np.stack([v[1] for v in views])
-    else:
-        head = torso = np.zeros((len(running), 0, 0, 3), np.uint8)
     angles = np.stack([plants[i].head_encoders() for i in running]).astype(np.float32)
     truth = np.stack([plants[i].true_offset() for i in running])
+    if estimator.uses_images:  # pad to the full batch with the first trial: a jitted network sees one shape
+        rows = list(range(len(running))) + [0] * (len(plants) - len(running))
+        head, torso = np.stack([v[0] for v in views])[rows], np.stack([v[1] for v in views])[rows]
+        angles, truth = angles[rows], truth[rows]
+    else:
+        head = torso = np.zeros((len(running), 0, 0, 3), np.uint8)
     offsets = np.asarray(estimator(head, torso, angles, truth), dtype=float)
-    if offsets.shape != (len(running), 3):
-        raise ValueError(f"estimator returned shape {offsets.shape}, expected ({len(running)}, 3)")
+    if offsets.shape != (len(head), 3):
+        raise ValueError(f"estimator returned shape {offsets.shape}, expected ({len(head)}, 3)")
     return [Pending(due, i, offsets[k], servos[i].reference(plants[i].arm_encoders()))
             for k, i in enumerate(running)]
