@@ -164,3 +164,12 @@ def test_a_nan_estimate_stops_the_trial_and_fails_it():
     (row,) = run_trials(config, NaNEstimator, "nan", trial_specs(config.eval, [6]))
     assert row["reason"] == "estimate_nan" and not row["success"]
     assert row["time_s"] < 0.2 and abs(row["ce_mm"] - row["start_mm"]) < 1.0  # stopped where it started
+
+
+def test_paired_comparison_counts_discordant_seeds():
+    rows = [{"model": m, "screw": 4, "seed": k, "success": ok}
+            for k in range(10) for m, ok in (("a", True), ("b", k < 2))]
+    (cmp,) = stats.paired_comparison(rows, "a", "b")
+    assert cmp["pairs"] == 10 and cmp["only_a"] == 8 and cmp["only_b"] == 0 and cmp["sr_diff"] == 0.8
+    assert cmp["p_mcnemar"] == pytest.approx(2 / 2**8)
+    assert stats.mcnemar_exact(3, 3) == 1.0

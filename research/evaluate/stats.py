@@ -46,6 +46,32 @@ def summarize(rows: Sequence[dict]) -> list[dict]:
     return out
 
 
+def paired_comparison(rows: Sequence[dict], model_a: str, model_b: str) -> list[dict]:
+    """Per screw, SR of `model_a` minus `model_b` over the seeds both ran (paired trials), with the exact
+    two-sided McNemar p-value from the discordant pairs (a succeeded where b failed, and vice versa)."""
+    out = []
+    for screw in sorted({int(r["screw"]) for r in rows}):
+        a = {r["seed"]: bool(r["success"]) for r in rows if r["model"] == model_a and int(r["screw"]) == screw}
+        b = {r["seed"]: bool(r["success"]) for r in rows if r["model"] == model_b and int(r["screw"]) == screw}
+        seeds = sorted(a.keys() & b.keys())
+        if not seeds:
+            continue
+        only_a = sum(a[s] and not b[s] for s in seeds)
+        only_b = sum(b[s] and not a[s] for s in seeds)
+        out.append({"screw": f"M{screw}", "pairs": len(seeds), "sr_diff": (only_a - only_b) / len(seeds),
+                    "only_a": only_a, "only_b": only_b, "p_mcnemar": mcnemar_exact(only_a, only_b)})
+    return out
+
+
+def mcnemar_exact(only_a: int, only_b: int) -> float:
+    """Exact two-sided McNemar p-value: discordant pairs binomial(n, 1/2) under equal success rates."""
+    n = only_a + only_b
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, k) for k in range(min(only_a, only_b) + 1)) / 2**n
+    return min(1.0, 2 * tail)
+
+
 def success_curve(rows: Iterable[dict], tolerances_mm: np.ndarray) -> np.ndarray:
     """SR (fraction) at each radial tolerance: radial lateral offset <= tolerance (mm)."""
     radial = np.array([float(r["radial_mm"]) for r in rows])
