@@ -15,6 +15,7 @@ is judged by the position residual; above tolerance, a few restarts from seeds p
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import nlopt
@@ -26,7 +27,8 @@ from research.control.kinematics import Kinematics
 
 @dataclass(frozen=True)
 class IKResult:
-    """q (rad); position residual |p(q) - y| (m); rotation residual |log(R_y^T R(q))| (rad)."""
+    """q (rad); position residual |p(q) - y| (m); rotation residual |log(R_y^T R(q))| (rad); success:
+    position residual within tolerance; attempts: SLSQP solves run (1 + restarts used)."""
 
     q: np.ndarray
     position_error: float
@@ -64,19 +66,19 @@ class IKSolver:
         self._target = np.asarray(target, dtype=float)
         self._rotation = np.asarray(rotation, dtype=float)
         start = np.clip(np.asarray(seed_q, dtype=float), self.kin.lower, self.kin.upper)
-        best = None
-        for attempt in range(1 + self.restarts):
-            if attempt > 0:
-                start = np.clip(best.q + self.rng.normal(0.0, self.restart_spread, self.kin.nq),
-                                self.kin.lower, self.kin.upper)
-            result = self._run(start, attempt + 1)
-            if best is None or result.position_error < best.position_error:
+        best = self._run(start)
+        attempts = 1
+        while not best.success and attempts <= self.restarts:
+            start = np.clip(best.q + self.rng.normal(0.0, self.restart_spread, self.kin.nq),
+                            self.kin.lower, self.kin.upper)
+            result = self._run(start)
+            attempts += 1
+            if result.position_error < best.position_error:
                 best = result
-            if best.success:
-                break
-        return best
+        return dataclasses.replace(best, attempts=attempts)
 
-    def _run(self, start: np.ndarray, attempts: int) -> IKResult:
+    def _run(self, start: np.ndarray) -> IKResult:
+        """One SLSQP solve from `start`; the best point it evaluated."""
         self._best_f, self._best_q = np.inf, start
         try:
             self.opt.optimize(start)
@@ -86,7 +88,7 @@ class IKSolver:
         p, rot = self.kin.pose(q)
         position_error = float(np.linalg.norm(p - self._target))
         rotation_error = float(np.linalg.norm(pin.log3(self._rotation.T @ rot)))
-        return IKResult(q, position_error, rotation_error, position_error <= self.tolerance, attempts)
+        return IKResult(q, position_error, rotation_error, position_error <= self.tolerance, attempts=1)
 
     def _objective(self, q: np.ndarray, grad: np.ndarray) -> float:
         p, rot, jac = self.kin.pose_and_jacobian(q)
