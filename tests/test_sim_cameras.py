@@ -12,7 +12,8 @@ from research.sim.config import SceneConfig
 
 SCALE = 0.5
 # Marker directions in the camera frame, as fractions of the crop's half-width/half-height.
-FRACTIONS = [(0.0123, 0.0371), (0.8137, 0.6571), (-0.7919, 0.7033), (0.8311, -0.6877), (-0.8029, -0.7213), (0.4173, -0.2239)]
+FRACTIONS = [(0.0123, 0.0371), (0.8137, 0.6571), (-0.7919, 0.7033), (0.8311, -0.6877), (-0.8029, -0.7213),
+             (0.4173, -0.2239)]  # irregular, so no blob sits symmetric on the pixel grid
 DISTANCE = 0.4  # m along the optical axis
 MARKER_GROUP = 5  # geom group of the markers: only it is rendered
 
@@ -112,7 +113,7 @@ def test_crop_intrinsics_of_the_paper():
     with pytest.raises(ValueError, match="non-integer"):
         cameras.crop_size(0.33)
     head = cameras.crop_intrinsics("head", 1.0)
-    assert 2 * math.degrees(math.atan(320 / head.fx)) == pytest.approx(16.5, abs=0.1)  # about half of 40 deg, horizontally
+    assert 2 * math.degrees(math.atan(320 / head.fx)) == pytest.approx(16.5, abs=0.1)  # horizontal FOV of the crop
 
 
 def test_m4_slot_spans_several_pixels_in_the_head_view_at_640x480():

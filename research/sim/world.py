@@ -95,6 +95,7 @@ _RIGHT_ARM = {
 _HEAD = {"head_yaw": ((0, 0, 1), (-1.2, 1.2)), "head_pitch": ((0, 1, 0), (-0.6, 1.1))}  # + looks down
 _LINK_MASS = {"shoulder_pitch": 0.3, "shoulder_roll": 0.3, "shoulder_yaw": 1.5, "elbow": 1.0,
               "wrist_yaw": 0.1, "wrist_pitch": 0.1, "wrist_roll": 0.4}  # kg
+_LIMB_RADIUS = {"shoulder_yaw": 0.035, "elbow": 0.03}  # upper-arm and forearm capsules, m
 
 # ---- Tool: electric screwdriver, tool frame at the grasp point, z along the tool (tip at -z) ------
 TOOL_TIP = np.array([0.0, 0.0, -0.16])  # tip of the blade in the tool frame
@@ -183,8 +184,7 @@ def _inertial(body: mujoco.MjsBody, mass: float, com: np.ndarray, radius: float)
 
 def _visual(body: mujoco.MjsBody, rgba, **geom) -> mujoco.MjsGeom:
     """A geom that is seen but never collides (the robot is kinematic for contacts)."""
-    g = body.add_geom(rgba=rgba, contype=0, conaffinity=0, mass=0, **geom)
-    return g
+    return body.add_geom(rgba=rgba, contype=0, conaffinity=0, mass=0, **geom)
 
 
 SKIN = (0.78, 0.80, 0.84, 1.0)
@@ -196,8 +196,9 @@ def _add_robot(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     robot = spec.worldbody.add_body(name=ROBOT_BODY, pos=[0, 0, 0])
     _inertial(robot, 10.0, np.array([0, 0, 0.2]), 0.15)
     _visual(robot, SKIN, type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.08, 0.15, 0.20], pos=[-0.02, 0, 0.18])
-    torso_cam_pos, torso_cam_quat = _look_at(np.array(cfg.torso_cam_pos), np.array(cfg.torso_cam_target))
-    robot.add_site(name=TORSO_CAM_SITE, pos=torso_cam_pos, quat=torso_cam_quat, size=[0.005] * 3, group=SITE_GROUP)
+    torso_cam_pos = np.array(cfg.torso_cam_pos)
+    robot.add_site(name=TORSO_CAM_SITE, pos=torso_cam_pos, size=[0.005] * 3, group=SITE_GROUP,
+                   quat=_look_at(torso_cam_pos, np.array(cfg.torso_cam_target)))
     _visual(robot, DARK, type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.012, 0.03, 0.012],
             pos=torso_cam_pos - np.array([0.012, 0, 0]))
     _add_arm(spec, robot, "r", cfg)
@@ -237,11 +238,9 @@ def _add_arm(spec: mujoco.MjSpec, robot: mujoco.MjsBody, side: str, cfg: SceneCo
         _add_joint(spec, body, f"{side}_{part}", axis, (lo, hi), kp, damping)
         length = {"shoulder_yaw": UPPER_ARM, "elbow": FOREARM, "wrist_roll": HAND}.get(part, 0.0)
         _inertial(body, _LINK_MASS[part], np.array([0, 0, -length / 2]), max(length / 2, 0.03))
-        if length:
-            radius = 0.035 if part == "shoulder_yaw" else 0.03 if part == "elbow" else 0.0
-            if radius:
-                _visual(body, SKIN, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[radius, 0, 0],
-                        fromto=[0, 0, -0.02, 0, 0, -length + 0.02])
+        if part in _LIMB_RADIUS:  # upper arm and forearm
+            _visual(body, SKIN, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[_LIMB_RADIUS[part], 0, 0],
+                    fromto=[0, 0, -0.02, 0, 0, -length + 0.02])
         parent = body
     _add_hand(spec, parent, side)
 
@@ -287,9 +286,11 @@ def _add_head(spec: mujoco.MjSpec, robot: mujoco.MjsBody, cfg: SceneConfig) -> N
     _add_joint(spec, pitch, "head_pitch", *_HEAD["head_pitch"], cfg.actuator_kp[3], cfg.actuator_damping[3])
     _inertial(pitch, 1.2, np.array([0.02, 0, 0.05]), 0.08)
     _visual(pitch, SKIN, type=mujoco.mjtGeom.mjGEOM_ELLIPSOID, size=[0.08, 0.075, 0.09], pos=[0.0, 0, 0.07])
-    _visual(pitch, DARK, type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.012, 0.01, 0],
-            pos=HEAD_CAM_POS - [0.005, 0, 0], quat=_quat_axis_angle([0, 1, 0], math.pi / 2 + HEAD_CAM_TILT))
-    pitch.add_site(name=HEAD_CAM_SITE, pos=HEAD_CAM_POS, quat=_head_cam_quat(), size=[0.005] * 3, group=SITE_GROUP)
+    view = np.array([math.cos(HEAD_CAM_TILT), 0, -math.sin(HEAD_CAM_TILT)])
+    _visual(pitch, DARK, type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.012, 0.01, 0],  # housing behind the lens
+            pos=HEAD_CAM_POS - 0.012 * view, quat=_quat_axis_angle([0, 1, 0], math.pi / 2 + HEAD_CAM_TILT))
+    pitch.add_site(name=HEAD_CAM_SITE, pos=HEAD_CAM_POS, quat=_head_cam_quat(), size=[0.005] * 3,
+                   group=SITE_GROUP)
 
 
 def _add_cameras(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
@@ -306,7 +307,7 @@ def _add_cameras(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
 
 
 def _add_appearance_assets(spec: mujoco.MjSpec) -> None:
-    """Textures and materials the randomiser chooses from (bench, fixture, floor)."""
+    """Textures and materials the randomiser chooses from (bench and fixture), and the screws' metal."""
     builtin, tex2d = mujoco.mjtBuiltin, mujoco.mjtTexture.mjTEXTURE_2D
     textures = {
         "wood": dict(builtin=builtin.mjBUILTIN_FLAT, rgb1=[0.55, 0.42, 0.30], rgb2=[0.40, 0.30, 0.20],
@@ -408,13 +409,13 @@ def _mat_to_quat(mat: np.ndarray) -> np.ndarray:
     return q
 
 
-def _look_at(pos: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(pos, quat) of a MuJoCo camera at `pos` looking at `target` with the world z axis up in the image."""
+def _look_at(pos: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Quaternion of a MuJoCo camera at `pos` looking at `target` with the world z axis up in the image."""
     back = (pos - target) / np.linalg.norm(pos - target)  # camera z axis
     right = np.cross([0, 0, 1.0], back)
     right /= np.linalg.norm(right)
     up = np.cross(back, right)
-    return pos, _mat_to_quat(np.stack([right, up, back], axis=1))
+    return _mat_to_quat(np.stack([right, up, back], axis=1))
 
 
 def _head_cam_quat() -> np.ndarray:
