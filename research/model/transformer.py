@@ -32,14 +32,16 @@ class Attention(nnx.Module):
     def __init__(self, d_model: int, num_heads: int, dtype: jnp.dtype, rngs: nnx.Rngs):
         self.num_heads = num_heads
         self.q = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
-        self.kv = nnx.Linear(d_model, 2 * d_model, dtype=dtype, rngs=rngs)
+        # No key bias: softmax over keys ignores it (zero gradient), and Adam would amplify rounding noise.
+        self.k = nnx.Linear(d_model, d_model, use_bias=False, dtype=dtype, rngs=rngs)
+        self.v = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
         self.out = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
 
     def __call__(self, x: jax.Array, memory: jax.Array) -> jax.Array:
+        """(B, T, d) queries attend to (B, S, d) memory -> (B, T, d)."""
         b, t, d = x.shape
-        split = lambda y: y.reshape(*y.shape[:2], self.num_heads, d // self.num_heads)  # noqa: E731
-        q = split(self.q(x))
-        k, v = (split(y) for y in jnp.split(self.kv(memory), 2, axis=-1))
+        heads = lambda y: y.reshape(*y.shape[:2], self.num_heads, d // self.num_heads)  # noqa: E731
+        q, k, v = heads(self.q(x)), heads(self.k(memory)), heads(self.v(memory))
         return self.out(jax.nn.dot_product_attention(q, k, v).reshape(b, t, d))
 
 

@@ -1,0 +1,72 @@
+"""Orbax checkpoints of a run: `<run_dir>/checkpoints/latest/<epoch>/` (parameters, optimiser state, meta;
+for resume) and `<run_dir>/checkpoints/best/<epoch>/` (parameters, meta; for the predictor), one of each kept.
+
+`meta` (JSON): epoch (epochs completed), step (optimiser steps done), best_score (mm, lower is better),
+image_shape [H, W]. Orbax writes each checkpoint to a temporary folder and renames it when complete, so a
+run killed mid-save keeps its previous checkpoint.
+"""
+
+from __future__ import annotations
+
+import pathlib
+from typing import Any
+
+import jax
+import orbax.checkpoint as ocp
+
+
+def _manager(run_dir: pathlib.Path, which: str, create: bool = True) -> ocp.CheckpointManager:
+    options = ocp.CheckpointManagerOptions(max_to_keep=1, create=create)
+    return ocp.CheckpointManager((run_dir / "checkpoints" / which).resolve(), options=options)
+
+
+def abstract(tree: Any) -> Any:
+    """Shapes, dtypes and shardings of `tree`: the target that a restore fills in."""
+    return jax.tree.map(ocp.utils.to_shape_dtype_struct, tree)
+
+
+class Checkpoints:
+    """The latest and best checkpoints of one run directory."""
+
+    def __init__(self, run_dir: pathlib.Path):
+        self.latest = _manager(run_dir, "latest")
+        self.best = _manager(run_dir, "best")
+
+    def save(self, params: Any, opt_state: Any, meta: dict, is_best: bool) -> None:
+        """Save the latest (and, if `is_best`, the best) checkpoint for epoch `meta['epoch']`."""
+        epoch = meta["epoch"]
+        self.latest.save(epoch, args=ocp.args.Composite(params=ocp.args.StandardSave(params),
+                                                        opt_state=ocp.args.StandardSave(opt_state),
+                                                        meta=ocp.args.JsonSave(meta)))
+        if is_best:
+            self.best.save(epoch, args=ocp.args.Composite(params=ocp.args.StandardSave(params),
+                                                          meta=ocp.args.JsonSave(meta)))
+
+    def restore_latest(self, params: Any, opt_state: Any) -> tuple[Any, Any, dict] | None:
+        """(params, opt_state, meta) of the latest checkpoint, shaped like the given trees; None if there is none."""
+        epoch = self.latest.latest_step()
+        if epoch is None:
+            return None
+        got = self.latest.restore(epoch, args=ocp.args.Composite(
+            params=ocp.args.StandardRestore(abstract(params)), opt_state=ocp.args.StandardRestore(abstract(opt_state)),
+            meta=ocp.args.JsonRestore()))
+        return got["params"], got["opt_state"], dict(got["meta"])
+
+    def close(self) -> None:
+        """Wait for pending (asynchronous) saves and release the managers."""
+        for manager in (self.latest, self.best):
+            manager.wait_until_finished()
+            manager.close()
+
+
+def restore_params(run_dir: pathlib.Path, params: Any, which: str = "best") -> tuple[Any, dict]:
+    """(params, meta) of a run's `which` ('best' or 'latest') checkpoint, shaped like `params`."""
+    folder = pathlib.Path(run_dir) / "checkpoints" / which
+    epoch = _manager(pathlib.Path(run_dir), which, create=False).latest_step() if folder.is_dir() else None
+    if epoch is None:
+        raise FileNotFoundError(f"no {which} checkpoint under {folder}")
+    manager = _manager(pathlib.Path(run_dir), which, create=False)
+    got = manager.restore(epoch, args=ocp.args.Composite(params=ocp.args.StandardRestore(abstract(params)),
+                                                         meta=ocp.args.JsonRestore()))
+    manager.close()
+    return got["params"], dict(got["meta"])

@@ -1,0 +1,72 @@
+"""Load a trained network from its run directory and call it like an estimator (metres).
+
+    p = Predictor.load(run_dir)                 # best checkpoint; which="latest" for the last epoch
+    p(head, torso, head_angles) -> (B, 3) m     # the most confident head's offset, tool minus target
+    p.predict_full(head, torso, head_angles)    # every head's offset (m), confidences, chosen head
+
+A Predictor pickles as its run directory (a worker process loads it again), and its forward pass is
+jitted once per batch size, so batch-1 calls in a control loop are fast after the first.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+
+import jax
+import numpy as np
+from flax import nnx
+
+from research.config import load_config
+from research.loss import decode, decode_heads, head_spec
+from research.model import registry
+from research.train.checkpoints import restore_params
+
+
+class Predictor:
+    """A trained network, its heads and its jitted forward pass."""
+
+    def __init__(self, run_dir: pathlib.Path, which: str, graphdef: nnx.GraphDef, params: nnx.State, spec, meta: dict):
+        self.run_dir, self.which, self.meta, self.spec = run_dir, which, meta, spec
+        self.image_shape = tuple(meta["image_shape"])
+        self._params = params
+
+        def forward(params, head, torso, head_angles):
+            out = nnx.merge(graphdef, params)(head, torso, head_angles)
+            return {"offset": decode(out, spec), "offset_heads": decode_heads(out, spec),
+                    "confidence": jax.nn.softmax(out["logits"], axis=-1), "head": jax.numpy.argmax(out["logits"], -1)}
+
+        self._forward = jax.jit(forward)
+
+    @classmethod
+    def load(cls, run_dir: str | pathlib.Path, which: str = "best") -> "Predictor":
+        """The network of `run_dir` (its config.yaml) with its `which` ('best' or 'latest') parameters."""
+        run_dir = pathlib.Path(run_dir)
+        config_path = run_dir / "config.yaml"
+        if not config_path.is_file():
+            raise FileNotFoundError(f"not a training run directory (no config.yaml): {run_dir}")
+        model_cfg = dataclasses.replace(load_config(config_path).model, pretrained_backbone="")  # weights come next
+        shapes = nnx.eval_shape(lambda: registry.build(model_cfg, (64, 64), registry.init_rngs(0)))
+        graphdef, abstract_params = nnx.split(shapes)
+        params, meta = restore_params(run_dir, abstract_params, which)
+        return cls(run_dir, which, graphdef, params, head_spec(model_cfg), meta)
+
+    def __reduce__(self):
+        return (Predictor.load, (str(self.run_dir), self.which))
+
+    def _check(self, head: np.ndarray, torso: np.ndarray) -> None:
+        for name, images in (("head", head), ("torso", torso)):
+            if images.ndim != 4 or tuple(images.shape[1:3]) != self.image_shape:
+                raise ValueError(f"{name} images must be (B, {self.image_shape[0]}, {self.image_shape[1]}, 3) "
+                                 f"as in training, got {images.shape}")
+
+    def predict_full(self, head: np.ndarray, torso: np.ndarray, head_angles: np.ndarray) -> dict[str, np.ndarray]:
+        """uint8 (B, H, W, 3) images and (B, 2) rad -> offset (B, 3) m, offset_heads (B, n_h, 3) m,
+        confidence (B, n_h) (softmax over heads), head (B,) index of the most confident head."""
+        self._check(np.asarray(head), np.asarray(torso))
+        out = self._forward(self._params, np.asarray(head), np.asarray(torso), np.asarray(head_angles, np.float32))
+        return {key: np.asarray(value) for key, value in out.items()}
+
+    def __call__(self, head: np.ndarray, torso: np.ndarray, head_angles: np.ndarray) -> np.ndarray:
+        """Deployment decoding: (B, 3) metres, tool minus target, torso frame."""
+        return self.predict_full(head, torso, head_angles)["offset"]

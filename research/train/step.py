@@ -1,0 +1,90 @@
+"""The jitted train and eval steps, data-parallel over a 1-D device mesh ('data').
+
+Parameters and optimiser state are replicated on every device; each batch is split along its first axis
+over the mesh. Under `jax.jit` the program is written for the global batch, so XLA inserts the gradient
+all-reduce and the result equals a one-device step on the same global batch (up to float summation order).
+A batch is a dict of numpy arrays: head, torso uint8 (B, H, W, 3), head_angles (B, 2) rad, label (B, 3) m,
+and weight (B,) (0 marks padding, so every batch has one shape and compiles once).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+from flax import nnx
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+from research.loss import HeadSpec, mph_loss
+from research.train import metrics
+
+BATCH_KEYS = ("head", "torso", "head_angles", "label", "weight")
+
+
+def data_mesh(devices: list | None = None) -> Mesh:
+    """A 1-D mesh named 'data' over `devices` (default: all devices of all processes)."""
+    devices = jax.devices() if devices is None else devices
+    return Mesh(np.asarray(devices), ("data",))
+
+
+def augment(images: jax.Array, key: jax.Array) -> jax.Array:
+    """Per-image brightness x U(0.9, 1.1) and offset U(-10, 10) grey levels: float (B, H, W, 3) in [0, 255]."""
+    b = images.shape[0]
+    k_gain, k_bias = jax.random.split(key)
+    gain = jax.random.uniform(k_gain, (b, 1, 1, 1), minval=0.9, maxval=1.1)
+    bias = jax.random.uniform(k_bias, (b, 1, 1, 1), minval=-10.0, maxval=10.0)
+    return jnp.clip(images.astype(jnp.float32) * gain + bias, 0.0, 255.0)
+
+
+class Steps:
+    """Compiled steps for one network structure (`graphdef`), head spec, optimiser and mesh."""
+
+    def __init__(self, graphdef: nnx.GraphDef, spec: HeadSpec, tx: optax.GradientTransformation, k: float,
+                 augment_images: bool, noise_key: jax.Array, mesh: Mesh):
+        self.mesh = mesh
+        self.replicated = NamedSharding(mesh, PartitionSpec())
+        self.split = NamedSharding(mesh, PartitionSpec("data"))
+        self._graphdef, self._spec, self._tx, self._k = graphdef, spec, tx, k
+        self._augment, self._noise_key = augment_images, noise_key
+        self.train = jax.jit(self._train, donate_argnums=(0, 1),
+                             out_shardings=(self.replicated, self.replicated, self.replicated))
+        self.eval = jax.jit(self._eval, out_shardings=self.replicated)
+
+    def replicate(self, tree: Any) -> Any:
+        """Place parameters / optimiser state on every device of the mesh."""
+        return jax.device_put(tree, self.replicated)
+
+    def shard_batch(self, batch: dict[str, np.ndarray]) -> dict[str, jax.Array]:
+        """Split a global batch over the mesh; each process contributes its contiguous slice of rows."""
+        size = len(batch["label"])
+        if size % self.mesh.size:
+            raise ValueError(f"batch size {size} must be a multiple of the device count {self.mesh.size}")
+        per, pid = size // jax.process_count(), jax.process_index()
+        return {key: jax.make_array_from_process_local_data(self.split, batch[key][pid * per:(pid + 1) * per])
+                for key in BATCH_KEYS}
+
+    def _forward(self, params: nnx.State, batch: dict, dropout_key: jax.Array | None, head: jax.Array,
+                 torso: jax.Array):
+        rngs = None if dropout_key is None else nnx.Rngs(dropout=dropout_key)
+        out = nnx.merge(self._graphdef, params)(head, torso, batch["head_angles"], rngs=rngs)
+        loss, terms = mph_loss(out, batch["label"], self._spec, self._k, weight=batch["weight"])
+        return loss, (out, terms)
+
+    def _train(self, params: nnx.State, opt_state: optax.OptState, batch: dict, step: jax.Array):
+        key = jax.random.fold_in(self._noise_key, step)
+        head, torso = batch["head"], batch["torso"]
+        if self._augment:
+            k_head, k_torso = jax.random.split(jax.random.fold_in(key, 1))
+            head, torso = augment(head, k_head), augment(torso, k_torso)
+        grad_fn = jax.value_and_grad(self._forward, has_aux=True)
+        (_, (out, terms)), grads = grad_fn(params, batch, jax.random.fold_in(key, 0), head, torso)
+        updates, opt_state = self._tx.update(grads, opt_state, params)
+        params = optax.apply_updates(params, updates)
+        return params, opt_state, metrics.batch_sums(out, terms, batch["label"], batch["weight"], self._spec, self._k)
+
+    def _eval(self, params: nnx.State, batch: dict):
+        _, (out, terms) = self._forward(params, batch, None, batch["head"], batch["torso"])
+        return metrics.batch_sums(out, terms, batch["label"], batch["weight"], self._spec, self._k)

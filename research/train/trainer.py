@@ -1,0 +1,137 @@
+"""The one canonical trainer: `train(config, dataset_path) -> run_dir`.
+
+Per epoch: one pass over the shuffled train split (order a pure function of seed and epoch; dropout and
+augmentation keys a pure function of seed and step), a validation pass every `train.eval_every` epochs,
+one line of metrics appended to `<run_dir>/metrics.jsonl` (keys in `research.train.metrics`), and a
+checkpoint (`research.train.checkpoints`): latest every epoch, best when the validation close-range
+error (|d| < 16 mm; overall error if no val sample is that close; the train metric if there is no val
+split) improves. Calling `train` again with the same config resumes from the latest checkpoint and gives
+bit-identical parameters to an uninterrupted run. A non-finite loss stops the run before its epoch is saved.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+import time
+
+import jax
+import numpy as np
+from flax import nnx
+from tqdm import tqdm
+
+from research import runs
+from research.config import Config
+from research.data.dataset import Dataset, prefetch
+from research.loss import head_spec
+from research.model import registry
+from research.seeding import jax_key
+from research.train import metrics
+from research.train.checkpoints import Checkpoints
+from research.train.optimizer import make_optimizer
+from research.train.step import Steps, data_mesh
+
+
+class NonFiniteLoss(FloatingPointError):
+    """The training loss became NaN or inf."""
+
+
+def padded(batch: dict[str, np.ndarray], size: int) -> dict[str, np.ndarray]:
+    """The network inputs of `batch` padded to `size` rows, with 'weight' 1 for real rows and 0 for padding."""
+    n = len(batch["label"])
+    out = {key: np.concatenate([batch[key], np.zeros((size - n, *batch[key].shape[1:]), batch[key].dtype)])
+           for key in ("head", "torso", "head_angles", "label")}
+    out["weight"] = (np.arange(size) < n).astype(np.float32)
+    return out
+
+
+def _evaluate(steps: Steps, params, ds: Dataset, split: str, batch_size: int) -> dict[str, float]:
+    total = None
+    for batch in ds.batches(split, batch_size, shuffle=False):
+        total = metrics.add(total, steps.eval(params, steps.shard_batch(padded(batch, batch_size))))
+    return metrics.summarise(total, split)
+
+
+def _score(epoch_metrics: dict[str, float]) -> float:
+    """Model selection score in mm (lower is better): val close-range error, else val error, else train's."""
+    for key in ("val/err_mm_close", "val/err_mm", "train/err_mm_close", "train/err_mm"):
+        value = epoch_metrics.get(key, float("nan"))
+        if math.isfinite(value):
+            return value
+    return float("inf")
+
+
+def _keep_metrics_until(path: pathlib.Path, epoch: int) -> None:
+    """Drop lines of epochs after `epoch` (written after the checkpoint a resumed run starts from)."""
+    if path.exists():
+        lines = [line for line in path.read_text().splitlines() if line and json.loads(line)["epoch"] <= epoch]
+        path.write_text("".join(line + "\n" for line in lines))
+
+
+def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
+    """Train `config.model` on the dataset file; return the run directory (created or resumed)."""
+    if config.train.distributed:
+        jax.distributed.initialize()
+    cfg = config.train
+    ds = Dataset.open(dataset_path)
+    mesh = data_mesh()
+    if cfg.batch_size % mesh.size:
+        raise ValueError(f"train.batch_size={cfg.batch_size} must be a multiple of the {mesh.size} devices")
+    steps_per_epoch = len(ds.indices("train")) // cfg.batch_size
+    if steps_per_epoch == 0:
+        raise ValueError(f"train split of {dataset_path} has {len(ds.indices('train'))} samples, "
+                         f"fewer than train.batch_size={cfg.batch_size}")
+    run_dir = runs.run_dir(config, "train")
+    log = runs.job_logger(run_dir, "train")
+    net = registry.build(config.model, ds.image_shape, registry.init_rngs(config.seed))
+    graphdef, params = nnx.split(net)
+    tx = make_optimizer(cfg, cfg.epochs * steps_per_epoch)
+    steps = Steps(graphdef, head_spec(config.model), tx, cfg.loss_k, cfg.augment, jax_key(config.seed, "noise"), mesh)
+    params = steps.replicate(params)
+    opt_state = steps.replicate(tx.init(params))
+    checkpoints = Checkpoints(run_dir)
+    meta = {"epoch": 0, "step": 0, "best_score": float("inf"), "image_shape": list(ds.image_shape)}
+    restored = checkpoints.restore_latest(params, opt_state)
+    if restored is not None:
+        params, opt_state, meta = restored
+        log.info("resuming %s from epoch %d (step %d)", run_dir, meta["epoch"], meta["step"])
+    metrics_path = run_dir / "metrics.jsonl"
+    _keep_metrics_until(metrics_path, meta["epoch"])
+    log.info("training %s on %s: %d params, %d devices, %d steps/epoch", config.model.name, dataset_path,
+             sum(x.size for x in jax.tree.leaves(params)), mesh.size, steps_per_epoch)
+    try:
+        for epoch in range(meta["epoch"], cfg.epochs):
+            start = time.time()
+            total = None
+            bar = tqdm(total=steps_per_epoch * cfg.batch_size, unit="sample", unit_scale=True, leave=False,
+                       desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=jax.process_index() != 0)
+            batches = ds.batches("train", cfg.batch_size, seed=config.seed, epoch=epoch, shuffle=True)
+            for batch in prefetch(batches, cfg.prefetch):
+                params, opt_state, sums = steps.train(params, opt_state, steps.shard_batch(padded(batch, cfg.batch_size)),
+                                                      np.int32(meta["step"]))
+                total = metrics.add(total, sums)
+                meta["step"] += 1
+                bar.update(cfg.batch_size)
+            bar.close()
+            line = {"epoch": epoch + 1, **metrics.summarise(total, "train")}
+            if not math.isfinite(line["train/loss"]):
+                raise NonFiniteLoss(f"training loss is {line['train/loss']} in epoch {epoch + 1} of {run_dir}; "
+                                    f"stopped, the last good checkpoint (epoch {meta['epoch']}) is kept")
+            if (epoch + 1) % cfg.eval_every == 0 or epoch + 1 == cfg.epochs:
+                line.update(_evaluate(steps, params, ds, "val", cfg.batch_size))
+            line["seconds"] = time.time() - start
+            line["samples_per_s"] = steps_per_epoch * cfg.batch_size / line["seconds"]
+            score = _score(line)
+            is_best = score < meta["best_score"]
+            meta = {**meta, "epoch": epoch + 1, "best_score": min(score, meta["best_score"])}
+            with metrics_path.open("a") as file:  # before the checkpoint: a resume drops lines past it
+                file.write(json.dumps(line) + "\n")
+            checkpoints.save(params, opt_state, meta, is_best)
+            log.info("epoch %d: loss %.4f, err %.2f mm (close %.2f mm), val close %.2f mm, %.0f samples/s",
+                     epoch + 1, line["train/loss"], line["train/err_mm"], line["train/err_mm_close"],
+                     line.get("val/err_mm_close", float("nan")), line["samples_per_s"])
+    finally:
+        checkpoints.close()
+        ds.close()
+    return run_dir

@@ -1,0 +1,167 @@
+"""The trainer: a tiny model overfits 32 samples; resume after an interrupt is bit-exact; a 4-device
+data-parallel step equals a 1-device step; a non-finite loss stops the run; the predictor loads a run."""
+
+import json
+import os
+import pickle
+import subprocess
+import sys
+import textwrap
+
+import jax
+import numpy as np
+import pytest
+from flax import nnx
+
+from research.config import load_config
+from research.data.dataset import Dataset, write_synthetic
+from research.loss import head_spec
+from research.model import registry
+from research.model.config import TINY
+from research.seeding import jax_key
+from research.train import metrics, step as step_module
+from research.train.checkpoints import restore_params
+from research.train.optimizer import learning_rate, make_optimizer
+from research.train.predictor import Predictor
+from research.train.step import Steps, data_mesh
+from research.train.trainer import NonFiniteLoss, padded, train
+
+H, W = 24, 32
+SMALL = [*TINY, "model.stage_sizes=[1]", "model.enc_layers=0", "train.batch_size=8", "train.lr=3e-3",
+         "train.augment=false", "train.prefetch=0"]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def compile_cache(tmp_path_factory):
+    """Runs of one structure compile once: later train() calls hit the persistent compilation cache."""
+    jax.config.update("jax_compilation_cache_dir", str(tmp_path_factory.mktemp("jax_cache")))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    """6 groups of 8 points: 32 train, 8 val, 8 test samples of 24x32 images."""
+    return write_synthetic(tmp_path_factory.mktemp("data") / "tiny.h5", groups=6, points=8, height=H, width=W, seed=0)
+
+
+def config(tmp_path, name, *overrides):
+    return load_config(None, [*SMALL, f"name={name}", f"run_root={tmp_path}", *overrides])
+
+
+def make_steps(cfg, mesh, tx=None):
+    graphdef, params = nnx.split(registry.build(cfg.model, (H, W), registry.init_rngs(cfg.seed)))
+    tx = make_optimizer(cfg.train, 1000) if tx is None else tx
+    steps = Steps(graphdef, head_spec(cfg.model), tx, cfg.train.loss_k, cfg.train.augment, jax_key(0, "noise"), mesh)
+    return steps, params, tx
+
+
+def test_learning_rate_schedule():
+    cfg = load_config(None, ["train.lr=1e-3", "train.warmup_steps=10", "train.schedule=cosine"]).train
+    lr = learning_rate(cfg, 110)
+    assert float(lr(0)) == 0 and np.isclose(float(lr(10)), 1e-3) and float(lr(110)) < 1e-9
+    assert float(learning_rate(load_config().train, 100)(50)) == 1e-5  # the paper's constant 1e-5
+
+
+def test_tiny_model_overfits_32_samples(dataset, tmp_path):
+    cfg = config(tmp_path, "overfit", *TINY[1:2])
+    steps, params, tx = make_steps(cfg, data_mesh())
+    batch = steps.shard_batch(padded(next(Dataset.open(dataset).batches("train", 32, shuffle=False)), 32))
+    params, opt_state = steps.replicate(params), steps.replicate(tx.init(params))
+    before = metrics.summarise(steps.eval(params, batch), "train")["train/err_mm"]
+    for i in range(150):
+        params, opt_state, _ = steps.train(params, opt_state, batch, np.int32(i))
+    after = metrics.summarise(steps.eval(params, batch), "train")["train/err_mm"]
+    print(f"overfit 32 samples: mean error {before:.2f} mm -> {after:.2f} mm after 150 steps")
+    assert after < before / 10
+
+
+def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
+    whole = train(config(tmp_path, "whole", "train.epochs=3"), dataset)
+    interrupted = train(config(tmp_path, "parts", "train.epochs=1"), dataset)
+    with (interrupted / "metrics.jsonl").open("a") as file:  # an epoch logged but killed before its checkpoint
+        file.write(json.dumps({"epoch": 2, "train/loss": 0.0}) + "\n")
+    resumed = train(config(tmp_path, "parts", "train.epochs=3"), dataset)
+    _, shapes = nnx.split(nnx.eval_shape(lambda: registry.build(config(tmp_path, "x").model, (H, W),
+                                                                registry.init_rngs(0))))
+    a, meta_a = restore_params(whole, shapes, "latest")
+    b, meta_b = restore_params(resumed, shapes, "latest")
+    assert meta_a["epoch"] == meta_b["epoch"] == 3 and meta_a["step"] == meta_b["step"] == 12
+    for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
+        assert np.array_equal(np.asarray(x), np.asarray(y))
+    lines = [json.loads(line) for line in (resumed / "metrics.jsonl").read_text().splitlines()]
+    assert [line["epoch"] for line in lines] == [1, 2, 3]
+    whole_lines = [json.loads(line) for line in (whole / "metrics.jsonl").read_text().splitlines()]
+    assert lines[2]["train/loss"] == whole_lines[2]["train/loss"]
+    for key in ("train/loss", "train/dist_loss", "train/conf_acc", "train/err_mm", "train/err_mm_head1",
+                "train/err_mm_close", "val/loss", "val/err_mm", "val/err_mm_close"):
+        assert key in lines[-1]
+    assert (whole / "checkpoints" / "best").is_dir()
+
+
+def test_predictor_loads_a_run_and_pickles(dataset, tmp_path):
+    run = train(config(tmp_path, "pred", "train.epochs=1"), dataset)
+    predictor = Predictor.load(run)
+    batch = next(Dataset.open(dataset).batches("test", 1, shuffle=False))
+    metres = predictor(batch["head"], batch["torso"], batch["head_angles"])
+    assert metres.shape == (1, 3) and metres.dtype == np.float32
+    full = predictor.predict_full(batch["head"], batch["torso"], batch["head_angles"])
+    assert full["offset_heads"].shape == (1, 4, 3) and np.isclose(full["confidence"].sum(), 1, atol=1e-5)
+    assert np.allclose(full["offset_heads"][0, full["head"][0]], metres[0])
+    again = pickle.loads(pickle.dumps(predictor))
+    assert np.array_equal(again(batch["head"], batch["torso"], batch["head_angles"]), metres)
+    with pytest.raises(ValueError, match="images must be"):
+        predictor(batch["head"][:, :10], batch["torso"], batch["head_angles"])
+    with pytest.raises(FileNotFoundError, match="config.yaml"):
+        Predictor.load(tmp_path / "nowhere")
+
+
+def test_nonfinite_loss_stops_and_keeps_last_checkpoint(dataset, tmp_path, monkeypatch):
+    cfg = config(tmp_path, "nan", "train.epochs=1")
+    run = train(cfg, dataset)
+    real = step_module.mph_loss
+
+    def poisoned(*args, **kwargs):
+        loss, terms = real(*args, **kwargs)
+        return loss * np.nan, {**terms, "ce": terms["ce"] * np.nan}
+
+    monkeypatch.setattr(step_module, "mph_loss", poisoned)
+    with pytest.raises(NonFiniteLoss, match="epoch 2.*last good checkpoint \\(epoch 1\\)"):
+        train(config(tmp_path, "nan", "train.epochs=2"), dataset)
+    _, shapes = nnx.split(nnx.eval_shape(lambda: registry.build(cfg.model, (H, W), registry.init_rngs(0))))
+    params, meta = restore_params(run, shapes, "latest")
+    assert meta["epoch"] == 1 and all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(params))
+
+
+DATA_PARALLEL = """
+from research.env import configure
+configure(host_devices=4)
+import jax, numpy as np, optax
+from tests.test_train import H, W, SMALL, make_steps, padded
+from research.config import load_config
+from research.data.dataset import Dataset
+from research.train.step import data_mesh
+assert jax.device_count() == 4, jax.devices()
+cfg = load_config(None, SMALL + ["train.batch_size=8"])
+batch = padded(next(Dataset.open({path!r}).batches("train", 8, shuffle=False)), 8)
+results = []
+for devices in (jax.devices(), jax.devices()[:1]):
+    # SGD: the update is the gradient itself (Adam's first step, lr * g / |g|, turns rounding-level
+    # gradients into full-size updates of random sign, so it would compare noise).
+    steps, params, tx = make_steps(cfg, data_mesh(devices), optax.sgd(0.1))
+    params, opt_state = steps.replicate(params), steps.replicate(tx.init(params))
+    params, opt_state, sums = steps.train(params, opt_state, steps.shard_batch(batch), np.int32(0))
+    results.append((jax.device_get(params), jax.device_get(sums)))
+(p4, s4), (p1, s1) = results
+for a, b in zip(jax.tree.leaves(p4), jax.tree.leaves(p1)):
+    np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
+np.testing.assert_allclose(s4["loss"], s1["loss"], rtol=1e-5)
+print("data-parallel OK")
+"""
+
+
+def test_four_device_step_equals_one_device_step(dataset):
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    result = subprocess.run([sys.executable, "-c", textwrap.dedent(DATA_PARALLEL.format(path=str(dataset)))],
+                            cwd=root, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "data-parallel OK" in result.stdout
