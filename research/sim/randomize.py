@@ -191,9 +191,9 @@ def _write(m: mujoco.MjModel, group: GroupParams) -> None:
 
 
 def _screws_in(m: mujoco.MjModel) -> list[int]:
-    """Screw sizes present in model `m`, in build order (the order of `GroupParams.slot_angles`)."""
-    names = {m.body(i).name for i in range(m.nbody)}
-    return [s for s in sorted(world.ISO1207) if world.screw_body(s) in names]
+    """Screw sizes present in model `m`, in body order = `cfg.screws` order (that of `slot_angles`)."""
+    by_name = {world.screw_body(s): s for s in world.ISO1207}
+    return [by_name[m.body(i).name] for i in range(m.nbody) if m.body(i).name in by_name]
 
 
 def batch_fields(model: mujoco.MjModel, groups: list[GroupParams]) -> dict[str, np.ndarray]:
