@@ -52,7 +52,7 @@ def run_sweep(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bo
         results = [_run(item) for item in items]
     rows = []
     for name, summary in results:
-        for row in summary.get("rows", []):
+        for row in summary.get("summary", []):
             rows.append({"point": name, **row})
     return rows
 

@@ -6,16 +6,22 @@ import numpy as np
 
 from research.data.config import DataConfig
 
+BEYOND = -1  # band index of the few points beyond the last band edge
 
-def sample_distances(cfg: DataConfig, rng: np.random.Generator, n: int) -> np.ndarray:
-    """`n` tool-to-target distances (m): equal shares of the bands in `cfg.band_edges`, uniform inside
-    each, plus `cfg.beyond_fraction` uniform between the last edge and `cfg.max_distance`."""
+
+def sample_bands(cfg: DataConfig, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Band index of each of `n` points: equal shares of the bands of `cfg.band_edges`, and BEYOND with
+    probability `cfg.beyond_fraction`."""
+    band = rng.integers(0, len(cfg.band_edges) - 1, n)
+    return np.where(rng.random(n) < cfg.beyond_fraction, BEYOND, band)
+
+
+def sample_in_bands(cfg: DataConfig, rng: np.random.Generator, bands: np.ndarray) -> np.ndarray:
+    """One distance (m) per band index, uniform inside the band (BEYOND: last edge to `cfg.max_distance`)."""
     edges = np.asarray(cfg.band_edges)
-    beyond = rng.random(n) < cfg.beyond_fraction
-    band = rng.integers(0, len(edges) - 1, n)
-    low = np.where(beyond, edges[-1], edges[band])
-    high = np.where(beyond, cfg.max_distance, edges[band + 1])
-    return low + (high - low) * rng.random(n)
+    low = np.where(bands == BEYOND, edges[-1], edges[np.maximum(bands, 0)])
+    high = np.where(bands == BEYOND, cfg.max_distance, edges[np.maximum(bands, 0) + 1])
+    return low + (high - low) * rng.random(len(bands))
 
 
 def sample_directions(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -23,11 +29,6 @@ def sample_directions(rng: np.random.Generator, n: int) -> np.ndarray:
     v = rng.normal(size=(n, 3))
     v[:, 2] = np.abs(v[:, 2])
     return v / np.linalg.norm(v, axis=1, keepdims=True)
-
-
-def sample_offsets(cfg: DataConfig, rng: np.random.Generator, n: int) -> np.ndarray:
-    """`n` tool displacements from the benchmark (m, torso frame)."""
-    return sample_distances(cfg, rng, n)[:, None] * sample_directions(rng, n)
 
 
 def assign_splits(cfg: DataConfig, rng: np.random.Generator, groups: int) -> np.ndarray:

@@ -27,7 +27,7 @@ from tqdm import tqdm
 from research.config import Config, to_yaml
 from research.data.batched_ik import BatchedIK
 from research.data.dataset import DatasetWriter
-from research.data.distances import assign_splits, sample_offsets
+from research.data.distances import assign_splits, sample_bands, sample_directions, sample_in_bands
 from research.runs import provenance
 from research.seeding import stream
 from research.sim import cameras, placement, randomize, render, robot, world
@@ -36,7 +36,7 @@ VIEW_MARGIN = 0.04  # tip and slot must lie this fraction of the image size insi
 IK_POSITION_TOL = 2e-5  # m; a point's label is computed from where it really went, so this is loose
 IK_ROTATION_TOL = 2e-4  # rad
 IK_ITERATIONS = 25  # damped least squares steps; >99% of points converge, rejects are replaced
-CANDIDATES_PER_POINT = 1.5  # candidate placements drawn per wanted data point (rejects are replaced)
+CANDIDATES = 4  # placements drawn per data point, in its band; the first reachable, visible one is kept
 
 
 @dataclass
@@ -51,8 +51,9 @@ class Group:
     tip_in_ee: np.ndarray  # (3,) tool tip in the ee frame, m (true grasp)
     tool_in_ee: np.ndarray  # (3, 3) tip-site axes in the ee frame (true grasp)
     slot_pos: np.ndarray  # (3,) slot centre, torso frame, m
-    offsets: np.ndarray  # (C, 3) candidate ee displacements from the benchmark, m (row 0: zero)
-    head_q: np.ndarray  # (C, 2) true head yaw, pitch of each candidate, rad
+    offsets: np.ndarray  # (1 + P*K, 3) ee displacements from the benchmark, m: row 0 the benchmark (zero),
+    #                      then K candidates for each of the P data points (same band), in point order
+    head_q: np.ndarray  # (1 + P*K, 2) true head yaw, pitch of each row, rad
     points: int  # data points wanted (besides the benchmark)
 
 
@@ -77,8 +78,7 @@ class Generator:
             self.scene, stream(config.seed, "scene", 1), self.scene.screws[0]))  # overwritten per group
         self.renderer = render.ClassicRenderer(self.render_model)
         self.splits = assign_splits(self.data_cfg, stream(config.seed, "data"), self.data_cfg.groups)
-        candidates = 1 + int(np.ceil(self.data_cfg.points_max * CANDIDATES_PER_POINT))
-        self.ik_batch = self.data_cfg.batch_groups * candidates
+        self.ik_batch = self.data_cfg.batch_groups * (1 + self.data_cfg.points_max * CANDIDATES)
 
     # ---- planning (CPU, per group) ------------------------------------------------------------------
     def _home_pose(self) -> np.ndarray:
@@ -105,14 +105,20 @@ class Generator:
         tool_in_ee = ee_mat.T @ tip.xmat.reshape(3, 3)
         slot_pos = data.site(world.slot_site(screw)).xpos.copy()
         points = int(rng.integers(self.data_cfg.points_min, self.data_cfg.points_max + 1))
-        candidates = int(np.ceil(points * CANDIDATES_PER_POINT))  # extra ones replace rejected points
-        offsets = np.concatenate([np.zeros((1, 3)), sample_offsets(self.data_cfg, rng, candidates)])
-        head_q = np.stack([
-            self.scene.head_yaw + rng.uniform(-1, 1, candidates) * self.scene.head_yaw_range,
-            self.scene.head_pitch + rng.uniform(-1, 1, candidates) * self.scene.head_pitch_range], axis=1)
-        head_q = np.concatenate([params.head_angles[None], head_q])
+        bands = np.repeat(sample_bands(self.data_cfg, rng, points), CANDIDATES)
+        offsets = sample_in_bands(self.data_cfg, rng, bands)[:, None] * sample_directions(rng, len(bands))
+        offsets = np.concatenate([np.zeros((1, 3)), offsets])
+        head_q = np.array([self._look_at(model, slot_pos + d / 2) for d in offsets])  # aim between tip and screw
+        jitter = rng.uniform(-1, 1, head_q.shape) * [self.scene.head_yaw_range, self.scene.head_pitch_range]
+        head_q = np.concatenate([params.head_angles[None], head_q[1:] + jitter[1:]])
         return Group(index, screw, int(self.splits[index]), params, model, tip_in_ee, tool_in_ee,
                      slot_pos, offsets, head_q, points)
+
+    def _look_at(self, model: mujoco.MjModel, point: np.ndarray) -> np.ndarray:
+        """Head (yaw, pitch) whose camera axis passes through `point` (m), from the nominal head angles."""
+        data = mujoco.MjData(model)
+        data.qpos[:] = self.home
+        return placement.aim_head(model, data, point, iterations=8)
 
     def _bench_targets(self, groups: list[Group]) -> tuple[np.ndarray, np.ndarray]:
         """True ee poses that put each group's tip on its slot centre (plus alignment noise), the tool
@@ -192,6 +198,9 @@ class Generator:
         tip_id, slot_id = g.model.site(world.TIP_SITE).id, g.model.site(world.slot_site(g.screw)).id
         keep, true_offset = [], []
         for j, q in enumerate(q_true):
+            point = (j - 1) // CANDIDATES  # -1: the benchmark
+            if keep and point >= 0 and (keep[-1] - 1) // CANDIDATES == point:
+                continue  # this point already has its sample
             data.qpos[:] = q
             mujoco.mj_kinematics(g.model, data)
             mujoco.mj_camlight(g.model, data)
@@ -199,8 +208,6 @@ class Generator:
             if (ok[j] or j == 0) and self._visible(g.model, data, (tip, slot)):
                 keep.append(j)
                 true_offset.append(tip - slot)
-            if len(keep) > g.points:
-                break
         q_true = q_true[keep]
         enc = self._encoders(q_true)
         label = self._ee_nominal(enc)[0] - self._ee_nominal(enc_bench[None])[0]

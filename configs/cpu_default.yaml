@@ -1,0 +1,40 @@
+# CPU default: the README's main job, the whole pipeline at a scale 2 CPU cores finish in ~30 minutes.
+#
+#   python experiments/reproduce.py configs/cpu_default.yaml
+#
+# Machine: 2 CPU cores, no GPU (like CI). Expected time: ~30 min on a fresh machine (dataset ~2 min,
+# three trainings ~6 min each, 3 x 3 x 30 closed-loop trials ~6 min). Expected result: results/cpu_default/
+# with table2.md, fig5/fig6/error-vs-distance/engagement figures. At this scale (160x120 images, a slim
+# ResNet, 8 epochs) the networks learn coarse offsets only: expect close-range errors of a few mm and low
+# SR; the paper-scale numbers come from configs/paper.yaml on the GPU.
+name: cpu_default
+seed: 0
+scene:
+  image_scale: 0.25          # 160x120 network input (paper: 640x480)
+data:
+  groups: 240                # 80 per screw size, ~20 points each (paper: 40 groups per screw)
+  batch_groups: 48
+model:                       # a slim DET: ResNet with one block per stage, base width 16
+  stage_sizes: [1, 1, 1, 1]
+  base_width: 16
+  d_model: 64
+  num_heads: 4
+  enc_layers: 2
+  dec_layers: 2
+  ff_dim: 128
+  mlp_hidden: 64
+  dropout: 0.0
+train:
+  epochs: 8
+  batch_size: 32
+  lr: 0.0005                 # paper: 1e-5 for the full-size network over 125 epochs
+  schedule: cosine
+  warmup_steps: 50
+eval:
+  trials: 30                 # per screw (paper: 100)
+  workers: 2
+  gif_trials: 3
+sweep:
+  det_mph: [model.name=det_mph]
+  det_sph: [model.name=det_sph]
+  resnet_mlp: [model.name=resnet_mlp]

@@ -1,0 +1,56 @@
+"""Figures from files the jobs wrote.
+
+    python experiments/plot.py fig5 [CONFIG]              GCW weight per head (Fig. 5) -> results/figures/fig5_gcw
+    python experiments/plot.py ablation CONFIG           SR/CE per sweep point -> results/ablations/<name>
+    python experiments/plot.py dataset CONFIG            dataset overview -> results/figures/dataset_overview
+
+(`reproduce.py` draws Table II, Fig. 6 and the error-vs-distance figure of its experiment itself.)
+"""
+
+from research.env import configure
+
+configure()
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import pathlib  # noqa: E402
+import shlex  # noqa: E402
+import sys  # noqa: E402
+
+from research.config import load_config  # noqa: E402
+from research.plots import figures  # noqa: E402
+from research.sweep import sweep_configs, write_table  # noqa: E402
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("figure", choices=["fig5", "ablation", "dataset"])
+    p.add_argument("config", nargs="?", default=None)
+    p.add_argument("overrides", nargs="*")
+    args = p.parse_args()
+    source = "python experiments/plot.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    if args.figure == "fig5":
+        config = load_config(args.config, args.overrides)
+        print(figures.gcw_weights(config.model, pathlib.Path("results/figures/fig5_gcw"), source))
+    elif args.figure == "ablation":
+        base = load_config(args.config, args.overrides)
+        points = sweep_configs(args.config, args.overrides)
+        rows = []
+        for name, config in points:
+            summary = pathlib.Path(config.run_root) / config.name / "eval" / "summary.json"
+            if not summary.exists():
+                sys.exit(f"error: point '{name}' has not been evaluated ({summary} missing): run the sweep first")
+            rows += [{"point": name, **r} for r in json.loads(summary.read_text())["summary"]]
+        out = pathlib.Path("results/ablations") / base.name
+        write_table(rows, out.with_name(base.name + "_summary.csv"))
+        print(figures.ablation(rows, [n for n, _ in points], base.name, out, source))
+    else:
+        from research.plots.dataset import dataset_overview
+        from research.pipeline import dataset_path
+
+        config = load_config(args.config, args.overrides)
+        print(dataset_overview(dataset_path(config), pathlib.Path("results/figures/dataset_overview"), source))
+
+
+if __name__ == "__main__":
+    main()

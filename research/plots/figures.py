@@ -1,0 +1,124 @@
+"""The paper's figures and ours, each drawn from files a job wrote (or, for Fig. 5, from the config).
+
+- `gcw_weights`      Fig. 5: GCW weight vs distance per perception head (the config's Table I values).
+- `training_curves`  Fig. 6a/6b: distance loss and close-range (|d| < 16 mm) error per epoch, per model.
+- `error_vs_distance` open-loop estimation error vs distance, per model (test split predictions).
+- `ablation`         SR and CE vs an ablated variable (a sweep's summary rows).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import pathlib
+from typing import Sequence
+
+import numpy as np
+
+from research.model.config import ModelConfig
+from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, save
+
+
+def read_jsonl(path: pathlib.Path) -> list[dict]:
+    """Records of a JSON-lines file (one dict per line)."""
+    return [json.loads(line) for line in pathlib.Path(path).read_text().splitlines() if line.strip()]
+
+
+def read_csv(path: pathlib.Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def gcw_weights(model: ModelConfig, path: pathlib.Path, source: str) -> pathlib.Path:
+    """Fig. 5: the GCW weight of every head over 0-150 mm, with the bands shaded."""
+    import jax.numpy as jnp
+
+    from research.loss import gcw, head_spec
+
+    spec = head_spec(model)
+    x = np.linspace(0, 0.15, 601)
+    w = np.asarray(gcw(jnp.asarray(x, jnp.float32), spec))
+    fig, ax = figure(2.2)
+    for h in range(spec.n):
+        colour = HEAD_COLOURS[h % len(HEAD_COLOURS)]
+        ax.plot(x * 1e3, w[:, h], color=colour, label=f"Head{h + 1} (α={spec.alpha[h]:g})")
+        ax.axvspan((spec.mu[h] - spec.sigma[h]) * 1e3, (spec.mu[h] + spec.sigma[h]) * 1e3, color=colour, alpha=0.06)
+    ax.set(xlabel="distance |d| (mm)", ylabel="GCW weight", ylim=(0, 1.05), xlim=(0, 150))
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncols=4, fontsize=6, handlelength=1.2)
+    return save(fig, path, source)
+
+
+def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: str) -> pathlib.Path:
+    """Fig. 6: (a) validation distance loss and (b) close-range validation error (mm) per epoch."""
+    fig, (ax_a, ax_b) = figure(2.0, ncols=2, width=7.16)
+    for name, metrics in runs.items():
+        records = [r for r in read_jsonl(metrics) if "val/dist_loss" in r]
+        if not records:
+            continue
+        epoch = [r["epoch"] for r in records]
+        colour = PALETTE.get(name, "k")
+        label = MODEL_LABELS.get(name, name)
+        ax_a.plot(epoch, [r["train/dist_loss"] for r in records], color=colour, label=f"{label} train")
+        ax_a.plot(epoch, [r["val/dist_loss"] for r in records], color=colour, ls="--", label=f"{label} val")
+        ax_b.plot(epoch, [r["val/err_mm_close"] for r in records], color=colour, label=label)
+    ax_a.set(xlabel="epoch", ylabel="distance loss", yscale="log", title="(a) distance loss")
+    ax_b.set(xlabel="epoch", ylabel="error, |d| < 16 mm (mm)", yscale="log", title="(b) close-range error (val)")
+    ax_b.axhline(1.0, color="0.5", lw=0.8, ls=":")
+    ax_a.legend()
+    ax_b.legend()
+    return save(fig, path, source)
+
+
+def error_vs_distance(predictions: Sequence[pathlib.Path], path: pathlib.Path, source: str) -> pathlib.Path:
+    """Median (line) and interquartile range (band) of the estimation error in 8 mm distance bins."""
+    fig, ax = figure(2.3)
+    bins = np.arange(0, 160, 8.0)
+    for file in predictions:
+        rows = read_csv(file)
+        name = rows[0]["model"]
+        d = np.array([float(r["distance_mm"]) for r in rows])
+        e = np.array([float(r["error_mm"]) for r in rows])
+        idx = np.digitize(d, bins) - 1
+        centre, med, lo, hi = [], [], [], []
+        for b in range(len(bins) - 1):
+            sel = e[idx == b]
+            if len(sel) >= 3:
+                centre.append(bins[b] + 4)
+                q = np.percentile(sel, [25, 50, 75])
+                lo.append(q[0]), med.append(q[1]), hi.append(q[2])
+        colour = PALETTE.get(name, "k")
+        ax.plot(centre, med, color=colour, label=MODEL_LABELS.get(name, name), marker=".")
+        ax.fill_between(centre, lo, hi, color=colour, alpha=0.15, lw=0)
+    ax.set(xlabel="true distance |d| (mm)", ylabel="estimation error (mm)", yscale="log")
+    ax.legend()
+    return save(fig, path, source)
+
+
+def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: pathlib.Path,
+             source: str) -> pathlib.Path:
+    """SR (with 95% interval) and CE (mean +- std) per screw for each point of an ablation sweep.
+
+    `rows` are sweep summary rows (point, screw, sr, sr_lo, sr_hi, ce_mean_mm, ce_std_mm); `points` gives
+    the x axis (categorical, in sweep order).
+    """
+    fig, (ax_sr, ax_ce) = figure(2.2, ncols=2, width=7.16)
+    screws = sorted({r["screw"] for r in rows}, key=lambda s: -int(str(s).lstrip("M")))
+    x = np.arange(len(points))
+    for i, screw in enumerate(screws):
+        cell = {r["point"]: r for r in rows if r["screw"] == screw}
+        sel = [cell.get(p) for p in points]
+        shift = (i - (len(screws) - 1) / 2) * 0.08
+        xs = np.array([xi + shift for xi, r in zip(x, sel) if r is not None])
+        sel = [r for r in sel if r is not None]
+        colour = HEAD_COLOURS[i]
+        sr = np.array([float(r["sr"]) for r in sel]) * 100
+        err = np.array([[float(r["sr"]) - float(r["sr_lo"]), float(r["sr_hi"]) - float(r["sr"])] for r in sel]).T * 100
+        ax_sr.errorbar(xs, sr, yerr=err, color=colour, marker="o", ls="none", capsize=2, label=str(screw))
+        ax_ce.errorbar(xs, [float(r["ce_mean_mm"]) for r in sel], yerr=[float(r["ce_std_mm"]) for r in sel],
+                       color=colour, marker="o", ls="none", capsize=2, label=str(screw))
+    for ax in (ax_sr, ax_ce):
+        ax.set_xticks(x, points, rotation=20, ha="right")
+    ax_sr.set(ylabel="success rate (%)", ylim=(0, 105), title=f"(a) SR: {title}")
+    ax_ce.set(ylabel="convergence error (mm)", title=f"(b) CE: {title}")
+    ax_sr.legend()
+    return save(fig, path, source)
