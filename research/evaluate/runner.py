@@ -17,14 +17,16 @@ from __future__ import annotations
 import functools
 import json
 import multiprocessing
+import os
 import pathlib
 import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Sequence
 
 from research.config import Config, to_yaml
-from research.control.kinematics import Kinematics
 from research.control.estimators import EstimatorFactory, make_network, make_oracle
+from research.control.kinematics import Kinematics
+from research.env import configure
 from research.evaluate import stats
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
@@ -91,11 +93,18 @@ def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Seq
         done = [run_share(config, factory, label, shares[0], 0)]
     else:
         spawn = multiprocessing.get_context("spawn")  # never fork a process that may hold jax or GL state
-        with ProcessPoolExecutor(workers, mp_context=spawn) as pool:
+        with ProcessPoolExecutor(workers, mp_context=spawn, initializer=_worker_environment) as pool:
             done = list(pool.map(run_share, [config] * workers, [factory] * workers, [label] * workers, shares,
                                  range(workers)))
     by_spec = {(r["screw"], r["seed"]): r for share in done for r in share}
     return [by_spec[(s.screw, s.seed)] for s in specs]
+
+
+def _worker_environment() -> None:
+    """Before a worker imports jax: the usual variables, and no GPU memory preallocation (every worker
+    holds its own copy of the network on the one accelerator)."""
+    configure()
+    os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
 
 
 def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
