@@ -93,3 +93,11 @@ def test_default_det_mph_feature_grid():
     net = nnx.eval_shape(lambda: registry.build(load_config().model, (240, 320), registry.init_rngs(0)))
     assert net.backbones[0].feature_shape((240, 320)) == (8, 10)
     assert len(net.backbones) == 2 and len(net.encoder) == 4 and net.queries.shape == (4, 256)
+
+
+def test_attention_backend_choice():
+    from research.model.transformer import attention_backend
+
+    assert attention_backend("auto", jnp.bfloat16, 32) == ("cudnn" if jax.default_backend() == "gpu" else "xla")
+    assert attention_backend("auto", jnp.float32, 32) == "xla"
+    assert attention_backend("cudnn", jnp.float32, 32) == "cudnn"

@@ -63,7 +63,7 @@ def test_learning_rate_schedule():
 
 
 def test_tiny_model_overfits_32_samples(dataset, tmp_path):
-    cfg = config(tmp_path, "overfit", *TINY[1:2])
+    cfg = config(tmp_path, "overfit")
     steps, params, tx = make_steps(cfg, data_mesh())
     batch = steps.shard_batch(padded(next(Dataset.open(dataset).batches("train", 32, shuffle=False)), 32))
     params, opt_state = steps.replicate(params), steps.replicate(tx.init(params))

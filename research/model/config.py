@@ -40,6 +40,7 @@ class ModelConfig:
     norm_groups: int = 32  # GroupNorm groups in the ResNet (capped to a divisor of each layer's width)
     pretrained_backbone: str = ""  # optional local .npz of ResNet weights; empty: train from scratch
     compute_dtype: str = "float32"  # 'float32' or 'bfloat16' (parameters stay float32)
+    attention: str = "auto"  # 'auto' (cuDNN fused attention on GPU in bfloat16, else XLA), 'xla' or 'cudnn'
 
     def __post_init__(self) -> None:
         require(self.name in MODEL_NAMES, "model.name", f"must be one of {MODEL_NAMES}, got {self.name!r}")
@@ -62,3 +63,5 @@ class ModelConfig:
         require(self.output_clip > 0, "model.output_clip", "must be > 0")
         require(self.compute_dtype in ("float32", "bfloat16"), "model.compute_dtype",
                 f"must be 'float32' or 'bfloat16', got {self.compute_dtype!r}")
+        require(self.attention in ("auto", "xla", "cudnn"), "model.attention",
+                f"must be 'auto', 'xla' or 'cudnn', got {self.attention!r}")

@@ -38,8 +38,8 @@ class DET(nnx.Module):
         self.camera_embed = nnx.Param(small(rngs.params(), (2, d)))
         self.angle_proj = nnx.Linear(2, d, dtype=dtype, rngs=rngs)
         self.angle_embed = nnx.Param(small(rngs.params(), (d,)))
-        layer = dict(d_model=d, num_heads=cfg.num_heads, ff_dim=cfg.ff_dim, dropout=cfg.dropout, dtype=dtype,
-                     rngs=rngs)
+        layer = dict(d_model=d, num_heads=cfg.num_heads, ff_dim=cfg.ff_dim, dropout=cfg.dropout,
+                     attention=cfg.attention, dtype=dtype, rngs=rngs)
         self.encoder = nnx.List([EncoderLayer(**layer) for _ in range(cfg.enc_layers)])
         self.enc_norm = nnx.LayerNorm(d, dtype=dtype, rngs=rngs)
         self.queries = nnx.Param(small(rngs.params(), (n_heads, d)))

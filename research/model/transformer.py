@@ -1,4 +1,4 @@
-"""Transformer pieces for DET: attention on `jax.nn.dot_product_attention` (fused on GPU where it can),
+"""Transformer pieces for DET: attention on `jax.nn.dot_product_attention` (cuDNN-fused on GPU),
 pre-norm encoder and decoder layers, and the 2D sinusoidal position embedding.
 
 Pre-norm (LayerNorm before each sub-layer) rather than DETR's post-norm: it trains from scratch without
@@ -12,6 +12,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from flax import nnx
+
+
+def attention_backend(setting: str, dtype: jnp.dtype, head_dim: int) -> str:
+    """'xla' or 'cudnn' for `model.attention`; 'auto' picks cuDNN's fused kernel where it applies
+    (GPU, 16-bit compute, head size a multiple of 8 up to 128)."""
+    if setting != "auto":
+        return setting
+    fits = jax.default_backend() == "gpu" and jnp.dtype(dtype).itemsize == 2 and head_dim % 8 == 0 and head_dim <= 128
+    return "cudnn" if fits else "xla"
 
 
 def sinusoidal_2d(h: int, w: int, d_model: int) -> np.ndarray:
@@ -29,8 +38,9 @@ def sinusoidal_2d(h: int, w: int, d_model: int) -> np.ndarray:
 class Attention(nnx.Module):
     """Multi-head attention: queries from `x`, keys and values from `memory`."""
 
-    def __init__(self, d_model: int, num_heads: int, dtype: jnp.dtype, rngs: nnx.Rngs):
+    def __init__(self, d_model: int, num_heads: int, backend: str, dtype: jnp.dtype, rngs: nnx.Rngs):
         self.num_heads = num_heads
+        self.backend = attention_backend(backend, dtype, d_model // num_heads)
         self.q = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
         # No key bias: softmax over keys ignores it (zero gradient), and Adam would amplify rounding noise.
         self.k = nnx.Linear(d_model, d_model, use_bias=False, dtype=dtype, rngs=rngs)
@@ -42,7 +52,7 @@ class Attention(nnx.Module):
         b, t, d = x.shape
         heads = lambda y: y.reshape(*y.shape[:2], self.num_heads, d // self.num_heads)  # noqa: E731
         q, k, v = heads(self.q(x)), heads(self.k(memory)), heads(self.v(memory))
-        return self.out(jax.nn.dot_product_attention(q, k, v).reshape(b, t, d))
+        return self.out(jax.nn.dot_product_attention(q, k, v, implementation=self.backend).reshape(b, t, d))
 
 
 class FeedForward(nnx.Module):
@@ -59,10 +69,10 @@ class FeedForward(nnx.Module):
 class EncoderLayer(nnx.Module):
     """Self-attention over all tokens, then feed-forward (pre-norm residuals)."""
 
-    def __init__(self, d_model: int, num_heads: int, ff_dim: int, dropout: float, dtype: jnp.dtype,
-                 rngs: nnx.Rngs):
+    def __init__(self, d_model: int, num_heads: int, ff_dim: int, dropout: float, attention: str,
+                 dtype: jnp.dtype, rngs: nnx.Rngs):
         self.norm1 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
-        self.attn = Attention(d_model, num_heads, dtype, rngs)
+        self.attn = Attention(d_model, num_heads, attention, dtype, rngs)
         self.norm2 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
         self.ff = FeedForward(d_model, ff_dim, dtype, rngs)
         self.drop = nnx.Dropout(dropout)
@@ -77,12 +87,12 @@ class EncoderLayer(nnx.Module):
 class DecoderLayer(nnx.Module):
     """Self-attention among the queries, cross-attention to the whole memory, then feed-forward."""
 
-    def __init__(self, d_model: int, num_heads: int, ff_dim: int, dropout: float, dtype: jnp.dtype,
-                 rngs: nnx.Rngs):
+    def __init__(self, d_model: int, num_heads: int, ff_dim: int, dropout: float, attention: str,
+                 dtype: jnp.dtype, rngs: nnx.Rngs):
         self.norm1 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
-        self.self_attn = Attention(d_model, num_heads, dtype, rngs)
+        self.self_attn = Attention(d_model, num_heads, attention, dtype, rngs)
         self.norm2 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
-        self.cross_attn = Attention(d_model, num_heads, dtype, rngs)
+        self.cross_attn = Attention(d_model, num_heads, attention, dtype, rngs)
         self.norm3 = nnx.LayerNorm(d_model, dtype=dtype, rngs=rngs)
         self.ff = FeedForward(d_model, ff_dim, dtype, rngs)
         self.drop = nnx.Dropout(dropout)

@@ -17,6 +17,7 @@ import pathlib
 import time
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 from flax import nnx
 from tqdm import tqdm
@@ -40,7 +41,8 @@ class NonFiniteLoss(FloatingPointError):
 def padded(batch: dict[str, np.ndarray], size: int) -> dict[str, np.ndarray]:
     """The network inputs of `batch` padded to `size` rows, with 'weight' 1 for real rows and 0 for padding."""
     n = len(batch["label"])
-    out = {key: np.concatenate([batch[key], np.zeros((size - n, *batch[key].shape[1:]), batch[key].dtype)])
+    out = {key: batch[key] if n == size else
+           np.concatenate([batch[key], np.zeros((size - n, *batch[key].shape[1:]), batch[key].dtype)])
            for key in ("head", "torso", "head_angles", "label")}
     out["weight"] = (np.arange(size) < n).astype(np.float32)
     return out
@@ -54,7 +56,8 @@ def _evaluate(steps: Steps, params, ds: Dataset, split: str, batch_size: int) ->
 
 
 def _score(epoch_metrics: dict[str, float]) -> float:
-    """Model selection score in mm (lower is better): val close-range error, else val error, else train's."""
+    """Model selection score in mm (lower is better): val close-range error, else val error, else (no val
+    split) train's."""
     for key in ("val/err_mm_close", "val/err_mm", "train/err_mm_close", "train/err_mm"):
         value = epoch_metrics.get(key, float("nan"))
         if math.isfinite(value):
@@ -67,6 +70,28 @@ def _keep_metrics_until(path: pathlib.Path, epoch: int) -> None:
     if path.exists():
         lines = [line for line in path.read_text().splitlines() if line and json.loads(line)["epoch"] <= epoch]
         path.write_text("".join(line + "\n" for line in lines))
+
+
+@jax.jit
+def _all_finite(tree) -> jax.Array:
+    """True where every array of `tree` is free of NaN and inf."""
+    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree.leaves(tree)]))
+
+
+def _train_epoch(steps: Steps, params, opt_state, ds: Dataset, config: Config, epoch: int, step: int):
+    """One pass over the shuffled train split: (params, opt_state, summed batch metrics, next step)."""
+    cfg = config.train
+    total = None
+    bar = tqdm(total=(len(ds.indices("train")) // cfg.batch_size) * cfg.batch_size, unit="sample", unit_scale=True,
+               leave=False, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=jax.process_index() != 0)
+    for batch in prefetch(ds.batches("train", cfg.batch_size, seed=config.seed, epoch=epoch), cfg.prefetch):
+        params, opt_state, sums = steps.train(params, opt_state, steps.shard_batch(padded(batch, cfg.batch_size)),
+                                              np.int32(step))
+        total = metrics.add(total, sums)
+        step += 1
+        bar.update(cfg.batch_size)
+    bar.close()
+    return params, opt_state, total, step
 
 
 def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
@@ -84,8 +109,7 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
                          f"fewer than train.batch_size={cfg.batch_size}")
     run_dir = runs.run_dir(config, "train")
     log = runs.job_logger(run_dir, "train")
-    net = registry.build(config.model, ds.image_shape, registry.init_rngs(config.seed))
-    graphdef, params = nnx.split(net)
+    graphdef, params = nnx.split(registry.build(config.model, ds.image_shape, registry.init_rngs(config.seed)))
     tx = make_optimizer(cfg, cfg.epochs * steps_per_epoch)
     steps = Steps(graphdef, head_spec(config.model), tx, cfg.loss_k, cfg.augment, jax_key(config.seed, "noise"), mesh)
     params = steps.replicate(params)
@@ -103,30 +127,23 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
     try:
         for epoch in range(meta["epoch"], cfg.epochs):
             start = time.time()
-            total = None
-            bar = tqdm(total=steps_per_epoch * cfg.batch_size, unit="sample", unit_scale=True, leave=False,
-                       desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=jax.process_index() != 0)
-            batches = ds.batches("train", cfg.batch_size, seed=config.seed, epoch=epoch, shuffle=True)
-            for batch in prefetch(batches, cfg.prefetch):
-                params, opt_state, sums = steps.train(params, opt_state, steps.shard_batch(padded(batch, cfg.batch_size)),
-                                                      np.int32(meta["step"]))
-                total = metrics.add(total, sums)
-                meta["step"] += 1
-                bar.update(cfg.batch_size)
-            bar.close()
+            params, opt_state, total, step = _train_epoch(steps, params, opt_state, ds, config, epoch, meta["step"])
             line = {"epoch": epoch + 1, **metrics.summarise(total, "train")}
-            if not math.isfinite(line["train/loss"]):
-                raise NonFiniteLoss(f"training loss is {line['train/loss']} in epoch {epoch + 1} of {run_dir}; "
-                                    f"stopped, the last good checkpoint (epoch {meta['epoch']}) is kept")
-            if (epoch + 1) % cfg.eval_every == 0 or epoch + 1 == cfg.epochs:
+            if not (math.isfinite(line["train/loss"]) and bool(_all_finite(params))):
+                raise NonFiniteLoss(f"training loss is {line['train/loss']} (or parameters non-finite) in epoch "
+                                    f"{epoch + 1} of {run_dir}; stopped, the last good checkpoint "
+                                    f"(epoch {meta['epoch']}) is kept")
+            evaluated = (epoch + 1) % cfg.eval_every == 0 or epoch + 1 == cfg.epochs
+            if evaluated:
                 line.update(_evaluate(steps, params, ds, "val", cfg.batch_size))
             line["seconds"] = time.time() - start
             line["samples_per_s"] = steps_per_epoch * cfg.batch_size / line["seconds"]
-            score = _score(line)
+            score = _score(line) if evaluated else float("inf")
             is_best = score < meta["best_score"]
-            meta = {**meta, "epoch": epoch + 1, "best_score": min(score, meta["best_score"])}
-            with metrics_path.open("a") as file:  # before the checkpoint: a resume drops lines past it
-                file.write(json.dumps(line) + "\n")
+            meta = {**meta, "epoch": epoch + 1, "step": step, "best_score": min(score, meta["best_score"])}
+            if jax.process_index() == 0:  # before the checkpoint: a resume drops lines past it
+                with metrics_path.open("a") as file:
+                    file.write(json.dumps(line) + "\n")
             checkpoints.save(params, opt_state, meta, is_best)
             log.info("epoch %d: loss %.4f, err %.2f mm (close %.2f mm), val close %.2f mm, %.0f samples/s",
                      epoch + 1, line["train/loss"], line["train/err_mm"], line["train/err_mm_close"],

@@ -1,0 +1,95 @@
+"""Benchmark the network of a config: train-step throughput and batch-1 inference latency per resolution.
+
+    python experiments/bench_train.py [CONFIG.yaml] [dotted.key=value ...] [--resolutions 240x320 480x640]
+                                      [--batch 32] [--steps 10]
+
+Random images and labels; the train step is the trainer's own (data-parallel over all local devices,
+AdamW, the MPH loss). Prints a Markdown table: samples/s of the train step (median step time over
+`--steps` steps after one compiling step), batch-1 inference latency (median of 20 calls, ms) and compile
+times. On this 2-core CPU use few steps and small batches; the GPU target is >= 4,000 samples/s at
+240x320 and < 3 ms batch-1 (H100, model.compute_dtype=bfloat16).
+"""
+
+from research.env import configure
+
+configure()
+
+import time  # noqa: E402
+
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+from flax import nnx  # noqa: E402
+
+from research import cli  # noqa: E402
+from research.loss import decode, head_spec  # noqa: E402
+from research.model import registry  # noqa: E402
+from research.seeding import jax_key  # noqa: E402
+from research.train.optimizer import make_optimizer  # noqa: E402
+from research.train.step import Steps, data_mesh  # noqa: E402
+
+
+def random_batch(batch: int, shape: tuple[int, int], rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Uint8 images, angles (rad) and labels (m) of the trainer's batch layout."""
+    image = lambda: rng.integers(0, 256, (batch, *shape, 3), dtype=np.uint8)  # noqa: E731
+    return {"head": image(), "torso": image(), "head_angles": rng.normal(0, 0.2, (batch, 2)).astype(np.float32),
+            "label": rng.normal(0, 0.03, (batch, 3)).astype(np.float32), "weight": np.ones(batch, np.float32)}
+
+
+def timed(fn, repeats: int) -> tuple[float, float]:
+    """(seconds of the first call, median seconds of `repeats` further calls); fn blocks until done."""
+    start = time.perf_counter()
+    fn()
+    first = time.perf_counter() - start
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return first, float(np.median(times))
+
+
+def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, float]:
+    """Train-step and inference timings of `config.model` at image size `shape` (H, W)."""
+    net = registry.build(config.model, shape, registry.init_rngs(config.seed))
+    graphdef, params = nnx.split(net)
+    spec = head_spec(config.model)
+    tx = make_optimizer(config.train, 1000)
+    trainer = Steps(graphdef, spec, tx, config.train.loss_k, config.train.augment, jax_key(config.seed, "noise"),
+                    data_mesh(jax.local_devices()))
+    state = {"params": trainer.replicate(params), "opt": trainer.replicate(tx.init(params))}
+    data = trainer.shard_batch(random_batch(batch, shape, np.random.default_rng(0)))
+
+    def train_step() -> None:
+        state["params"], state["opt"], sums = trainer.train(state["params"], state["opt"], data, np.int32(0))
+        jax.block_until_ready(sums)
+
+    compile_train, step_s = timed(train_step, steps)
+    forward = jax.jit(lambda p, h, t, a: decode(nnx.merge(graphdef, p)(h, t, a), spec))
+    one = random_batch(1, shape, np.random.default_rng(1))
+    infer_params = jax.device_put(state["params"], jax.local_devices()[0])  # `params` were donated
+    compile_infer, infer_s = timed(lambda: np.asarray(forward(infer_params, one["head"], one["torso"],
+                                                               one["head_angles"])), 20)
+    return {"samples_per_s": batch / step_s, "step_s": step_s, "infer_ms": 1000 * infer_s,
+            "compile_train_s": compile_train, "compile_infer_s": compile_infer}
+
+
+def main() -> None:
+    p = cli.parser(__doc__)
+    p.add_argument("--resolutions", nargs="+", default=["240x320", "480x640"], help="HxW image sizes")
+    p.add_argument("--batch", type=int, default=32, help="global train batch (a multiple of the device count)")
+    p.add_argument("--steps", type=int, default=10, help="timed train steps after the compiling one")
+    args, config = cli.parse(p)
+    devices = jax.local_devices()
+    print(f"{config.model.name}, {config.model.compute_dtype}, {len(devices)} x {devices[0].device_kind}, "
+          f"batch {args.batch}, {args.steps} timed steps")
+    print("| resolution | train samples/s | train step s | batch-1 inference ms | compile train s | compile infer s |")
+    print("|---|---|---|---|---|---|")
+    for resolution in args.resolutions:
+        h, w = (int(v) for v in resolution.split("x"))
+        r = bench(config, (h, w), args.batch, args.steps)
+        print(f"| {h}x{w} | {r['samples_per_s']:.1f} | {r['step_s']:.3f} | {r['infer_ms']:.1f} | "
+              f"{r['compile_train_s']:.1f} | {r['compile_infer_s']:.1f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
