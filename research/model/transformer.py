@@ -41,6 +41,7 @@ class Attention(nnx.Module):
     def __init__(self, d_model: int, num_heads: int, backend: str, dtype: jnp.dtype, rngs: nnx.Rngs):
         self.num_heads = num_heads
         self.backend = attention_backend(backend, dtype, d_model // num_heads)
+        self.may_fall_back = backend == "auto"  # 'auto' falls back to XLA where cuDNN refuses; 'cudnn' raises
         self.q = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
         # No key bias: softmax over keys ignores it (zero gradient), and Adam would amplify rounding noise.
         self.k = nnx.Linear(d_model, d_model, use_bias=False, dtype=dtype, rngs=rngs)
@@ -52,7 +53,13 @@ class Attention(nnx.Module):
         b, t, d = x.shape
         heads = lambda y: y.reshape(*y.shape[:2], self.num_heads, d // self.num_heads)  # noqa: E731
         q, k, v = heads(self.q(x)), heads(self.k(memory)), heads(self.v(memory))
-        return self.out(jax.nn.dot_product_attention(q, k, v, implementation=self.backend).reshape(b, t, d))
+        try:
+            y = jax.nn.dot_product_attention(q, k, v, implementation=self.backend)
+        except (NotImplementedError, RuntimeError):  # cuDNN refused this shape or is absent (raised while tracing)
+            if not self.may_fall_back:
+                raise
+            y = jax.nn.dot_product_attention(q, k, v, implementation="xla")
+        return self.out(y.reshape(b, t, d))
 
 
 class FeedForward(nnx.Module):
