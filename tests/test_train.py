@@ -28,7 +28,7 @@ from research.train.trainer import NonFiniteLoss, padded, train
 
 H, W = 24, 32
 SMALL = [*TINY, "model.stage_sizes=[1]", "model.enc_layers=0", "train.batch_size=8", "train.lr=3e-3",
-         "train.augment=false", "train.prefetch=0"]
+         "train.augment=false"]
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -76,11 +76,12 @@ def test_tiny_model_overfits_32_samples(dataset, tmp_path):
 
 
 def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
-    whole = train(config(tmp_path, "whole", "train.epochs=3"), dataset)
-    interrupted = train(config(tmp_path, "parts", "train.epochs=1"), dataset)
+    noisy = ["train.augment=true", "model.dropout=0.2"]  # dropout and augmentation keys must resume too
+    whole = train(config(tmp_path, "whole", "train.epochs=3", *noisy), dataset)
+    interrupted = train(config(tmp_path, "parts", "train.epochs=1", *noisy), dataset)
     with (interrupted / "metrics.jsonl").open("a") as file:  # an epoch logged but killed before its checkpoint
         file.write(json.dumps({"epoch": 2, "train/loss": 0.0}) + "\n")
-    resumed = train(config(tmp_path, "parts", "train.epochs=3"), dataset)
+    resumed = train(config(tmp_path, "parts", "train.epochs=3", *noisy), dataset)
     _, shapes = nnx.split(nnx.eval_shape(lambda: registry.build(config(tmp_path, "x").model, (H, W),
                                                                 registry.init_rngs(0))))
     a, meta_a = restore_params(whole, shapes, "latest")

@@ -84,9 +84,10 @@ def _train_epoch(steps: Steps, params, opt_state, ds: Dataset, config: Config, e
     total = None
     bar = tqdm(total=(len(ds.indices("train")) // cfg.batch_size) * cfg.batch_size, unit="sample", unit_scale=True,
                leave=False, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=jax.process_index() != 0)
-    for batch in prefetch(ds.batches("train", cfg.batch_size, seed=config.seed, epoch=epoch), cfg.prefetch):
-        params, opt_state, sums = steps.train(params, opt_state, steps.shard_batch(padded(batch, cfg.batch_size)),
-                                              np.int32(step))
+    batches = (steps.shard_batch(padded(batch, cfg.batch_size))  # read and sent to the devices in a thread
+               for batch in ds.batches("train", cfg.batch_size, seed=config.seed, epoch=epoch))
+    for batch in prefetch(batches, cfg.prefetch):
+        params, opt_state, sums = steps.train(params, opt_state, batch, np.int32(step))
         total = metrics.add(total, sums)
         step += 1
         bar.update(cfg.batch_size)
