@@ -65,7 +65,7 @@ class Predictor:
         confidence (B, n_h) (softmax over heads), head (B,) index of the most confident head."""
         self._check(np.asarray(head), np.asarray(torso))
         out = self._forward(self._params, np.asarray(head), np.asarray(torso), np.asarray(head_angles, np.float32))
-        return {key: np.asarray(value) for key, value in out.items()}
+        return {key: np.asarray(value) for key, value in jax.device_get(out).items()}  # one transfer
 
     def __call__(self, head: np.ndarray, torso: np.ndarray, head_angles: np.ndarray) -> np.ndarray:
         """Deployment decoding: (B, 3) metres, tool minus target, torso frame."""
