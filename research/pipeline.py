@@ -62,11 +62,29 @@ def run_point(config: Config, force: bool = False) -> dict:
     from research.evaluate.runner import evaluate
     from research.train.trainer import train
 
+    if not force and stage_done(config, "train") and (summary := stage_done(config, "eval")):
+        return summary  # finished (possibly on another machine): the dataset is not needed again
     data = ensure_dataset(config)
     if force or stage_done(config, "train") is None:
         run = train(config, data)
         mark_done(config, "train", {"run_dir": str(run), "dataset": str(data)})
     if force or (summary := stage_done(config, "eval")) is None:
-        summary = evaluate(config, point_dir(config), point_dir(config) / "eval")
+        out = point_dir(config) / "eval"
+        summary = evaluate(config, point_dir(config), out)
+        summary["offline"] = offline_errors(config, data, out / "predictions.csv")
         mark_done(config, "eval", summary)
     return summary
+
+
+def offline_errors(config: Config, data: pathlib.Path, path: pathlib.Path) -> dict:
+    """Open-loop errors of the point's network on the test split; per-sample rows written to `path`."""
+    from research.data.dataset import Dataset
+    from research.evaluate.offline import predict_split, write_predictions
+    from research.train.predictor import Predictor
+
+    dataset = Dataset.open(data)
+    try:
+        return write_predictions(predict_split(Predictor.load(point_dir(config)), dataset, "test"),
+                                 config.model.name, path)
+    finally:
+        dataset.close()

@@ -89,12 +89,17 @@ def oracle_config(noise=0.0, trials=2, **extra):
 
 def test_oracle_servo_succeeds_on_every_screw_with_sub_0_3_mm_error():
     config = oracle_config(trials=2)
-    rows = run_trials(config, estimator_factory(config, None), "oracle", trial_specs(config.eval, [4, 6, 8]))
+    rows, traces = run_trials(config, estimator_factory(config, None), "oracle", trial_specs(config.eval, [4, 6, 8]))
     assert len(rows) == 6
     for r in rows:
         assert r["reason"] == "converged", r
         assert r["success"] and r["ce_mm"] < 0.3, r
         assert 15 <= r["start_mm"] <= 115  # placed 30-100 mm away, then the arm sags under gravity
+        trace = [t for t in traces if (t["screw"], t["seed"]) == (r["screw"], r["seed"])]
+        assert len(trace) == r["estimates"]  # one trajectory row per 10 Hz estimate
+        first, last = (np.linalg.norm([t[f"true_{a}_mm"] for a in "xyz"]) for t in (trace[0], trace[-1]))
+        assert last < 1.0 < first  # the trajectory runs from the start to the slot
+        assert trace[0]["est_x_mm"] == pytest.approx(trace[0]["true_x_mm"])  # the oracle sees the truth
 
 
 def test_oracle_noise_grows_the_error_as_expected():
@@ -103,7 +108,7 @@ def test_oracle_noise_grows_the_error_as_expected():
     error about sqrt(3) 0.27 s ~ 0.47 s (the servo never 'converges' and runs to the time limit)."""
     noise = 0.002
     config = oracle_config(noise=noise, trials=2, **{"control.time_limit": 6.0})
-    rows = run_trials(config, estimator_factory(config, None), "noisy", trial_specs(config.eval, [6, 8]))
+    rows, _ = run_trials(config, estimator_factory(config, None), "noisy", trial_specs(config.eval, [6, 8]))
     ce = np.mean([r["ce_mm"] for r in rows]) / 1e3
     k = 1 - np.exp(-config.control.gain / config.control.estimator_hz)
     expected = np.sqrt(3 * k / (2 - k)) * noise
@@ -142,7 +147,7 @@ def test_the_loop_hands_an_image_estimator_batched_views(tmp_path):
 
     config = load_config(overrides=["eval.trials=2", "eval.workers=1", "eval.gif_trials=0", "scene.screws=[8]",
                                     "scene.image_scale=0.1"])
-    rows = run_trials(config, ImageCheckingOracle, "checker", trial_specs(config.eval, [8]))
+    rows, _ = run_trials(config, ImageCheckingOracle, "checker", trial_specs(config.eval, [8]))
     width, height = cameras.crop_size(0.1)
     head, torso, dtype, angle_dtype, batch = ImageCheckingOracle.calls[0]
     assert head == torso == (2, height, width, 3) and dtype == np.uint8 and angle_dtype == np.float32 and batch == 2
@@ -161,7 +166,7 @@ class NaNEstimator:
 
 def test_a_nan_estimate_stops_the_trial_and_fails_it():
     config = load_config(overrides=["eval.trials=1", "eval.workers=1", "scene.screws=[6]"])
-    (row,) = run_trials(config, NaNEstimator, "nan", trial_specs(config.eval, [6]))
+    (row,), _ = run_trials(config, NaNEstimator, "nan", trial_specs(config.eval, [6]))
     assert row["reason"] == "estimate_nan" and not row["success"]
     assert row["time_s"] < 0.2 and abs(row["ce_mm"] - row["start_mm"]) < 1.0  # stopped where it started
 

@@ -51,11 +51,16 @@ class Pending:
     reference: np.ndarray
 
 
+Trace = Callable[[int, int, np.ndarray, np.ndarray], None]
+
+
 def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Estimator, cfg: ControlConfig,
-                 on_frame: Callable[[int, int, np.ndarray, np.ndarray], None] | None = None) -> list[float]:
+                 on_frame: Callable[[int, int, np.ndarray, np.ndarray], None] | None = None,
+                 on_estimate: Trace | None = None) -> list[float]:
     """Step all trials until each has converged or stopped; returns each trial's elapsed time (s).
 
-    `on_frame(index, tick, head, torso)` is called with every rendered pair (for the GIF).
+    `on_frame(index, tick, head, torso)` is called with every rendered pair (for the GIF);
+    `on_estimate(index, tick, estimate, true_offset)` with every estimate (m), for trajectories.
     """
     per_estimate = round(cfg.control_hz / cfg.estimator_hz)
     latency_ticks = math.ceil(cfg.inference_latency * cfg.control_hz - 1e-9)
@@ -68,7 +73,11 @@ def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Es
         if not running:
             break
         if tick % per_estimate == 0:
-            pending += _estimate(plants, servos, running, estimator, tick + latency_ticks, tick, on_frame)
+            new = _estimate(plants, servos, running, estimator, tick + latency_ticks, tick, on_frame)
+            if on_estimate:
+                for item in new:
+                    on_estimate(item.index, tick, item.offset, plants[item.index].true_offset())
+            pending += new
         for item in [p for p in pending if p.due == tick]:
             servos[item.index].on_estimate(item.offset, item.reference)
         pending = [p for p in pending if p.due > tick]

@@ -20,6 +20,8 @@ import multiprocessing
 import os
 import pathlib
 import time
+
+import numpy as np
 from concurrent.futures import ProcessPoolExecutor
 from typing import Sequence
 
@@ -47,8 +49,9 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     label = model_label(config)
     specs = trial_specs(config.eval, list(config.scene.screws))
     start = time.perf_counter()
-    rows = run_trials(config, factory, label, specs)
+    rows, traces = run_trials(config, factory, label, specs)
     wall = time.perf_counter() - start
+    (out_dir / "trajectories.csv").write_text(stats.to_csv(traces))
     summary = stats.summarize(rows)
     (out_dir / "trials.csv").write_text(stats.to_csv(rows))
     (out_dir / "summary.csv").write_text(stats.to_csv(summary))
@@ -85,8 +88,10 @@ def model_label(config: Config) -> str:
     return "oracle" if noise == 0 else f"oracle_noise{noise * 1e3:g}mm"
 
 
-def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec]) -> list[dict]:
-    """All trial rows, in `specs` order; over `eval.workers` processes when more than one."""
+def run_trials(config: Config, factory: EstimatorFactory, label: str,
+               specs: Sequence[TrialSpec]) -> tuple[list[dict], list[dict]]:
+    """All trial rows, in `specs` order, and the 10 Hz trajectory rows of every trial (screw, seed, time,
+    estimated and true offset in mm); over `eval.workers` processes when more than one."""
     workers = min(config.eval.workers, len(specs))
     shares = [list(specs[w::workers]) for w in range(workers)]
     if workers == 1:
@@ -96,8 +101,8 @@ def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Seq
         with ProcessPoolExecutor(workers, mp_context=spawn, initializer=_worker_environment) as pool:
             done = list(pool.map(run_share, [config] * workers, [factory] * workers, [label] * workers, shares,
                                  range(workers)))
-    by_spec = {(r["screw"], r["seed"]): r for share in done for r in share}
-    return [by_spec[(s.screw, s.seed)] for s in specs]
+    by_spec = {(r["screw"], r["seed"]): r for share, _ in done for r in share}
+    return [by_spec[(s.screw, s.seed)] for s in specs], [t for _, share in done for t in share]
 
 
 def _worker_environment() -> None:
@@ -108,19 +113,28 @@ def _worker_environment() -> None:
 
 
 def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
-              worker: int) -> list[dict]:
+              worker: int) -> tuple[list[dict], list[dict]]:
     """One worker: build the estimator and the world once, run `specs` in lockstep batches."""
     estimator = factory(worker)
     scene = world.build(config.scene)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
-    rows = []
+    rows, traces = [], []
+    period = 1.0 / config.control.control_hz
     for first in range(0, len(specs), config.eval.batch):
         batch = specs[first:first + config.eval.batch]
         trials = [setup_trial(scene, config, spec, kin) for spec in batch]
-        elapsed = run_lockstep([t.plant for t in trials], [t.servo for t in trials], estimator, config.control)
+
+        def trace(index: int, tick: int, estimate: np.ndarray, truth: np.ndarray, batch=batch) -> None:
+            spec = batch[index]
+            traces.append({"model": label, "screw": spec.screw, "seed": spec.seed, "time_s": round(tick * period, 4),
+                           **{f"est_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", estimate)},
+                           **{f"true_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", truth)}})
+
+        elapsed = run_lockstep([t.plant for t in trials], [t.servo for t in trials], estimator, config.control,
+                               on_estimate=trace)
         for spec, trial, seconds in zip(batch, trials, elapsed):
             offset, ce = trial.plant.outcome()
             rows.append(judge(label, spec, offset, ce, trial.start_distance, trial.servo.log, seconds,
                               bit_for(spec.screw, config.eval), config.eval.max_tilt).row())
             trial.plant.close()
-    return rows
+    return rows, traces

@@ -122,3 +122,26 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
     ax_ce.set(ylabel="convergence error (mm)", title=f"(b) CE: {title}")
     ax_sr.legend()
     return save(fig, path, source)
+
+
+def servo_trajectories(files: Sequence[pathlib.Path], path: pathlib.Path, source: str, per_screw: int = 2) -> pathlib.Path:
+    """True (solid) and estimated (dotted) |offset| vs time of the first trials of each screw, per model."""
+    rows = [r for f in files if pathlib.Path(f).exists() for r in read_csv(f)]
+    screws = sorted({int(r["screw"]) for r in rows}, reverse=True)
+    fig, axes = figure(2.2, width=7.16, ncols=max(len(screws), 1))
+    axes = np.atleast_1d(axes)
+    for ax, screw in zip(axes, screws):
+        for model in dict.fromkeys(r["model"] for r in rows):
+            trials = [r for r in rows if r["model"] == model and int(r["screw"]) == screw]
+            for seed in sorted({int(r["seed"]) for r in trials})[:per_screw]:
+                sel = [r for r in trials if int(r["seed"]) == seed]
+                t = [float(r["time_s"]) for r in sel]
+                true = [np.linalg.norm([float(r[f"true_{a}_mm"]) for a in "xyz"]) for r in sel]
+                est = [np.linalg.norm([float(r[f"est_{a}_mm"]) for a in "xyz"]) for r in sel]
+                colour = PALETTE.get(model, "k")
+                ax.plot(t, true, color=colour, label=MODEL_LABELS.get(model, model) if seed == min(
+                    int(r["seed"]) for r in trials) else None)
+                ax.plot(t, est, color=colour, ls=":", lw=0.8)
+        ax.set(xlabel="time (s)", ylabel="|offset| (mm)", yscale="log", title=f"M{screw}")
+    axes[0].legend()
+    return save(fig, path, source)

@@ -1,0 +1,64 @@
+"""Benchmark data generation: samples/s end to end (IK + render + preprocess + write) and without the write.
+
+    python experiments/bench_generate.py [CONFIG] [key=value ...] [--groups 48] [--scales 0.25 0.5 1.0]
+
+Prints a Markdown table (machine, resolution, renderer, samples/s with and without writing). The first
+batch of each resolution is a warm-up (it compiles the batched IK) and is not timed.
+"""
+
+from research.env import configure
+
+configure()
+
+import tempfile  # noqa: E402
+import time  # noqa: E402
+
+from research import cli  # noqa: E402
+from research.config import replace  # noqa: E402
+from research.data.dataset import DatasetWriter  # noqa: E402
+from research.data.generate import Generator  # noqa: E402
+from research.runs import machine  # noqa: E402
+
+
+def bench(config, groups: int) -> tuple[int, float, float]:
+    """(samples, s without writing, s with writing) for `groups` groups after one warm-up batch."""
+    gen = Generator(config)
+    try:
+        size = config.data.batch_groups
+        gen.batch([gen.plan(i) for i in range(size)])  # warm-up: compiles
+        plans = range(size, size + groups)
+        start = time.perf_counter()
+        out = []
+        for first in range(0, groups, size):
+            out += gen.batch([gen.plan(i) for i in list(plans)[first:first + size]])
+        compute = time.perf_counter() - start
+        with tempfile.TemporaryDirectory() as tmp:
+            writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs())
+            start = time.perf_counter()
+            for samples in out:
+                writer.append_group(samples)
+            writer.finish()
+            write = time.perf_counter() - start
+        return sum(len(s["label"]) for s in out), compute, compute + write
+    finally:
+        gen.renderer.close()
+
+
+def main() -> None:
+    p = cli.parser(__doc__)
+    p.add_argument("--groups", type=int, default=48)
+    p.add_argument("--scales", type=float, nargs="+", default=[0.25])
+    args, config = cli.parse(p)
+    m = machine()
+    print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}\n")
+    print("| resolution | renderer | groups | samples | samples/s (no write) | samples/s (with write) |")
+    print("|---|---|---|---|---|---|")
+    for scale in args.scales:
+        cfg = replace(config, [f"scene.image_scale={scale}", f"data.batch_groups={min(args.groups, config.data.batch_groups)}"])
+        n, compute, total = bench(cfg, args.groups)
+        w, h = int(640 * scale), int(480 * scale)
+        print(f"| {w}x{h} | {cfg.data.renderer} | {args.groups} | {n} | {n / compute:.0f} | {n / total:.0f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
