@@ -82,7 +82,7 @@ def error_vs_distance(predictions: Sequence[pathlib.Path], path: pathlib.Path, s
         centre, med, lo, hi = [], [], [], []
         for b in range(len(bins) - 1):
             sel = e[idx == b]
-            if len(sel) >= 3:
+            if len(sel):
                 centre.append(bins[b] + 4)
                 q = np.percentile(sel, [25, 50, 75])
                 lo.append(q[0]), med.append(q[1]), hi.append(q[2])

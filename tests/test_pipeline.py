@@ -1,0 +1,65 @@
+"""The whole slice at a tiny scale: sweep points -> data -> train -> closed-loop evaluation -> results.
+
+One module-scoped run (a few groups at 80x60, a tiny network, one epoch, one trial per screw) checks
+that every stage hands the next what it needs, that finished points are skipped, and that the
+reproduce job writes its table and figures.
+"""
+
+import json
+
+import pytest
+
+from research.config import ConfigError, load_config
+from research.model.config import TINY
+from research.pipeline import dataset_key, point_dir, run_point
+from research.reproduce import reproduce
+from research.sweep import sweep_configs
+
+SCALE = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=6",
+         "data.val_fraction=0.2", "data.test_fraction=0.2", "scene.image_scale=0.125", *TINY,
+         "train.epochs=1", "train.batch_size=4", "eval.trials=1", "eval.workers=1", "eval.gif_trials=0",
+         "eval.batch=3", "control.time_limit=1.0"]
+
+
+@pytest.fixture(scope="module")
+def tiny_sweep(tmp_path_factory):
+    root = tmp_path_factory.mktemp("pipeline")
+    config = root / "tiny.yaml"
+    config.write_text("name: tiny\nsweep:\n  det_mph: [model.name=det_mph]\n  det_sph: [model.name=det_sph]\n")
+    overrides = [*SCALE, f"run_root={root / 'runs'}", f"results_dir={root / 'results'}"]
+    return config, overrides, reproduce(config, overrides)
+
+
+def test_sweep_points_are_named_and_share_one_dataset(tiny_sweep):
+    config, overrides, _ = tiny_sweep
+    points = sweep_configs(config, overrides)
+    assert [c.name for _, c in points] == ["tiny-det_mph", "tiny-det_sph"]
+    assert len({dataset_key(c) for _, c in points}) == 1
+    with pytest.raises(ConfigError, match="not in"):
+        sweep_configs(config, overrides, only=["nope"])
+
+
+def test_reproduce_writes_table_figures_and_manifest(tiny_sweep):
+    _, _, out = tiny_sweep
+    for name in ("table2.md", "table2.csv", "trials.csv", "fig5_gcw.png", "fig6_training.png",
+                 "error_vs_distance.png", "servo_trajectories.png", "engagement.png", "README.md", "predictions_det_mph.csv"):
+        assert (out / name).exists(), name
+    table = (out / "table2.md").read_text()
+    assert "det_mph" in table and "det_sph" in table and "paper SR" in table
+
+
+def test_finished_points_are_skipped(tiny_sweep, monkeypatch):
+    config, overrides, _ = tiny_sweep
+    _, point = sweep_configs(config, overrides, only=["det_mph"])[0]
+    marker = json.loads((point_dir(point) / "eval_done.json").read_text())
+    monkeypatch.setattr("research.pipeline.ensure_dataset", lambda *a, **k: pytest.fail("re-ran a finished point"))
+    assert run_point(point) == marker
+
+
+def test_a_bad_sweep_override_fails_before_any_work(tmp_path):
+    config = tmp_path / "bad.yaml"
+    config.write_text("name: bad\nsweep:\n  a: [train.epochz=3]\n")
+    with pytest.raises(ConfigError, match="train.epochz"):
+        reproduce(config, [f"run_root={tmp_path}"])
+    assert not any(tmp_path.glob("bad-*"))
+    load_config()  # the defaults are untouched
