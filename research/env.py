@@ -8,11 +8,23 @@ import pathlib
 FUSION_FLAG = "--xla_cpu_use_fusion_emitters=false"
 
 
+def _jaxlib_older_than(major: int, minor: int) -> bool:
+    """Whether the installed jaxlib is older than major.minor (read without importing jax)."""
+    from importlib import metadata
+
+    try:
+        version = tuple(int(p) for p in metadata.version("jaxlib").split(".")[:2])
+    except (metadata.PackageNotFoundError, ValueError):
+        return False
+    return version < (major, minor)
+
+
 def configure(host_devices: int = 0) -> None:
     """Set XLA/MuJoCo/Warp variables; idempotent. `host_devices` > 0 forces that many CPU devices."""
     flags = os.environ.get("XLA_FLAGS", "")
-    if FUSION_FLAG not in flags:  # MJX hinge kinematics is ~150x slower without it on CPU (jax #33761)
-        flags += " " + FUSION_FLAG
+    if FUSION_FLAG not in flags and _jaxlib_older_than(0, 11):
+        flags += " " + FUSION_FLAG  # MJX hinge kinematics is ~150x slower without it on CPU (jax #33761);
+        # XLA of jaxlib >= 0.11 (the GPU machine's) no longer knows the flag and refuses to start with it
     if host_devices > 0 and "xla_force_host_platform_device_count" not in flags:
         flags += f" --xla_force_host_platform_device_count={host_devices}"
     os.environ["XLA_FLAGS"] = flags.strip()
