@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import pathlib
+import shutil
 
 from omegaconf import OmegaConf
 
@@ -17,11 +18,22 @@ from research.config import Config
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 
 
-def dataset_key(config: Config) -> str:
-    """A short hash of everything that determines a dataset's contents (scene, data, seed)."""
-    fields = {"scene": config.scene, "data": {**vars(config.data), "path": ""}, "seed": config.seed}
+def _key(fields: dict) -> str:
     text = OmegaConf.to_yaml(OmegaConf.create(OmegaConf.to_container(OmegaConf.structured(fields))))
     return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+
+def dataset_key(config: Config) -> str:
+    """A short hash of everything that determines a dataset's contents (scene, data, seed)."""
+    return _key({"scene": config.scene, "data": {**vars(config.data), "path": ""}, "seed": config.seed})
+
+
+def stage_key(config: Config, stage: str) -> str:
+    """A short hash of every config section a stage's result depends on."""
+    fields = {"data": dataset_key(config), "model": config.model, "train": config.train}
+    if stage == "eval":
+        fields.update(control=config.control, eval=config.eval)
+    return _key(fields)
 
 
 def dataset_path(config: Config) -> pathlib.Path:
@@ -46,14 +58,21 @@ def ensure_dataset(config: Config, force: bool = False) -> pathlib.Path:
 
 
 def stage_done(config: Config, stage: str) -> dict | None:
-    """The summary a finished stage left behind, or None."""
+    """The summary a finished stage left behind, or None if it has not run with this very config."""
     marker = point_dir(config) / DONE[stage]
-    return json.loads(marker.read_text()) if marker.exists() else None
+    if not marker.exists():
+        return None
+    summary = json.loads(marker.read_text())
+    if summary.get("config_key") != stage_key(config, stage):
+        print(f"[pipeline] {marker} was made with another config: {stage} runs again", flush=True)
+        return None
+    return summary
 
 
 def mark_done(config: Config, stage: str, summary: dict) -> None:
     path = point_dir(config)
     path.mkdir(parents=True, exist_ok=True)
+    summary = {**summary, "config_key": stage_key(config, stage)}
     (path / DONE[stage]).write_text(json.dumps(summary, indent=2, default=float))
 
 
@@ -66,6 +85,7 @@ def run_point(config: Config, force: bool = False) -> dict:
         return summary  # finished (possibly on another machine): the dataset is not needed again
     data = ensure_dataset(config)
     if force or stage_done(config, "train") is None:
+        _clear_stale_training(config, force)
         run = train(config, data)
         mark_done(config, "train", {"run_dir": str(run), "dataset": str(data)})
     if force or (summary := stage_done(config, "eval")) is None:
@@ -73,7 +93,18 @@ def run_point(config: Config, force: bool = False) -> dict:
         summary = evaluate(config, point_dir(config), out)
         summary["offline"] = offline_errors(config, data, out / "predictions.csv")
         mark_done(config, "eval", summary)
+        summary = stage_done(config, "eval")
     return summary
+
+
+def _clear_stale_training(config: Config, force: bool) -> None:
+    """Remove checkpoints and metrics of a finished training made with another config (or when forced),
+    so that the trainer starts afresh instead of resuming them; an unfinished run is left to resume."""
+    root = point_dir(config)
+    if force or (root / DONE["train"]).exists():
+        shutil.rmtree(root / "checkpoints", ignore_errors=True)
+        for name in ("metrics.jsonl", DONE["train"], DONE["eval"]):
+            (root / name).unlink(missing_ok=True)
 
 
 def offline_errors(config: Config, data: pathlib.Path, path: pathlib.Path) -> dict:

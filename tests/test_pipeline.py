@@ -11,7 +11,7 @@ import pytest
 
 from research.config import ConfigError, load_config
 from research.model.config import TINY
-from research.pipeline import dataset_key, point_dir, run_point
+from research.pipeline import dataset_key, point_dir, run_point, stage_done
 from research.reproduce import reproduce
 from research.sweep import sweep_configs
 
@@ -63,3 +63,13 @@ def test_a_bad_sweep_override_fails_before_any_work(tmp_path):
         reproduce(config, [f"run_root={tmp_path}"])
     assert not any(tmp_path.glob("bad-*"))
     load_config()  # the defaults are untouched
+
+
+def test_a_changed_config_invalidates_only_the_stages_it_affects(tiny_sweep):
+    config, overrides, _ = tiny_sweep
+    _, point = sweep_configs(config, overrides, only=["det_mph"])[0]
+    _, more_trials = sweep_configs(config, [*overrides, "eval.trials=2"], only=["det_mph"])[0]
+    _, other_lr = sweep_configs(config, [*overrides, "train.lr=0.002"], only=["det_mph"])[0]
+    assert stage_done(point, "train") and stage_done(point, "eval")
+    assert stage_done(more_trials, "train") and stage_done(more_trials, "eval") is None
+    assert stage_done(other_lr, "train") is None and stage_done(other_lr, "eval") is None
