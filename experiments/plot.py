@@ -3,6 +3,8 @@
     python experiments/plot.py fig5 [CONFIG]              GCW weight per head (Fig. 5) -> results/figures/fig5_gcw
     python experiments/plot.py ablation CONFIG           SR/CE per sweep point -> results/ablations/<name>
     python experiments/plot.py dataset CONFIG            dataset overview -> results/figures/dataset_overview
+    python experiments/plot.py training CONFIG           Fig. 6 and a per-epoch summary of every point that has
+                                                         metrics (finished or not) -> results/<name>/
 
 (`reproduce.py` draws Table II, Fig. 6 and the error-vs-distance figure of its experiment itself.)
 """
@@ -24,7 +26,7 @@ from research.sweep import sweep_configs, write_table  # noqa: E402
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("figure", choices=["fig5", "ablation", "dataset"])
+    p.add_argument("figure", choices=["fig5", "ablation", "dataset", "training"])
     p.add_argument("config", nargs="?", default=None)
     p.add_argument("overrides", nargs="*")
     args = p.parse_args()
@@ -44,6 +46,18 @@ def main() -> None:
         out = pathlib.Path("results/ablations") / base.name
         write_table(rows, out.with_name(base.name + "_summary.csv"))
         print(figures.ablation(rows, [n for n, _ in points], base.name, out, source))
+    elif args.figure == "training":
+        base = load_config(args.config, args.overrides)
+        runs = {c.model.name: pathlib.Path(c.run_root) / c.name / "metrics.jsonl" for _, c in sweep_configs(args.config, args.overrides)}
+        runs = {name: path for name, path in runs.items() if path.exists()}
+        if not runs:
+            sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
+        out = pathlib.Path(base.results_dir or f"results/{base.name}")
+        print(figures.training_curves(runs, out / "fig6_training", source))
+        machines = [f"- {name}: trained on {json.loads((path.parent / 'train_provenance.json').read_text())['machine']}"
+                    for name, path in runs.items() if (path.parent / "train_provenance.json").exists()]
+        (out / "training_summary.md").write_text(figures.training_summary(runs, source) + "\n" + "\n".join(machines) + "\n")
+        print(out / "training_summary.md")
     else:
         from research.plots.dataset import dataset_overview
         from research.pipeline import dataset_path

@@ -99,7 +99,7 @@ def run_kinematic_loop(kin, cfg, goal, estimator, seconds=10.0, center=None):
 
 
 def test_servo_converges_within_limits(kin):
-    cfg = ControlConfig(converge_threshold=2e-4)
+    cfg = ControlConfig(converge_threshold=2e-4, workspace_floor=0.2)  # the start lies below this goal
     p0, _ = kin.pose(Q0)
     goal = p0 + np.array([0.03, -0.04, 0.02])
     servo, q, trace = run_kinematic_loop(kin, cfg, goal, OracleEstimator())
@@ -122,11 +122,13 @@ def test_servo_stops_on_nan_or_out_of_range_estimates(kin):
 
 
 def test_workspace_box_is_never_left(kin):
-    cfg = ControlConfig(workspace_half_size=0.01)
+    cfg = ControlConfig(workspace_half_size=0.01, workspace_floor=0.002)
     p0, _ = kin.pose(Q0)
-    goal = p0 + np.array([0.05, 0.0, 0.0])  # outside the 1 cm box around p0
+    goal = p0 + np.array([0.05, 0.0, -0.05])  # outside the 1 cm box around p0, and below its 2 mm floor
     servo, q, trace = run_kinematic_loop(kin, cfg, goal, OracleEstimator(), seconds=3.0, center=p0)
-    assert np.all(np.abs(trace - p0) <= 0.01 + 1e-12)
+    assert np.all(np.abs(trace - p0)[:, :2] <= 0.01 + 1e-12)
+    assert np.all(trace[:, 2] >= p0[2] - 0.002 - 1e-12)
+    assert trace[-1, 2] == pytest.approx(p0[2] - 0.002, abs=1e-4)  # it went down to the floor, not past it
 
 
 def test_safety_helpers():

@@ -24,6 +24,7 @@ class ControlConfig:
     ik_rotation_weight: float = 0.1  # one radian of orientation error counts like this many metres
     max_joint_speed: float = 1.0  # joint command speed limit, rad/s
     workspace_half_size: float = 0.2  # box around the screw the tool may not leave, m
+    workspace_floor: float = 0.005  # ... whose bottom is only this far below the tip-on-slot pose, m
     max_estimate: float = 0.18  # an estimate longer than this stops the motion: data.max_distance (0.15 m) + 20%, m
     converge_threshold: float = 0.0005  # estimated offset below this ...
     converge_ticks: int = 5  # ... for this many estimator ticks: converged
@@ -52,6 +53,8 @@ class ControlConfig:
         require(self.ik_rotation_weight > 0, "control.ik_rotation_weight", "must be > 0")
         require(self.max_joint_speed > 0, "control.max_joint_speed", "must be > 0")
         require(self.workspace_half_size > 0, "control.workspace_half_size", "must be > 0")
+        require(0 <= self.workspace_floor <= self.workspace_half_size, "control.workspace_floor",
+                f"must be in [0, workspace_half_size], got {self.workspace_floor}")
         require(self.max_estimate > 0, "control.max_estimate", "must be > 0")
         require(self.converge_threshold > 0, "control.converge_threshold", "must be > 0")
         require(self.converge_ticks >= 1, "control.converge_ticks", f"must be >= 1, got {self.converge_ticks}")

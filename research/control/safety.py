@@ -23,9 +23,10 @@ def estimate_problem(offset: np.ndarray, max_norm: float) -> str:
     return ""
 
 
-def clamp_to_box(point: np.ndarray, center: np.ndarray, half_size: float) -> np.ndarray:
-    """`point` (3,) clipped into the axis-aligned cube of half side `half_size` around `center` (m)."""
-    return np.clip(point, center - half_size, center + half_size)
+def clamp_to_box(point: np.ndarray, center: np.ndarray, half_size: float, floor: float) -> np.ndarray:
+    """`point` (3,) clipped into the axis-aligned box around `center` (m): half side `half_size`, except
+    that its bottom lies only `floor` below `center` (the tool may not go down into the fixture)."""
+    return np.clip(point, center - np.array([half_size, half_size, floor]), center + half_size)
 
 
 def limit_norm(vector: np.ndarray, max_norm: float) -> np.ndarray:

@@ -71,7 +71,8 @@ class Servo:
         if problem:
             self._stop(problem)
             return
-        self.target = safety.clamp_to_box(reference - offset, self.box_center, self.cfg.workspace_half_size)
+        self.target = safety.clamp_to_box(reference - offset, self.box_center, self.cfg.workspace_half_size,
+                                          self.cfg.workspace_floor)
         self.below = self.below + 1 if np.linalg.norm(offset) < self.cfg.converge_threshold else 0
         if self.below >= self.cfg.converge_ticks:
             self.log.status = CONVERGED
@@ -83,7 +84,7 @@ class Servo:
         dt = 1.0 / self.cfg.control_hz
         velocity = safety.limit_norm(self.cfg.gain * (self.target - self.command), self.cfg.max_speed)
         self.command = safety.clamp_to_box(self.command + velocity * dt, self.box_center,
-                                           self.cfg.workspace_half_size)
+                                           self.cfg.workspace_half_size, self.cfg.workspace_floor)
         result = self.ik.solve(self.command, self.rotation, self.q_command)
         if not result.success:
             self.log.ik_failures += 1

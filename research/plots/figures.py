@@ -69,6 +69,25 @@ def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: s
     return save(fig, path, source)
 
 
+def training_summary(runs: dict[str, pathlib.Path], source: str) -> str:
+    """Markdown: per model, the epochs where close-range errors first fall below 1 mm, and the last epoch."""
+    lines = [f"# Training summary (close range: |d| < 16 mm)", "", f"Made by `{source}` from each run's metrics.jsonl.", "",
+             "| model | epochs | train err_mm_close first < 1 mm | val err_mm_close best (epoch) | last epoch: train / val "
+             "err_mm_close | last epoch: train / val err_mm | samples/s |", "|---|---|---|---|---|---|---|"]
+    for name, metrics in runs.items():
+        r = [x for x in read_jsonl(metrics) if "val/err_mm_close" in x]
+        if not r:
+            continue
+        below = next((x["epoch"] for x in r if x["train/err_mm_close"] < 1.0), "never")
+        best = min(r, key=lambda x: x["val/err_mm_close"])
+        last = r[-1]
+        rate = np.median([x["samples_per_s"] for x in r[1:]] or [r[0]["samples_per_s"]])
+        lines.append(f"| {name} | {last['epoch']} | {below} | {best['val/err_mm_close']:.2f} ({best['epoch']}) | "
+                     f"{last['train/err_mm_close']:.2f} / {last['val/err_mm_close']:.2f} | "
+                     f"{last['train/err_mm']:.2f} / {last['val/err_mm']:.2f} | {rate:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
 def error_vs_distance(predictions: Sequence[pathlib.Path], path: pathlib.Path, source: str) -> pathlib.Path:
     """Median (line) and interquartile range (band) of the estimation error in 8 mm distance bins."""
     fig, ax = figure(2.3)
