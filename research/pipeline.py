@@ -81,14 +81,17 @@ def run_point(config: Config, force: bool = False) -> dict:
     from research.evaluate.runner import evaluate
     from research.train.trainer import train
 
-    if not force and stage_done(config, "train") and (summary := stage_done(config, "eval")):
+    trained = None if force else stage_done(config, "train")
+    summary = None if force else stage_done(config, "eval")
+    if trained and summary:
         return summary  # finished (possibly on another machine): the dataset is not needed again
     data = ensure_dataset(config)
-    if force or stage_done(config, "train") is None:
+    if not trained:
         _clear_stale_training(config, force)
         run = train(config, data)
         mark_done(config, "train", {"run_dir": str(run), "dataset": str(data)})
-    if force or (summary := stage_done(config, "eval")) is None:
+        summary = None  # a new network is evaluated anew
+    if not summary:
         out = point_dir(config) / "eval"
         summary = evaluate(config, point_dir(config), out)
         summary["offline"] = offline_errors(config, data, out / "predictions.csv")
