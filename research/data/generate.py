@@ -36,7 +36,7 @@ VIEW_MARGIN = 0.04  # tip and slot must lie this fraction of the image size insi
 IK_POSITION_TOL = 2e-5  # m; a point's label is computed from where it really went, so this is loose
 IK_ROTATION_TOL = 2e-4  # rad
 IK_ITERATIONS = 25  # damped least squares steps; >99% of points converge, rejects are replaced
-CANDIDATES = 4  # placements drawn per data point, in its band; the first reachable, visible one is kept
+CANDIDATES = 8  # placements drawn per data point, in its band; the first reachable, visible one is kept
 
 
 @dataclass
@@ -108,17 +108,12 @@ class Generator:
         bands = np.repeat(sample_bands(self.data_cfg, rng, points), CANDIDATES)
         offsets = sample_in_bands(self.data_cfg, rng, bands)[:, None] * sample_directions(rng, len(bands))
         offsets = np.concatenate([np.zeros((1, 3)), offsets])
-        head_q = np.array([self._look_at(model, slot_pos + d / 2) for d in offsets])  # aim between tip and screw
-        jitter = rng.uniform(-1, 1, head_q.shape) * [self.scene.head_yaw_range, self.scene.head_pitch_range]
-        head_q = np.concatenate([params.head_angles[None], head_q[1:] + jitter[1:]])
+        # Head angles are drawn independently of the tool's offset (as the group's own are): aiming the head
+        # at the tool would let the network read the offset from its head-angle input.
+        jitter = rng.uniform(-1, 1, (len(offsets) - 1, 2)) * [self.scene.head_yaw_range, self.scene.head_pitch_range]
+        head_q = np.concatenate([params.head_angles[None], [self.scene.head_yaw, self.scene.head_pitch] + jitter])
         return Group(index, screw, int(self.splits[index]), params, model, tip_in_ee, tool_in_ee,
                      slot_pos, offsets, head_q, points)
-
-    def _look_at(self, model: mujoco.MjModel, point: np.ndarray) -> np.ndarray:
-        """Head (yaw, pitch) whose camera axis passes through `point` (m), from the nominal head angles."""
-        data = mujoco.MjData(model)
-        data.qpos[:] = self.home
-        return placement.aim_head(model, data, point, iterations=8)
 
     def _bench_targets(self, groups: list[Group]) -> tuple[np.ndarray, np.ndarray]:
         """True ee poses that put each group's tip on its slot centre (plus alignment noise), the tool
