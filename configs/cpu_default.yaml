@@ -2,11 +2,12 @@
 #
 #   python experiments/reproduce.py configs/cpu_default.yaml
 #
-# Machine: 2 CPU cores, no GPU (like CI). Expected time: ~30 min on a fresh machine (dataset ~2 min,
-# three trainings ~6 min each, 3 x 3 x 30 closed-loop trials ~6 min). Expected result: results/cpu_default/
-# with table2.md, fig5/fig6/error-vs-distance/engagement figures. At this scale (160x120 images, a slim
-# ResNet, 8 epochs) the networks learn coarse offsets only: expect close-range errors of a few mm and low
-# SR; the paper-scale numbers come from configs/paper.yaml on the GPU.
+# Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-13: 29.3 min from nothing (dataset 1.6 min,
+# three trainings ~7 min each, 3 x 3 x 30 closed-loop trials ~2-3 min per model). Result: results/cpu_default/
+# with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures. At this scale (160x120
+# images, a slim ResNet, 8 epochs) the networks learn coarse offsets only (test error ~16-25 mm against
+# ~40 mm for predicting zero; close range no better than zero) and the servo rarely succeeds (SR 0-7%);
+# the paper-scale numbers come from configs/paper.yaml on the GPU.
 name: cpu_default
 seed: 0
 scene:
@@ -14,8 +15,8 @@ scene:
 data:
   groups: 240                # 80 per screw size, ~20 points each (paper: 40 groups per screw)
   batch_groups: 48
-model:                       # a slim DET: ResNet with one block per stage, base width 16
-  stage_sizes: [1, 1, 1, 1]
+model:                       # a slim DET: a three-stage ResNet with one block per stage, base width 16
+  stage_sizes: [1, 1, 1]     # three stages: stride-16 feature maps (10x8 tokens per camera at 160x120)
   base_width: 16
   d_model: 64
   num_heads: 4
