@@ -12,7 +12,6 @@ before any work starts.
 
 from __future__ import annotations
 
-import dataclasses
 import pathlib
 from dataclasses import dataclass, field
 from typing import Any, Sequence
@@ -132,8 +131,3 @@ def replace(config: Config, overrides: Sequence[str]) -> Config:
     except OmegaConfBaseException as err:
         raise _omegaconf_error(err) from None
     return out
-
-
-def section_dict(section: Any) -> dict[str, Any]:
-    """A plain dict of one config section (for hashing and file attributes)."""
-    return dataclasses.asdict(section)

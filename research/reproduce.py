@@ -10,7 +10,6 @@ table2.{csv,md} (beside the paper's numbers), fig5_gcw, fig6_training, error_vs_
 
 from __future__ import annotations
 
-import csv
 import json
 import pathlib
 import shlex
@@ -48,19 +47,8 @@ def reproduce(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bo
     return out
 
 
-def trial_rows(points: list[tuple[str, Config]]) -> list[dict]:
-    rows = []
-    for _, config in points:
-        with open(point_dir(config) / "eval" / "trials.csv", newline="") as f:
-            rows += list(csv.DictReader(f))
-    for r in rows:  # CSV gives strings; the statistics want numbers and booleans
-        r["success"] = r["success"] == "True"
-        r["success_strict"] = r["success_strict"] == "True"
-    return rows
-
-
 def write_results(base: Config, points: list[tuple[str, Config]], out: pathlib.Path, command: str) -> None:
-    rows = trial_rows(points)
+    rows = stats.read_rows(point_dir(c) / "eval" / "trials.csv" for _, c in points)
     (out / "trials.csv").write_text(stats.to_csv(rows))
     summary = stats.summarize(rows)
     (out / "table2.md").write_text(table2_markdown(summary, command))
@@ -82,10 +70,6 @@ def write_results(base: Config, points: list[tuple[str, Config]], out: pathlib.P
     from research.plots.engagement import plot_engagement
 
     bits = {size: bit_for(size, base.eval) for size in base.scene.screws}
-    for r in rows:
-        for key in ("ce_mm", "along_mm", "perpendicular_mm", "radial_mm", "tilt_deg", "height_mm"):
-            r[key] = float(r[key])
-        r["screw"] = int(r["screw"])
     plot_engagement(rows, bits, out / "engagement.png", source=command)
 
 
