@@ -1,12 +1,14 @@
 # The paper's main experiment (Table II, Fig. 6) at GPU scale: DET-MPH, DET-SPH and ResNet18+MLP on M8/M6/M4.
 #
-#   GPU (one H100): bash experiments/gpu/paper_run.sh <model>   (one call per model; see that script)
-#   Any machine:    python experiments/reproduce.py configs/paper.yaml
+#   GPU (one H100): bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp   (one call)
+#                   bash experiments/gpu/paper_run.sh eval det_mph det_sph resnet_mlp    (the next call)
+#   Any machine:    python experiments/reproduce.py configs/paper.yaml   (after collect.py; see that script)
 #
-# Machine: one H100 (about 5 min a model: data ~0.5 min, 125 epochs ~2-4 min, 300 trials ~2 min on 16 cores).
+# Machine: one H100 and its 16 CPU cores. Expected time: data ~1 min; the three trainings together
+# (125 epochs each; one alone took 5.5 min at ~1100 samples/s) most of a 10-minute call; the three
+# evaluations together (300 trials each, 5 worker processes each) a second call.
 # Expected result: results/paper/table2.md, 100 trials per screw per model, beside the paper's numbers.
-# Resolution 320x240 (half the paper's 640x480): the largest at which one model's data, 125 epochs and
-# evaluation fit one 10-minute GPU call.
+# Resolution 320x240 (half the paper's 640x480): at 640x480 one training alone would outlast a call.
 name: paper
 seed: 0
 scene:
@@ -20,9 +22,10 @@ train:
   epochs: 125                # paper
   batch_size: 32
   lr: 0.0001                 # paper: 1e-5 (their backbone was likely pretrained; ours trains from scratch)
+  checkpoint_every: 5        # a checkpoint of 30M parameters + AdamW state takes ~1 s to write
 eval:
   trials: 100                # paper
-  workers: 14
+  workers: 5                 # x 3 models evaluated at once = 15 of the GPU machine's 16 cores
   batch: 25
   gif_trials: 3
 sweep:

@@ -1,7 +1,7 @@
 """Render a contact sheet of the simulated scene: head and torso views for M4/M6/M8, tool tip on the
 slot centre and offset by 5, 20 and 80 mm, randomisation on, at 640x480 and at the config's resolution.
 
-    python experiments/render_scene.py [CONFIG.yaml] [key=value ...] [--out results/figures/scene_views.png]
+    python experiments/render_scene.py [CONFIG.yaml] [key=value ...] [--out results/figures/scene_views.jpg]
 
 Each row: one screw and offset. Columns: head 640x480, torso 640x480, then head and torso at
 `scene.image_scale` (stacked, shown at 320x240 with nearest-neighbour pixels so they stay visible).
@@ -60,7 +60,7 @@ def label(image: np.ndarray, text: str) -> np.ndarray:
 
 def main() -> None:
     p = cli.parser(__doc__)
-    p.add_argument("--out", default="results/figures/scene_views.png")
+    p.add_argument("--out", default="results/figures/scene_views.jpg")
     args, config = cli.parse(p)
     small_scene = config.scene
     full_scene = dataclasses.replace(small_scene, image_scale=1.0)
@@ -87,7 +87,7 @@ def main() -> None:
     sheet = np.concatenate(rows, axis=0)
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(out), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(out), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 92])  # a PNG is 15 MB
     print(f"wrote {out} ({sheet.shape[1]}x{sheet.shape[0]}); {frames} views in {seconds:.1f} s "
           f"(renderer set-up included)")
 

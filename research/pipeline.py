@@ -16,6 +16,7 @@ from omegaconf import OmegaConf
 from research.config import Config
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
+RESULT_NEUTRAL_TRAIN_KEYS = ("checkpoint_every",)  # change how often state is written, not the parameters
 
 
 def _key(fields: dict) -> str:
@@ -30,7 +31,8 @@ def dataset_key(config: Config) -> str:
 
 def stage_key(config: Config, stage: str) -> str:
     """A short hash of every config section a stage's result depends on."""
-    fields = {"data": dataset_key(config), "model": config.model, "train": config.train}
+    train = {k: v for k, v in vars(config.train).items() if k not in RESULT_NEUTRAL_TRAIN_KEYS}
+    fields = {"data": dataset_key(config), "model": config.model, "train": train}
     if stage == "eval":
         fields.update(control=config.control, eval=config.eval)
     return _key(fields)
@@ -76,21 +78,32 @@ def mark_done(config: Config, stage: str, summary: dict) -> None:
     (path / DONE[stage]).write_text(json.dumps(summary, indent=2, default=float))
 
 
-def run_point(config: Config, force: bool = False) -> dict:
-    """Dataset, training and evaluation of one config; returns the evaluation summary."""
+STAGES = ("data", "train", "eval")
+
+
+def run_point(config: Config, force: bool = False, until: str = "eval") -> dict:
+    """Dataset, training and evaluation of one config (stopping after stage `until`); returns the evaluation
+    summary (the training's or the dataset's when stopped earlier)."""
     from research.evaluate.runner import evaluate
     from research.train.trainer import train
 
+    if until not in STAGES:
+        raise ValueError(f"until={until!r}: must be one of {STAGES}")
     trained = None if force else stage_done(config, "train")
     summary = None if force else stage_done(config, "eval")
-    if trained and summary:
-        return summary  # finished (possibly on another machine): the dataset is not needed again
+    if trained and (summary or until == "train"):
+        return summary or trained  # finished (possibly on another machine): the dataset is not needed again
     data = ensure_dataset(config)
+    if until == "data":
+        return {"dataset": str(data)}
     if not trained:
         _clear_stale_training(config, force)
         run = train(config, data)
-        mark_done(config, "train", {"run_dir": str(run), "dataset": str(data)})
+        trained = {"run_dir": str(run), "dataset": str(data)}
+        mark_done(config, "train", trained)
         summary = None  # a new network is evaluated anew
+    if until == "train":
+        return trained
     if not summary:
         out = point_dir(config) / "eval"
         summary = evaluate(config, point_dir(config), out)

@@ -73,3 +73,17 @@ def test_a_changed_config_invalidates_only_the_stages_it_affects(tiny_sweep):
     assert stage_done(point, "train") and stage_done(point, "eval")
     assert stage_done(more_trials, "train") and stage_done(more_trials, "eval") is None
     assert stage_done(other_lr, "train") is None and stage_done(other_lr, "eval") is None
+    _, sparse = sweep_configs(config, [*overrides, "train.checkpoint_every=5"], only=["det_mph"])[0]
+    assert stage_done(sparse, "train") and stage_done(sparse, "eval")  # how often state is saved changes no result
+
+
+def test_a_point_stops_after_the_stage_asked_for(tmp_path):
+    config = tmp_path / "staged.yaml"
+    config.write_text("name: staged\nsweep:\n  det_mph: [model.name=det_mph]\n")
+    _, point = sweep_configs(config, [*SCALE, f"run_root={tmp_path / 'runs'}"], only=["det_mph"])[0]
+    assert "dataset" in run_point(point, until="data") and not point_dir(point).exists()
+    trained = run_point(point, until="train")
+    assert stage_done(point, "train") == {**trained, "config_key": stage_done(point, "train")["config_key"]}
+    assert stage_done(point, "eval") is None
+    with pytest.raises(ValueError, match="until="):
+        run_point(point, until="plots")

@@ -99,6 +99,25 @@ def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
     assert (whole / "checkpoints" / "best").is_dir()
 
 
+def test_sparse_checkpoints_keep_training_and_the_best_epoch(dataset, tmp_path):
+    """Checkpointing every 2 epochs changes nothing but when state is written: the same final parameters as
+    checkpointing every epoch, and the best checkpoint is the epoch with the lowest validation score."""
+    every = train(config(tmp_path, "every", "train.epochs=3"), dataset)
+    sparse = train(config(tmp_path, "sparse", "train.epochs=3", "train.checkpoint_every=2"), dataset)
+    _, shapes = nnx.split(nnx.eval_shape(lambda: registry.build(config(tmp_path, "x").model, (H, W),
+                                                                registry.init_rngs(0))))
+    a, _ = restore_params(every, shapes, "latest")
+    b, meta = restore_params(sparse, shapes, "latest")
+    assert meta["epoch"] == 3
+    for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
+        assert np.array_equal(np.asarray(x), np.asarray(y))
+    lines = [json.loads(line) for line in (sparse / "metrics.jsonl").read_text().splitlines()]
+    scores = [line.get("val/err_mm_close", float("nan")) for line in lines]
+    scores = scores if all(np.isfinite(scores)) else [line["val/err_mm"] for line in lines]
+    _, best_meta = restore_params(sparse, shapes, "best")
+    assert best_meta["epoch"] == 1 + int(np.argmin(scores))
+
+
 def test_predictor_loads_a_run_and_pickles(dataset, tmp_path):
     run = train(config(tmp_path, "pred", "train.epochs=1"), dataset)
     predictor = Predictor.load(run)

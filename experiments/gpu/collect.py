@@ -1,6 +1,7 @@
 """Unpack what GPU calls brought back (`<config name>.tar.gz` from run_points.py) into the run root.
 
     python experiments/gpu/collect.py FILE.tar.gz [...] [--run-root runs]
+    python experiments/gpu/collect.py --bench bench_train.md bench_generate.md   (tables of bench_run.sh)
 
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
 results/paper/ from these files (it trains and evaluates nothing again).
@@ -8,6 +9,7 @@ results/paper/ from these files (it trains and evaluates nothing again).
 
 import argparse
 import pathlib
+import shutil
 import tarfile
 
 
@@ -15,7 +17,16 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("archives", nargs="+")
     p.add_argument("--run-root", default="runs")
+    p.add_argument("--bench", action="store_true", help="the files are benchmark tables: copy them to results/bench/")
     args = p.parse_args()
+    if args.bench:
+        out = pathlib.Path("results/bench")
+        out.mkdir(parents=True, exist_ok=True)
+        for table in args.archives:
+            target = out / f"gpu_{pathlib.Path(table).name}"
+            shutil.copyfile(table, target)
+            print(f"{table} -> {target}")
+        return
     root = pathlib.Path(args.run_root)
     root.mkdir(parents=True, exist_ok=True)
     for archive in args.archives:

@@ -32,15 +32,16 @@ class Checkpoints:
         self.latest = _manager(run_dir, "latest")
         self.best = _manager(run_dir, "best")
 
-    def save(self, params: Any, opt_state: Any, meta: dict, is_best: bool) -> None:
-        """Save the latest (and, if `is_best`, the best) checkpoint for epoch `meta['epoch']`."""
-        epoch = meta["epoch"]
-        self.latest.save(epoch, args=ocp.args.Composite(params=ocp.args.StandardSave(params),
-                                                        opt_state=ocp.args.StandardSave(opt_state),
-                                                        meta=ocp.args.JsonSave(meta)))
-        if is_best:
-            self.best.save(epoch, args=ocp.args.Composite(params=ocp.args.StandardSave(params),
-                                                          meta=ocp.args.JsonSave(meta)))
+    def save(self, params: Any, opt_state: Any, meta: dict, best: tuple[Any, dict] | None = None) -> None:
+        """Save the latest checkpoint for epoch `meta['epoch']` and, if given, `best` = (params, meta) as the
+        best checkpoint for epoch `best[1]['epoch']`."""
+        self.latest.save(meta["epoch"], args=ocp.args.Composite(params=ocp.args.StandardSave(params),
+                                                                opt_state=ocp.args.StandardSave(opt_state),
+                                                                meta=ocp.args.JsonSave(meta)))
+        if best is not None:
+            best_params, best_meta = best
+            self.best.save(best_meta["epoch"], args=ocp.args.Composite(params=ocp.args.StandardSave(best_params),
+                                                                       meta=ocp.args.JsonSave(best_meta)))
 
     def restore_latest(self, params: Any, opt_state: Any) -> tuple[Any, Any, dict] | None:
         """(params, opt_state, meta) of the latest checkpoint, shaped like the given trees; None if there is none."""

@@ -21,6 +21,7 @@ class TrainConfig:
     loss_k: float = 1.0  # weight k of the distance loss against the confidence loss
     augment: bool = True  # small photometric augmentation of training images
     eval_every: int = 1  # epochs between validation passes
+    checkpoint_every: int = 1  # epochs between checkpoints (and after the last); a resume repeats the epochs since
     prefetch: int = 2  # batches prepared ahead of the device
     distributed: bool = False  # call jax.distributed.initialize() (multi-host) before training
 
@@ -35,4 +36,5 @@ class TrainConfig:
         require(self.grad_clip >= 0, "train.grad_clip", "must be >= 0")
         require(self.loss_k > 0, "train.loss_k", f"must be > 0, got {self.loss_k}")
         require(self.eval_every >= 1, "train.eval_every", "must be >= 1")
+        require(self.checkpoint_every >= 1, "train.checkpoint_every", "must be >= 1")
         require(self.prefetch >= 0, "train.prefetch", "must be >= 0")

@@ -3,10 +3,12 @@
 Per epoch: one pass over the shuffled train split (order a pure function of seed and epoch; dropout and
 augmentation keys a pure function of seed and step), a validation pass every `train.eval_every` epochs,
 one line of metrics appended to `<run_dir>/metrics.jsonl` (keys in `research.train.metrics`), and a
-checkpoint (`research.train.checkpoints`): latest every epoch, best when the validation close-range
-error (|d| < 16 mm; overall error if no val sample is that close; the train metric if there is no val
-split) improves. Calling `train` again with the same config resumes from the latest checkpoint and gives
-bit-identical parameters to an uninterrupted run. A non-finite loss stops the run before its epoch is saved.
+checkpoint (`research.train.checkpoints`) every `train.checkpoint_every` epochs and after the last: the latest
+state, and the best parameters so far by validation close-range error (|d| < 16 mm; overall error if no val
+sample is that close; the train metric if there is no val split), which are held on the device between
+checkpoints. Calling `train` again with the same config resumes from the latest checkpoint and gives
+bit-identical parameters to an uninterrupted run (epochs after that checkpoint are trained again). A
+non-finite loss stops the run before its epoch is saved.
 """
 
 from __future__ import annotations
@@ -123,6 +125,7 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
         log.info("resuming %s from epoch %d (step %d)", run_dir, meta["epoch"], meta["step"])
     metrics_path = run_dir / "metrics.jsonl"
     _keep_metrics_until(metrics_path, meta["epoch"])
+    saved_epoch, best = meta["epoch"], None  # best: (params, meta) better than the saved best, not yet written
     log.info("training %s on %s: %d params, %d devices, %d steps/epoch", config.model.name, dataset_path,
              sum(x.size for x in jax.tree.leaves(params)), mesh.size, steps_per_epoch)
     try:
@@ -133,7 +136,7 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
             if not (math.isfinite(line["train/loss"]) and bool(_all_finite(params))):
                 raise NonFiniteLoss(f"training loss is {line['train/loss']} (or parameters non-finite) in epoch "
                                     f"{epoch + 1} of {run_dir}; stopped, the last good checkpoint "
-                                    f"(epoch {meta['epoch']}) is kept")
+                                    f"(epoch {saved_epoch}) is kept")
             evaluated = (epoch + 1) % cfg.eval_every == 0 or epoch + 1 == cfg.epochs
             if evaluated:
                 line.update(_evaluate(steps, params, ds, "val", cfg.batch_size))
@@ -145,7 +148,11 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
             if jax.process_index() == 0:  # before the checkpoint: a resume drops lines past it
                 with metrics_path.open("a") as file:
                     file.write(json.dumps(line) + "\n")
-            checkpoints.save(params, opt_state, meta, is_best)
+            if is_best:  # a copy: the next step donates `params`
+                best = (jax.tree.map(jnp.copy, params), meta)
+            if (epoch + 1) % cfg.checkpoint_every == 0 or epoch + 1 == cfg.epochs:
+                checkpoints.save(params, opt_state, meta, best)
+                saved_epoch, best = epoch + 1, None
             log.info("epoch %d: loss %.4f, err %.2f mm (close %.2f mm), val close %.2f mm, %.0f samples/s",
                      epoch + 1, line["train/loss"], line["train/err_mm"], line["train/err_mm_close"],
                      line.get("val/err_mm_close", float("nan")), line["samples_per_s"])

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# GPU benchmarks of the data generator and the network (issues #4 and #5), one device call:
+#
+#   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/bench_run.sh",
+#       carry=[".device/stage5", ".gl"], timeout_s=600)
+#
+# after staging (see experiments/gpu/paper_run.sh). Writes $OUT/bench_train.md (train-step samples/s and
+# batch-1 latency of the paper's DET-MPH at 240x320 and 480x640, batch 32 and 128) and
+# $OUT/bench_generate.md (samples/s of the generator at 320x240 and 640x480); back here
+# `python experiments/gpu/collect.py --bench /work/.device/<call>/files/bench_*.md` files them under
+# results/bench/. BUDGET_S (default 540) bounds the whole call; each step gets what is left.
+set -uo pipefail
+source /tmp/site/env.sh
+if [ -d .gl ]; then for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig; fi
+vendor=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
+[ -f "$vendor" ] && export __EGL_VENDOR_LIBRARY_FILENAMES=$vendor
+export MUJOCO_GL=egl PYOPENGL_PLATFORM=egl PYTHONUNBUFFERED=1
+export JAX_COMPILATION_CACHE_DIR=$PWD/runs/jax_cache
+deadline=$(( $(date +%s) + ${BUDGET_S:-540} ))
+left() { echo $(( deadline - $(date +%s) )); }
+gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -n 1)
+header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); command: $*"; echo; }
+
+{ header "python3 experiments/bench_train.py configs/paper.yaml --batch 32 / --batch 128"
+  timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml --resolutions 240x320 480x640 --batch 32 --steps 20
+  echo
+  timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml --resolutions 240x320 --batch 128 --steps 10
+} 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_train.md"
+{ header "python3 experiments/bench_generate.py configs/paper.yaml --groups 120 --scales 0.5 1.0"
+  timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml --groups 120 --scales 0.5 1.0
+} 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_generate.md"
