@@ -17,10 +17,11 @@
 #
 #   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp",
 #       carry=[".device/stage5", ".gl"], timeout_s=600)
-#   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/paper_run.sh eval det_mph det_sph resnet_mlp",
-#       carry=[".device/stage5", ".gl"], timeout_s=600)
+#   run(command="bash .device/stage5/stage.sh && BUDGET_S=150 bash experiments/gpu/paper_run.sh train det_mph det_sph
+#       resnet_mlp; BUDGET_S=420 bash experiments/gpu/paper_run.sh eval det_mph det_sph resnet_mlp",
+#       carry=[".device/stage5", ".gl"], timeout_s=600)     (the first part finishes any training left over)
 #
-# Each call returns gpu.txt, logs.tar.gz and per point paper-<point>.tar.gz (the stage finished) or
+# Each call returns gpu.txt, logs-MODE.tar.gz and per point paper-<point>.tar.gz (the stage finished) or
 # partial-<point>.tar.gz (metrics and logs so far). Back here: `python experiments/gpu/collect.py
 # /work/.device/<call>/files/*.tar.gz` then `python experiments/reproduce.py configs/paper.yaml`.
 # BUDGET_S (default 540) stops the work in time to pack; OVERRIDES="key=value ..." adds config overrides.
@@ -40,7 +41,7 @@ export JAX_COMPILATION_CACHE_DIR=$PWD/runs/jax_cache
 read -r -a EXTRA <<< "${OVERRIDES:-}"
 deadline=$(( $(date +%s) + ${BUDGET_S:-540} ))
 logs=/tmp/paper_run_logs; mkdir -p "$logs"
-nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/gpu.txt"
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee -a "$OUT/gpu.txt"
 python3 -c "import jax; print('jax', jax.__version__, jax.devices())" | tee -a "$OUT/gpu.txt"
 nproc | sed 's/^/cpu cores /' | tee -a "$OUT/gpu.txt"
 
@@ -71,7 +72,7 @@ esac
 echo "[paper_run] $mode ${*}: $(( $(date +%s) - start )) s" | tee -a "$OUT/gpu.txt"
 # Whatever did not finish its stage still sends back its metrics and logs (no checkpoints, no datasets).
 for point in "$@"; do
-  [ -f "$OUT/paper-$point.tar.gz" ] || [ ! -d "runs/paper-$point" ] || \
-    tar czf "$OUT/partial-$point.tar.gz" -C runs --exclude=checkpoints "paper-$point"
+  if [ -f "$OUT/paper-$point.tar.gz" ]; then rm -f "$OUT/partial-$point.tar.gz"
+  elif [ -d "runs/paper-$point" ]; then tar czf "$OUT/partial-$point.tar.gz" -C runs --exclude=checkpoints "paper-$point"; fi
 done
-tar czf "$OUT/logs.tar.gz" -C "$logs" .
+tar czf "$OUT/logs-$mode.tar.gz" -C "$logs" .
