@@ -37,15 +37,19 @@ def main() -> None:
     elif args.figure == "ablation":
         base = load_config(args.config, args.overrides)
         points = sweep_configs(args.config, args.overrides)
-        rows = []
+        rows, offline = [], {}
         for name, config in points:
-            summary = pathlib.Path(config.run_root) / config.name / "eval" / "summary.json"
-            if not summary.exists():
-                sys.exit(f"error: point '{name}' has not been evaluated ({summary} missing): run the sweep first")
-            rows += [{"point": name, **r} for r in json.loads(summary.read_text())["summary"]]
+            done = pathlib.Path(config.run_root) / config.name / "eval_done.json"
+            if not done.exists():
+                sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first")
+            summary = json.loads(done.read_text())
+            rows += [{"point": name, **r, **{f"offline_{k}": v for k, v in summary.get("offline", {}).items()}}
+                     for r in summary["summary"]]
+            if "offline" in summary:
+                offline[name] = summary["offline"]
         out = pathlib.Path("results/ablations") / base.name
         write_table(rows, out.with_name(base.name + "_summary.csv"))
-        print(figures.ablation(rows, [n for n, _ in points], base.name, out, source))
+        print(figures.ablation(rows, [n for n, _ in points], base.name, out, source, offline))
     elif args.figure == "training":
         base = load_config(args.config, args.overrides)
         runs = {c.model.name: pathlib.Path(c.run_root) / c.name / "metrics.jsonl" for _, c in sweep_configs(args.config, args.overrides)}

@@ -87,3 +87,17 @@ def test_a_point_stops_after_the_stage_asked_for(tmp_path):
     assert stage_done(point, "eval") is None
     with pytest.raises(ValueError, match="until="):
         run_point(point, until="plots")
+
+
+def test_ablation_figure_from_the_points_files(tiny_sweep, tmp_path):
+    from research.plots import figures
+
+    config, overrides, _ = tiny_sweep
+    rows, offline = [], {}
+    for name, point in sweep_configs(config, overrides):
+        done = json.loads((point_dir(point) / "eval_done.json").read_text())
+        rows += [{"point": name, **r} for r in done["summary"]]
+        offline[name] = done["offline"]
+    assert set(offline["det_mph"]) >= {"error_mm", "error_close_mm", "zero_predictor_close_mm"}
+    png = figures.ablation(rows, ["det_mph", "det_sph"], "tiny", tmp_path / "ablation", "test", offline)
+    assert png.exists() and png.with_suffix(".pdf").exists()

@@ -113,14 +113,17 @@ def error_vs_distance(predictions: Sequence[pathlib.Path], path: pathlib.Path, s
     return save(fig, path, source)
 
 
-def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: pathlib.Path,
-             source: str) -> pathlib.Path:
-    """SR (with 95% interval) and CE (mean +- std) per screw for each point of an ablation sweep.
+def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: pathlib.Path, source: str,
+             offline: dict[str, dict] | None = None) -> pathlib.Path:
+    """SR (with 95% interval) and CE (mean +- std) per screw for each point of an ablation sweep, and, where
+    `offline` gives them (point -> the evaluation's offline errors), the test-split estimation error.
 
     `rows` are sweep summary rows (point, screw, sr, sr_lo, sr_hi, ce_mean_mm, ce_std_mm); `points` gives
-    the x axis (categorical, in sweep order).
+    the x axis (categorical, in sweep order); `offline[point]` has error_mm, error_close_mm and
+    zero_predictor_close_mm (|d| < 16 mm; the error of always predicting zero).
     """
-    fig, (ax_sr, ax_ce) = figure(2.2, ncols=2, width=7.16)
+    fig, axes = figure(2.2, ncols=3 if offline else 2, width=7.16)
+    ax_sr, ax_ce = axes[0], axes[1]
     screws = sorted({r["screw"] for r in rows}, key=lambda s: -int(str(s).lstrip("M")))
     x = np.arange(len(points))
     for i, screw in enumerate(screws):
@@ -135,11 +138,21 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         ax_sr.errorbar(xs, sr, yerr=err, color=colour, marker="o", ls="none", capsize=2, label=str(screw))
         ax_ce.errorbar(xs, [float(r["ce_mean_mm"]) for r in sel], yerr=[float(r["ce_std_mm"]) for r in sel],
                        color=colour, marker="o", ls="none", capsize=2, label=str(screw))
-    for ax in (ax_sr, ax_ce):
-        ax.set_xticks(x, points, rotation=20, ha="right")
     ax_sr.set(ylabel="success rate (%)", ylim=(0, 105), title=f"(a) SR: {title}")
     ax_ce.set(ylabel="convergence error (mm)", title=f"(b) CE: {title}")
     ax_sr.legend()
+    if offline:
+        ax_off = axes[2]
+        have = [(xi, offline[p]) for xi, p in zip(x, points) if p in offline]
+        xs = [xi for xi, _ in have]
+        ax_off.plot(xs, [o["error_close_mm"] for _, o in have], "o", color=HEAD_COLOURS[0], label="|d| < 16 mm")
+        ax_off.plot(xs, [o["zero_predictor_close_mm"] for _, o in have], "_", ms=14, color="grey",
+                    label="predict zero, |d| < 16 mm")
+        ax_off.plot(xs, [o["error_mm"] for _, o in have], "s", color=HEAD_COLOURS[3], label="all")
+        ax_off.set(ylabel="test estimation error (mm)", yscale="log", title="(c) open loop, test split")
+        ax_off.legend(fontsize="x-small")
+    for ax in axes:
+        ax.set_xticks(x, points, rotation=20, ha="right")
     return save(fig, path, source)
 
 
