@@ -13,7 +13,7 @@ import shutil
 
 from omegaconf import OmegaConf
 
-from research.config import Config
+from research.config import Config, to_yaml
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 RESULT_NEUTRAL_TRAIN_KEYS = ("checkpoint_every",)  # change how often state is written, not the parameters
@@ -98,12 +98,19 @@ def run_point(config: Config, force: bool = False, until: str = "eval") -> dict:
         return {"dataset": str(data)}
     if not trained:
         _clear_stale_training(config, force)
-        run = train(config, data)
-        trained = {"run_dir": str(run), "dataset": str(data)}
-        mark_done(config, "train", trained)
+        twin = None if force else finished_twin(config, "train")
+        if twin:
+            trained = adopt(config, "train", twin)
+        else:
+            run = train(config, data)
+            trained = {"run_dir": str(run), "dataset": str(data)}
+            mark_done(config, "train", trained)
         summary = None  # a new network is evaluated anew
     if until == "train":
         return trained
+    twin = None if force else finished_twin(config, "eval")
+    if twin:
+        return adopt(config, "eval", twin)
     if not summary:
         out = point_dir(config) / "eval"
         summary = evaluate(config, point_dir(config), out)
@@ -111,6 +118,40 @@ def run_point(config: Config, force: bool = False, until: str = "eval") -> dict:
         mark_done(config, "eval", summary)
         summary = stage_done(config, "eval")
     return summary
+
+
+def finished_twin(config: Config, stage: str) -> pathlib.Path | None:
+    """Another point under the same run root that finished `stage` with this very config (same stage key):
+    ablation sweeps repeat their base point under several names, and it need not be trained twice."""
+    key = stage_key(config, stage)
+    for marker in sorted(pathlib.Path(config.run_root).glob(f"*/{DONE[stage]}")):
+        if marker.parent.resolve() != point_dir(config).resolve() and \
+                json.loads(marker.read_text()).get("config_key") == key:
+            return marker.parent
+    return None
+
+
+TWIN_FILES = {"train": ("checkpoints", "metrics.jsonl", "train.log", "train_provenance.json"), "eval": ("eval",)}
+
+
+def adopt(config: Config, stage: str, twin: pathlib.Path) -> dict:
+    """Copy a twin point's finished `stage` into this point and mark it done here; returns its summary."""
+    root = point_dir(config)
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "config.yaml").write_text(to_yaml(config))
+    for name in TWIN_FILES[stage]:
+        source, target = twin / name, root / name
+        if source.is_dir():
+            shutil.rmtree(target, ignore_errors=True)
+            shutil.copytree(source, target)
+        elif source.exists():
+            shutil.copyfile(source, target)
+    summary = {k: v for k, v in json.loads((twin / DONE[stage]).read_text()).items() if k != "config_key"}
+    summary = {**summary, "run_dir": str(root), "adopted_from": str(twin)} if stage == "train" else \
+        {**summary, "adopted_from": str(twin)}
+    mark_done(config, stage, summary)
+    print(f"[pipeline] {config.name}: {stage} adopted from {twin} (same config)", flush=True)
+    return stage_done(config, stage)
 
 
 def _clear_stale_training(config: Config, force: bool) -> None:

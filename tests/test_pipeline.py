@@ -101,3 +101,23 @@ def test_ablation_figure_from_the_points_files(tiny_sweep, tmp_path):
     assert set(offline["det_mph"]) >= {"error_mm", "error_close_mm", "zero_predictor_close_mm"}
     png = figures.ablation(rows, ["det_mph", "det_sph"], "tiny", tmp_path / "ablation", "test", offline)
     assert png.exists() and png.with_suffix(".pdf").exists()
+
+
+def test_a_point_identical_to_a_finished_one_adopts_its_results(tmp_path, monkeypatch):
+    config = tmp_path / "twins.yaml"
+    config.write_text("name: twins\nsweep:\n  base: []\n  same: []\n  other: [train.lr=0.002]\n")
+    overrides = [*SCALE, "eval.trials=1", f"run_root={tmp_path / 'runs'}"]
+    (_, base), (_, same), (_, other) = sweep_configs(config, overrides)
+    first = run_point(base)
+    import research.train.trainer as trainer
+
+    def refuse(*args, **kwargs):
+        raise RuntimeError("trained again")
+
+    monkeypatch.setattr(trainer, "train", refuse)
+    second = run_point(same)
+    assert second["adopted_from"] == str(point_dir(base)) and second["summary"] == first["summary"]
+    assert stage_done(same, "train")["adopted_from"] == str(point_dir(base))
+    assert (point_dir(same) / "checkpoints").is_dir() and (point_dir(same) / "eval" / "trials.csv").exists()
+    with pytest.raises(RuntimeError, match="trained again"):
+        run_point(other)  # a different config is no twin
