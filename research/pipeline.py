@@ -17,6 +17,7 @@ from research.config import Config, to_yaml
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 RESULT_NEUTRAL_TRAIN_KEYS = ("checkpoint_every",)  # change how often state is written, not the parameters
+SPEED_ONLY_DATA_KEYS = ("render_batch",)  # change how fast a dataset is made, not its contents
 
 
 def _key(fields: dict) -> str:
@@ -26,7 +27,8 @@ def _key(fields: dict) -> str:
 
 def dataset_key(config: Config) -> str:
     """A short hash of everything that determines a dataset's contents (scene, data, seed)."""
-    return _key({"scene": config.scene, "data": {**vars(config.data), "path": ""}, "seed": config.seed})
+    data = {k: v for k, v in vars(config.data).items() if k not in SPEED_ONLY_DATA_KEYS}
+    return _key({"scene": config.scene, "data": {**data, "path": ""}, "seed": config.seed})
 
 
 def stage_key(config: Config, stage: str) -> str:

@@ -92,3 +92,19 @@ def test_every_image_shows_tip_and_screw():
                         assert blade in seen and head & seen, (cam, group.index)
     finally:
         gen.renderer.close()
+
+
+def test_warp_renderer_sees_the_same_samples(dataset_pair, tmp_path):
+    """The MJX Warp batch path (chunks of 5 worlds, the last padded) yields the classic path's samples: the
+    same labels and joints, and images of the same scene (Warp's shading differs, so images correlate)."""
+    classic, _ = dataset_pair
+    warp = Dataset.open(generate(load_config(overrides=[*TINY, "data.renderer=warp", "data.render_batch=5"]),
+                                 tmp_path / "warp.h5", progress=False))
+    for name in ("label", "q_arm", "true_offset", "head_angles", "group"):
+        assert np.array_equal(classic.array(name), warp.array(name)), name
+    for camera in ("head", "torso"):
+        a = classic.array(f"images/{camera}").astype(float).mean(-1).reshape(len(warp), -1)
+        b = warp.array(f"images/{camera}").astype(float).mean(-1).reshape(len(warp), -1)
+        corr = [np.corrcoef(x, y)[0, 1] for x, y in zip(a, b)]
+        print(f"{camera}: classic vs Warp grey-level correlation min {min(corr):.2f}, median {np.median(corr):.2f}")
+        assert min(corr) > 0.5

@@ -72,11 +72,10 @@ class Generator:
         self.ee_id = self.model.site(world.EE_SITE).id
         self.home = self._home_pose()
         self.height, self.width = cameras.crop_size(self.scene.image_scale)[::-1]
-        if self.data_cfg.renderer != "classic":
-            raise NotImplementedError(f"data.renderer={self.data_cfg.renderer!r}: only 'classic' is wired so far")
         self.render_model = randomize.apply(self.model, randomize.sample_group(
             self.scene, stream(config.seed, "scene", 1), self.scene.screws[0]))  # overwritten per group
-        self.renderer = render.ClassicRenderer(self.render_model)
+        self.renderer = render.ClassicRenderer(self.render_model) if self.data_cfg.renderer == "classic" else \
+            render.WarpRenderer(self.render_model, self.data_cfg.render_batch)
         self.splits = assign_splits(self.data_cfg, stream(config.seed, "data"), self.data_cfg.groups)
         self.ik_batch = self.data_cfg.batch_groups * (1 + self.data_cfg.points_max * CANDIDATES)
 
@@ -185,6 +184,9 @@ class Generator:
             q_true = q_cmd[rows] + offsets  # what the true joints are at the commanded readings
             q_true[:, self.head_adr] = g.head_q
             out.append(self._record(g, q_true, enc_bench[i], cmd_ok[rows]))
+        views = self._render(groups, [samples["q_true"] for samples in out])
+        for samples, (head, torso) in zip(out, views):
+            samples["images/head"], samples["images/torso"] = head, torso
         return out
 
     # ---- recording (CPU, per group) ----------------------------------------------------------------
@@ -206,26 +208,61 @@ class Generator:
         q_true = q_true[keep]
         enc = self._encoders(q_true)
         label = self._ee_nominal(enc)[0] - self._ee_nominal(enc_bench[None])[0]
-        head, torso = self._render(g, q_true)
         n = len(keep)
-        return {"images/head": head, "images/torso": torso, "head_angles": enc[:, self.head_adr],
+        return {"head_angles": enc[:, self.head_adr],
                 "q_arm": enc[:, self.arm_adr], "q_arm_bench": np.repeat(enc_bench[None, self.arm_adr], n, 0),
                 "label": label, "true_offset": np.array(true_offset), "group": np.full(n, g.index),
                 "screw": np.full(n, g.screw), "split": np.full(n, g.split), "q_true": q_true}
 
-    def _render(self, g: Group, q_true: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Head and torso views (N, H, W, 3) of the group's world at true joints `q_true`, with sensor effects."""
-        for name in randomize.FIELDS:  # the group's world, in the renderer's model
-            getattr(self.render_model, name)[:] = getattr(g.model, name)
-        rng = stream(self.config.seed, "noise", g.index, 1)
+    def _render(self, groups: list[Group], q_trues: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Head and torso views (N, H, W, 3) of each group's world at its true joints (N, nq), with sensor
+        effects (drawn per group in row order, so both renderers see the same noise)."""
+        clean = self._render_classic(groups, q_trues) if isinstance(self.renderer, render.ClassicRenderer) \
+            else self._render_warp(groups, q_trues)
+        views = []
+        for g, group_views in zip(groups, clean):
+            rng = stream(self.config.seed, "noise", g.index, 1)
+            noisy = {cam: [] for cam in world.CAMERAS}
+            for row in range(len(group_views["head"])):
+                for cam in world.CAMERAS:
+                    noisy[cam].append(render.sensor_effects(group_views[cam][row], rng, self.scene.camera_noise_std,
+                                                            g.params.exposure))
+            views.append((np.array(noisy["head"]), np.array(noisy["torso"])))
+        return views
+
+    def _render_classic(self, groups: list[Group], q_trues: list[np.ndarray]) -> list[dict[str, np.ndarray]]:
+        """Clean views {camera: (N, H, W, 3)} per group, one OpenGL render per camera and row."""
+        out = []
         data = mujoco.MjData(self.render_model)
+        for g, q_true in zip(groups, q_trues):
+            for name in randomize.FIELDS:  # the group's world, in the renderer's model
+                getattr(self.render_model, name)[:] = getattr(g.model, name)
+            views = {cam: [] for cam in world.CAMERAS}
+            for q in q_true:
+                data.qpos[:] = q
+                for cam in world.CAMERAS:
+                    views[cam].append(self.renderer.render(data, cam))
+            out.append({cam: np.array(v) for cam, v in views.items()})
+        return out
+
+    def _render_warp(self, groups: list[Group], q_trues: list[np.ndarray]) -> list[dict[str, np.ndarray]]:
+        """Clean views {camera: (N, H, W, 3)} per group from batched Warp renders of all rows of all groups
+        (chunks of `data.render_batch` worlds, the last padded with copies of its first row)."""
+        per_group = [randomize.batch_fields(self.render_model, [g.params]) for g in groups]
+        rows = np.concatenate(q_trues)
+        owner = np.concatenate([np.full(len(q), i) for i, q in enumerate(q_trues)])
+        size = self.renderer.batch_size
         views = {cam: [] for cam in world.CAMERAS}
-        for q in q_true:
-            data.qpos[:] = q
+        for start in range(0, len(rows), size):
+            chunk = np.arange(start, min(start + size, len(rows)))
+            padded = np.concatenate([chunk, np.full(size - len(chunk), chunk[0])])
+            fields = {name: np.concatenate([per_group[owner[r]][name] for r in padded]) for name in randomize.FIELDS}
+            rendered = self.renderer.render(rows[padded], fields)
             for cam in world.CAMERAS:
-                clean = self.renderer.render(data, cam)
-                views[cam].append(render.sensor_effects(clean, rng, self.scene.camera_noise_std, g.params.exposure))
-        return np.array(views["head"]), np.array(views["torso"])
+                views[cam].append(rendered[cam][:len(chunk)])
+        stacked = {cam: np.concatenate(v) for cam, v in views.items()}
+        bounds = np.cumsum([0, *[len(q) for q in q_trues]])
+        return [{cam: stacked[cam][a:b] for cam in world.CAMERAS} for a, b in zip(bounds, bounds[1:])]
 
     def _visible(self, model: mujoco.MjModel, data: mujoco.MjData, points) -> bool:
         """True if every point projects inside both preprocessed views (with a margin); needs mj_camlight."""

@@ -100,6 +100,9 @@ class WarpRenderer:
         self._segmentation = segmentation
         self._compiled: dict[tuple[str, ...], object] = {}
 
+    def close(self) -> None:
+        """Nothing to release (the render context lives as long as this object); for the renderer interface."""
+
     def render(self, qpos: np.ndarray, fields: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
         """Views {camera: uint8 (B, H, W, 3)} of the worlds at joint angles `qpos` (B, nq), rad."""
         import jax.numpy as jnp
