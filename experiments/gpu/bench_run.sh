@@ -6,7 +6,7 @@
 #
 # after staging (see experiments/gpu/paper_run.sh). Writes $OUT/bench_train.md (train-step samples/s and
 # batch-1 latency of the paper's DET-MPH at 240x320 and 480x640, batch 32 and 128) and
-# $OUT/bench_generate.md (samples/s of the generator at 320x240 and 640x480); back here
+# $OUT/bench_generate.md (samples/s of the generator at 320x240 and 640x480, classic and Warp); back here
 # `python experiments/gpu/collect.py --bench /work/.device/<call>/files/bench_*.md` files them under
 # results/bench/. BUDGET_S (default 540) bounds the whole call; each step gets what is left.
 set -uo pipefail
@@ -26,6 +26,9 @@ header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); command: $*"
   echo
   timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml --resolutions 240x320 --batch 128 --steps 10
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_train.md"
-{ header "python3 experiments/bench_generate.py configs/paper.yaml --groups 120 --scales 0.5 1.0"
+{ header "python3 experiments/bench_generate.py configs/paper.yaml [data.renderer=warp data.render_batch=1024] --groups 120 --scales 0.5 1.0"
   timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml --groups 120 --scales 0.5 1.0
+  echo
+  timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml data.renderer=warp data.render_batch=1024 \
+    --groups 120 --scales 0.5 1.0
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_generate.md"
