@@ -21,11 +21,15 @@ left() { echo $(( deadline - $(date +%s) )); }
 gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -n 1)
 header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); command: $*"; echo; }
 
-{ header "python3 experiments/bench_train.py configs/paper.yaml --batch 32 / --batch 128"
-  timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml --resolutions 240x320 480x640 --batch 32 --steps 20
-  echo
-  timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml --resolutions 240x320 --batch 128 --steps 10
+{ header "python3 experiments/bench_train.py configs/paper.yaml --resolutions R --batch B (most wanted first)"
+  for run in "240x320 32 20" "240x320 128 10" "480x640 32 10"; do
+    read -r res batch steps <<< "$run"
+    [ "$(left)" -gt 20 ] || break
+    timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml --resolutions "$res" --batch "$batch" --steps "$steps"
+    echo
+  done
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_train.md"
+[ "$(left)" -gt 30 ] || exit 0
 { header "python3 experiments/bench_generate.py configs/paper.yaml [data.renderer=warp data.render_batch=1024] --groups 120 --scales 0.5 1.0"
   timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml --groups 120 --scales 0.5 1.0
   echo

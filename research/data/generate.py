@@ -135,9 +135,9 @@ class Generator:
         return np.array(pos), np.array(mat)
 
     # ---- batched kinematics --------------------------------------------------------------------------
-    def _solve(self, seeds: np.ndarray, pos: np.ndarray, mat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Batched IK, padded to one fixed batch size so that it compiles once per dataset."""
-        n, size = len(seeds), self.ik_batch
+    def _solve(self, seeds: np.ndarray, pos: np.ndarray, mat: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+        """Batched IK, padded to a fixed batch `size` (one per kind of solve) so that it compiles once."""
+        n = len(seeds)
         if n > size:
             raise ValueError(f"IK batch of {n} exceeds the planned {size}")
         pad = lambda a: np.concatenate([a, np.repeat(a[-1:], size - n, 0)])  # noqa: E731
@@ -164,7 +164,7 @@ class Generator:
         # Benchmark: the true robot (teleoperated) puts the tip on the slot.
         bench_pos, bench_mat = self._bench_targets(groups)
         seeds = np.repeat(self.home[None], len(groups), 0)
-        q_bench, bench_ok = self._solve(seeds, bench_pos, bench_mat)
+        q_bench, bench_ok = self._solve(seeds, bench_pos, bench_mat, self.data_cfg.batch_groups)
         enc_bench = self._encoders(q_bench)
         nom_pos, nom_mat = self._ee_nominal(enc_bench)
         # Points: the controller moves its model's ee by the offsets at fixed (model) orientation.
@@ -172,7 +172,7 @@ class Generator:
         target_pos = np.concatenate([nom_pos[i] + g.offsets for i, g in enumerate(groups)])
         target_mat = np.concatenate([np.repeat(nom_mat[i][None], c, 0) for i, c in enumerate(counts)])
         seeds = np.concatenate([np.repeat(enc_bench[i][None], c, 0) for i, c in enumerate(counts)])
-        q_cmd, cmd_ok = self._solve(seeds, target_pos, target_mat)
+        q_cmd, cmd_ok = self._solve(seeds, target_pos, target_mat, self.ik_batch)
         q_cmd[np.cumsum([0, *counts[:-1]])] = enc_bench  # row 0 of each group is the benchmark itself
         out, start = [], 0
         for i, g in enumerate(groups):
