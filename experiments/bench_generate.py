@@ -10,11 +10,12 @@ from research.env import configure
 
 configure()
 
+import argparse  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
 from research import cli  # noqa: E402
-from research.config import replace  # noqa: E402
+from research.config import Config, replace  # noqa: E402
 from research.data.dataset import DatasetWriter  # noqa: E402
 from research.data.generate import Generator  # noqa: E402
 from research.runs import machine  # noqa: E402
@@ -48,7 +49,13 @@ def main() -> None:
     p = cli.parser(__doc__)
     p.add_argument("--groups", type=int, default=48)
     p.add_argument("--scales", type=float, nargs="+", default=[0.25])
+    p.add_argument("--out", default=None, help="also write the table to this file (e.g. results/bench/...md)")
     args, config = cli.parse(p)
+    with cli.tee(args.out):
+        _run(args, config)
+
+
+def _run(args: argparse.Namespace, config: Config) -> None:
     m = machine()
     print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}\n")
     print("| resolution | renderer | groups | samples | samples/s (no write) | samples/s (with write) |")

@@ -14,6 +14,7 @@ from research.env import configure
 
 configure()
 
+import argparse  # noqa: E402
 import time  # noqa: E402
 
 import jax  # noqa: E402
@@ -21,6 +22,7 @@ import numpy as np  # noqa: E402
 from flax import nnx  # noqa: E402
 
 from research import cli  # noqa: E402
+from research.config import Config  # noqa: E402
 from research.loss import decode, head_spec  # noqa: E402
 from research.model import registry  # noqa: E402
 from research.seeding import jax_key  # noqa: E402
@@ -78,7 +80,13 @@ def main() -> None:
     p.add_argument("--resolutions", nargs="+", default=["240x320", "480x640"], help="HxW image sizes")
     p.add_argument("--batch", type=int, default=32, help="global train batch (a multiple of the device count)")
     p.add_argument("--steps", type=int, default=10, help="timed train steps after the compiling one")
+    p.add_argument("--out", default=None, help="also write the table to this file (e.g. results/bench/...md)")
     args, config = cli.parse(p)
+    with cli.tee(args.out):
+        _run(args, config)
+
+
+def _run(args: argparse.Namespace, config: Config) -> None:
     devices = jax.local_devices()
     print(f"{config.model.name}, {config.model.compute_dtype}, {len(devices)} x {devices[0].device_kind}, "
           f"batch {args.batch}, {args.steps} timed steps")

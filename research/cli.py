@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import datetime
+import pathlib
+import shlex
 import sys
+from typing import Iterator
 
 from research.config import Config, ConfigError, load_config
 
@@ -27,3 +32,33 @@ def parse(p: argparse.ArgumentParser, argv: list[str] | None = None) -> tuple[ar
     except ConfigError as err:
         sys.exit(f"error: {err}")
     return args, config
+
+
+@contextlib.contextmanager
+def tee(path: str | None) -> Iterator[None]:
+    """Copy what the block prints to `path` too (if given), after a line naming the command and the date:
+    how a benchmark's table becomes a file under results/ without being typed by hand."""
+    if not path:
+        yield
+        return
+    out = pathlib.Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stdout = sys.stdout
+
+    class Both:
+        def write(self, text: str) -> int:
+            file.write(text)
+            return stdout.write(text)
+
+        def flush(self) -> None:
+            file.flush()
+            stdout.flush()
+
+    with out.open("w") as file:
+        command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
+        file.write(f"Made by `{command}` on {datetime.date.today().isoformat()}.\n\n")
+        sys.stdout = Both()
+        try:
+            yield
+        finally:
+            sys.stdout = stdout
