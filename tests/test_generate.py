@@ -108,3 +108,37 @@ def test_warp_renderer_sees_the_same_samples(dataset_pair, tmp_path):
         corr = [np.corrcoef(x, y)[0, 1] for x, y in zip(a, b)]
         print(f"{camera}: classic vs Warp grey-level correlation min {min(corr):.2f}, median {np.median(corr):.2f}")
         assert min(corr) > 0.5
+
+
+FOUR_DEVICES = """
+from research.env import configure
+configure(host_devices=4)
+import jax
+assert jax.local_device_count() == 4, jax.devices()
+from research.config import load_config
+from research.data.generate import generate
+generate(load_config(overrides={overrides!r}), {path!r}, progress=False)
+"""
+
+
+def test_four_devices_generate_the_one_device_dataset(dataset_pair, tmp_path):
+    """The batched IK split over 4 (forced host) devices gives the same dataset: every quantised or
+    planned array bit-identical; the float IK solution can differ in rounding (XLA compiles each shard
+    size on its own), which moves the true offset by < 1e-6 m and a rare pixel by a grey level or two."""
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    path = tmp_path / "four.h5"
+    code = textwrap.dedent(FOUR_DEVICES.format(overrides=TINY, path=str(path)))
+    result = subprocess.run([sys.executable, "-c", code], cwd=pathlib.Path(__file__).parents[1],
+                            capture_output=True, text=True, timeout=600, env={**os.environ, "XLA_FLAGS": ""})
+    assert result.returncode == 0, result.stderr[-3000:]
+    one, four = dataset_pair[0], Dataset.open(path)
+    for name in ("label", "q_arm", "q_arm_bench", "head_angles", "group", "screw", "split"):
+        assert np.array_equal(one.array(name), four.array(name)), name
+    np.testing.assert_allclose(four.array("true_offset"), one.array("true_offset"), rtol=0, atol=1e-6)
+    for camera in ("head", "torso"):
+        diff = np.abs(one.array(f"images/{camera}").astype(int) - four.array(f"images/{camera}").astype(int))
+        assert diff.max() <= 2 and np.mean(diff > 0) < 1e-3, camera

@@ -14,6 +14,7 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from mujoco import mjx
 
 
@@ -33,10 +34,15 @@ class IKResult:
 
 
 class BatchedIK:
-    """Solve `site pose == target` for many targets at once by damped least squares."""
+    """Solve `site pose == target` for many targets at once by damped least squares.
+
+    The batch is split over `devices` (default: all local devices) along a 1-D mesh 'data', so that each
+    device solves its share of the targets; a batch must then be a multiple of the device count
+    (`multiple`)."""
 
     def __init__(self, model: mujoco.MjModel, site: str, joints: Sequence[str], iterations: int = 60,
-                 damping: float = 1e-3, rotation_weight: float = 0.1, max_step: float = 0.2):
+                 damping: float = 1e-3, rotation_weight: float = 0.1, max_step: float = 0.2,
+                 devices: Sequence[jax.Device] | None = None):
         self.site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
         if self.site_id < 0:
             raise ValueError(f"site {site!r} not in the model")
@@ -49,6 +55,9 @@ class BatchedIK:
         self.mjx_model = mjx.put_model(kinematics_only(model))
         self.iterations, self.damping = iterations, damping
         self.rotation_weight, self.max_step = rotation_weight, max_step
+        devices = jax.local_devices() if devices is None else list(devices)
+        self.rows = NamedSharding(Mesh(np.asarray(devices), ("data",)), PartitionSpec("data"))
+        self.multiple = len(devices)
         self._solve = jax.jit(jax.vmap(self._solve_one))
 
     def _site_pose(self, qpos: jnp.ndarray) -> tuple[jnp.ndarray, jnp.ndarray]:
@@ -80,5 +89,8 @@ class BatchedIK:
 
     def solve(self, seed_qpos: np.ndarray, target_pos: np.ndarray, target_mat: np.ndarray) -> IKResult:
         """Seeds (B, nq), target positions (B, 3) m and rotation matrices (B, 3, 3), world frame."""
-        q, pos_err, rot_err = self._solve(jnp.asarray(seed_qpos), jnp.asarray(target_pos), jnp.asarray(target_mat))
+        if len(seed_qpos) % self.multiple:
+            raise ValueError(f"IK batch of {len(seed_qpos)} is not a multiple of the {self.multiple} devices")
+        rows = lambda a: jax.device_put(jnp.asarray(a), self.rows)  # noqa: E731
+        q, pos_err, rot_err = self._solve(rows(seed_qpos), rows(target_pos), rows(target_mat))
         return IKResult(np.asarray(q, np.float64), np.asarray(pos_err), np.asarray(rot_err))

@@ -137,7 +137,7 @@ class Generator:
     # ---- batched kinematics --------------------------------------------------------------------------
     def _solve(self, seeds: np.ndarray, pos: np.ndarray, mat: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
         """Batched IK, padded to a fixed batch `size` (one per kind of solve) so that it compiles once."""
-        n = len(seeds)
+        n, size = len(seeds), -(-size // self.ik.multiple) * self.ik.multiple  # whole shares per device
         if n > size:
             raise ValueError(f"IK batch of {n} exceeds the planned {size}")
         pad = lambda a: np.concatenate([a, np.repeat(a[-1:], size - n, 0)])  # noqa: E731
