@@ -126,6 +126,19 @@ def test_evaluate_writes_rows_table_and_figure(tmp_path):
         assert key in header
     assert "| oracle |" in (tmp_path / "table.md").read_text()
     assert (tmp_path / "engagement.png").stat().st_size > 1000
+    assert not (tmp_path / "partial").exists()  # the per-batch rows go once the whole run is written
+
+
+def test_finished_lockstep_batches_leave_their_rows_behind(tmp_path):
+    """A run stopped early keeps the trials its workers finished: partial/trials_worker<w>.csv, rewritten
+    after every lockstep batch (here 2 batches of 1 trial), with the rows the run returns."""
+    config = oracle_config(trials=2, **{"scene.screws": "[8]", "eval.batch": 1})
+    rows, _ = run_trials(config, estimator_factory(config, None), "oracle", trial_specs(config.eval, [8]),
+                         tmp_path / "partial")
+    partial = stats.read_rows([tmp_path / "partial" / "trials_worker0.csv"])
+    assert [(r["screw"], int(r["seed"]), float(r["ce_mm"])) for r in partial] == \
+        [(r["screw"], r["seed"], pytest.approx(r["ce_mm"])) for r in rows]
+    assert not list((tmp_path / "partial").glob("*.tmp"))
 
 
 class ImageCheckingOracle:

@@ -19,6 +19,7 @@ import json
 import multiprocessing
 import os
 import pathlib
+import shutil
 import time
 
 import numpy as np
@@ -49,7 +50,8 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     label = model_label(config)
     specs = trial_specs(config.eval, list(config.scene.screws))
     start = time.perf_counter()
-    rows, traces = run_trials(config, factory, label, specs)
+    partial = out_dir / "partial"  # rows of finished lockstep batches, per worker, until the whole run is done
+    rows, traces = run_trials(config, factory, label, specs, partial)
     wall = time.perf_counter() - start
     (out_dir / "trajectories.csv").write_text(stats.to_csv(traces))
     summary = stats.summarize(rows)
@@ -67,6 +69,7 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     result = {"model": label, "trials": len(rows), "wall_s": wall, "seconds_per_trial": wall / len(rows),
               "workers": config.eval.workers, "summary": summary}
     (out_dir / "summary.json").write_text(json.dumps(result, indent=2))
+    shutil.rmtree(partial, ignore_errors=True)
     return result
 
 
@@ -88,19 +91,21 @@ def model_label(config: Config) -> str:
     return "oracle" if noise == 0 else f"oracle_noise{noise * 1e3:g}mm"
 
 
-def run_trials(config: Config, factory: EstimatorFactory, label: str,
-               specs: Sequence[TrialSpec]) -> tuple[list[dict], list[dict]]:
+def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
+               partial: pathlib.Path | None = None) -> tuple[list[dict], list[dict]]:
     """All trial rows, in `specs` order, and the 10 Hz trajectory rows of every trial (screw, seed, time,
-    estimated and true offset in mm); over `eval.workers` processes when more than one."""
+    estimated and true offset in mm); over `eval.workers` processes when more than one. With `partial`,
+    each worker keeps `partial/trials_worker<w>.csv` up to date after every lockstep batch, so that a run
+    stopped early leaves the trials it finished (`experiments/eval_table.py` reads them)."""
     workers = min(config.eval.workers, len(specs))
     shares = [list(specs[w::workers]) for w in range(workers)]
     if workers == 1:
-        done = [run_share(config, factory, label, shares[0], 0)]
+        done = [run_share(config, factory, label, shares[0], 0, partial)]
     else:
         spawn = multiprocessing.get_context("spawn")  # never fork a process that may hold jax or GL state
         with ProcessPoolExecutor(workers, mp_context=spawn, initializer=_worker_environment) as pool:
             done = list(pool.map(run_share, [config] * workers, [factory] * workers, [label] * workers, shares,
-                                 range(workers)))
+                                 range(workers), [partial] * workers))
     by_spec = {(r["screw"], r["seed"]): r for share, _ in done for r in share}
     return [by_spec[(s.screw, s.seed)] for s in specs], [t for _, share in done for t in share]
 
@@ -113,8 +118,9 @@ def _worker_environment() -> None:
 
 
 def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
-              worker: int) -> tuple[list[dict], list[dict]]:
-    """One worker: build the estimator and the world once, run `specs` in lockstep batches."""
+              worker: int, partial: pathlib.Path | None = None) -> tuple[list[dict], list[dict]]:
+    """One worker: build the estimator and the world once, run `specs` in lockstep batches (rows so far
+    to `partial/trials_worker<worker>.csv` after each, if given)."""
     estimator = factory(worker)
     scene = world.build(config.scene)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
@@ -137,4 +143,9 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
             rows.append(judge(label, spec, offset, ce, trial.start_distance, trial.servo.log, seconds,
                               bit_for(spec.screw, config.eval), config.eval.max_tilt).row())
             trial.plant.close()
+        if partial is not None:
+            partial.mkdir(parents=True, exist_ok=True)
+            path = partial / f"trials_worker{worker}.csv"
+            path.with_suffix(".tmp").write_text(stats.to_csv(rows))
+            path.with_suffix(".tmp").replace(path)  # never a half-written file
     return rows, traces
