@@ -48,7 +48,17 @@ def main() -> None:
             if "offline" in summary:
                 offline[name] = summary["offline"]
         out = pathlib.Path("results/ablations") / base.name
-        write_table(rows, out.with_name(base.name + "_summary.csv"))
+        machines = set()
+        for _, c in points:
+            path = pathlib.Path(c.run_root) / c.name / "train_provenance.json"
+            if path.exists():
+                machine = json.loads(path.read_text())["machine"]
+                machines.add(f"{machine['host']}, {machine['cpus']} CPUs, jax on {machine['jax_devices']}")
+        preamble = (f"Made by `{source}` from the points of `python experiments/sweep.py {args.config}` "
+                    f"(trained on: {'; '.join(sorted(machines)) or 'unknown'}). Trials per screw: {base.eval.trials}; "
+                    "offline_* columns: open-loop test-split error in mm (close: |d| < 16 mm; zero_predictor: "
+                    "the error of always predicting zero).")
+        write_table(rows, out.with_name(base.name + "_summary.csv"), preamble)
         print(figures.ablation(rows, [n for n, _ in points], base.name, out, source, offline))
     elif args.figure == "training":
         base = load_config(args.config, args.overrides)

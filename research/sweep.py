@@ -57,8 +57,8 @@ def run_sweep(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bo
     return rows
 
 
-def write_table(rows: list[dict], path: pathlib.Path) -> None:
-    """Rows as CSV at `path` (.csv) and a Markdown table beside it (.md)."""
+def write_table(rows: list[dict], path: pathlib.Path, preamble: str = "") -> None:
+    """Rows as CSV at `path` (.csv) and a Markdown table beside it (.md), after `preamble` (Markdown)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     if not rows:
         return
@@ -69,7 +69,7 @@ def write_table(rows: list[dict], path: pathlib.Path) -> None:
         writer.writerows(rows)
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join(_fmt(r[k]) for k in keys) + " |" for r in rows]
-    path.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    path.with_suffix(".md").write_text((preamble.rstrip() + "\n\n" if preamble else "") + "\n".join(lines) + "\n")
 
 
 def _fmt(value) -> str:
