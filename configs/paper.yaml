@@ -1,12 +1,15 @@
 # The paper's main experiment (Table II, Fig. 6) at GPU scale: DET-MPH, DET-SPH and ResNet18+MLP on M8/M6/M4.
 #
-#   GPU (one H100): bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp   (one call)
-#                   bash experiments/gpu/paper_run.sh eval det_mph det_sph resnet_mlp    (the next call)
+#   GPU (one H100), one call per model (robust: nothing needs to survive between calls):
+#                   bash experiments/gpu/paper_run.sh all det_mph      (then det_sph, resnet_mlp)
+#   or, on a machine that stays up for two calls, all three models at once:
+#                   bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp
+#                   bash experiments/gpu/paper_run.sh eval det_mph det_sph resnet_mlp
 #   Any machine:    python experiments/reproduce.py configs/paper.yaml   (after collect.py; see that script)
 #
-# Machine: one H100 and its 16 CPU cores. Expected time: data ~1 min; the three trainings together
-# (125 epochs each; one alone took 5.5 min at ~1100 samples/s) most of a 10-minute call; the three
-# evaluations together (300 trials each, 5 worker processes each) a second call.
+# Machine: one H100 and its 16 CPU cores. Expected time for one model: data ~1 min, compile ~2 min,
+# 125 epochs ~4.5-5.5 min (~1100 samples/s measured at batch 32, before checkpoints became sparse),
+# 300 trials on 15 workers ~2 min: about 9.5 of a call's 10 minutes. Not yet run end to end.
 # Expected result: results/paper/table2.md, 100 trials per screw per model, beside the paper's numbers.
 # Resolution 320x240 (half the paper's 640x480): at 640x480 one training alone would outlast a call.
 name: paper
@@ -25,7 +28,7 @@ train:
   checkpoint_every: 5        # a checkpoint of 30M parameters + AdamW state takes ~1 s to write
 eval:
   trials: 100                # paper
-  workers: 5                 # x 3 models evaluated at once = 15 of the GPU machine's 16 cores
+  workers: 15                # the GPU machine's 16 cores (3 models evaluated at once share them)
   batch: 25
   gif_trials: 3
 sweep:

@@ -6,7 +6,8 @@
 #   MODE train: the dataset (once), then every point's training at the same time, one process each
 #               (one network at batch 32 leaves most of an H100 idle, so three share it well);
 #   MODE eval:  every point's closed-loop evaluation at the same time (eval.workers processes each);
-#   MODE all:   data -> train -> eval, one point after the other.
+#   MODE all:   data -> train -> eval, one point after the other (one point fits one call: the robust
+#               plan when machines are taken back between calls).
 #
 # Stages already finished are skipped and an interrupted training resumes from its latest checkpoint
 # (train.checkpoint_every epochs), so a call that runs out of time is continued by the next call on the
@@ -64,7 +65,7 @@ case "$mode" in
     for point in "$@"; do stage "$point" train & done
     wait ;;
   eval)
-    for point in "$@"; do stage "$point" eval & done   # configs/paper.yaml: 5 workers each, 15 of 16 cores
+    for point in "$@"; do stage "$point" eval & done   # eval.workers processes each, sharing the cores
     wait ;;
   all)
     for point in "$@"; do stage "$point" eval; done ;;
