@@ -14,7 +14,13 @@
 # same warm machine: everything lives under runs/ in the device's copy of the repo, which stays between
 # calls. Stage the packages first (../shared/device/README.md): `bash ../shared/device/pack.sh
 # omegaconf==2.4.0` here, then device calls `bash .device/stageN/stage.sh` for N = 1..4 (carry
-# .device/stageN), each within 30 s of the last; then, each within 30 s of the last:
+# .device/stageN), each within 30 s of the last; then one model per call (machine starts 1-3 min,
+# staging 30 s; a fresh machine needs all five stages again):
+#
+#   run(command="bash .device/stage5/stage.sh && BUDGET_S=540 bash experiments/gpu/paper_run.sh all det_mph",
+#       carry=[".device/stage5", ".gl"], timeout_s=600)
+#
+# or, while one machine stays up, two calls each within 30 s of the last:
 #
 #   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp",
 #       carry=[".device/stage5", ".gl"], timeout_s=600)
@@ -23,7 +29,7 @@
 #       carry=[".device/stage5", ".gl"], timeout_s=600)     (the first part finishes any training left over)
 #
 # Each call returns gpu.txt, logs-MODE.tar.gz and per point paper-<point>.tar.gz (the stage finished) or
-# partial-<point>.tar.gz (metrics and logs so far). Back here: `python experiments/gpu/collect.py
+# partial-<point>.tar.gz (metrics, logs and finished trials, eval/partial/, so far). Back here: `python experiments/gpu/collect.py
 # /work/.device/<call>/files/*.tar.gz` then `python experiments/reproduce.py configs/paper.yaml`.
 # BUDGET_S (default 540) stops the work in time to pack; OVERRIDES="key=value ..." adds config overrides.
 set -uo pipefail
