@@ -53,6 +53,7 @@ def test_wilson_interval_known_values():
     lo, hi = stats.wilson_interval(93, 100)
     assert lo == pytest.approx(0.8625, abs=1e-3) and hi == pytest.approx(0.9657, abs=1e-3)
     assert stats.wilson_interval(100, 100)[1] == 1.0 and stats.wilson_interval(0, 10)[0] == 0.0
+    assert stats.wilson_interval(0, 3)[0] == 0.0 and stats.wilson_interval(3, 3)[1] == 1.0  # no rounding residue
     with pytest.raises(ValueError, match="successes"):
         stats.wilson_interval(11, 10)
 
