@@ -149,9 +149,11 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         ax_off.plot(xs, [o["zero_predictor_close_mm"] for _, o in have], "_", ms=14, color="grey",
                     label="predict zero, |d| < 16 mm")
         ax_off.plot(xs, [o["error_mm"] for _, o in have], "s", color=HEAD_COLOURS[3], label="all")
-        values = [v for _, o in have for v in (o["error_close_mm"], o["zero_predictor_close_mm"], o["error_mm"])]
-        ax_off.set(ylabel="test estimation error (mm)", yscale="log", title="(c) open loop, test split",
-                   ylim=(min(values) / 4, max(values) * 1.5))  # room below the points for the legend
+        values = [v for _, o in have for v in (o["error_close_mm"], o["zero_predictor_close_mm"], o["error_mm"])
+                  if np.isfinite(v) and v > 0]
+        ax_off.set(ylabel="test estimation error (mm)", yscale="log", title="(c) open loop, test split")
+        if values:
+            ax_off.set_ylim(min(values) / 4, max(values) * 1.5)  # room below the points for the legend
         ax_off.legend(fontsize="x-small", loc="lower center")
     for ax in axes:
         ax.set_xticks(x, points, rotation=20, ha="right")
