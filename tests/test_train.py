@@ -101,7 +101,8 @@ def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
 
 def test_sparse_checkpoints_keep_training_and_the_best_epoch(dataset, tmp_path):
     """Checkpointing every 2 epochs changes nothing but when state is written: the same final parameters as
-    checkpointing every epoch, and the best checkpoint is the epoch with the lowest validation score."""
+    checkpointing every epoch, the best checkpoint is the epoch with the lowest validation score, and a run
+    resumed from a sparse checkpoint ends with the same parameters."""
     every = train(config(tmp_path, "every", "train.epochs=3"), dataset)
     sparse = train(config(tmp_path, "sparse", "train.epochs=3", "train.checkpoint_every=2"), dataset)
     _, shapes = nnx.split(nnx.eval_shape(lambda: registry.build(config(tmp_path, "x").model, (H, W),
@@ -116,6 +117,11 @@ def test_sparse_checkpoints_keep_training_and_the_best_epoch(dataset, tmp_path):
     scores = scores if all(np.isfinite(scores)) else [line["val/err_mm"] for line in lines]
     _, best_meta = restore_params(sparse, shapes, "best")
     assert best_meta["epoch"] == 1 + int(np.argmin(scores))
+    resumed = train(config(tmp_path, "sparse_parts", "train.epochs=2", "train.checkpoint_every=2"), dataset)
+    resumed = train(config(tmp_path, "sparse_parts", "train.epochs=3", "train.checkpoint_every=2"), dataset)
+    c, _ = restore_params(resumed, shapes, "latest")
+    for x, y in zip(jax.tree.leaves(b), jax.tree.leaves(c)):  # resumed from epoch 2's checkpoint: exact
+        assert np.array_equal(np.asarray(x), np.asarray(y))
 
 
 def test_predictor_loads_a_run_and_pickles(dataset, tmp_path):
