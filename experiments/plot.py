@@ -24,6 +24,15 @@ from research.plots import figures  # noqa: E402
 from research.sweep import sweep_configs, write_table  # noqa: E402
 
 
+def trained_on(run_dir: pathlib.Path) -> str:
+    """The machine a run directory's training ran on, in words ('' if it has no provenance)."""
+    path = run_dir / "train_provenance.json"
+    if not path.exists():
+        return ""
+    machine = json.loads(path.read_text())["machine"]
+    return f"{machine['host']}, {machine['cpus']} CPUs, jax on {machine['jax_devices']}"
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("figure", choices=["fig5", "ablation", "dataset", "training"])
@@ -48,12 +57,7 @@ def main() -> None:
             if "offline" in summary:
                 offline[name] = summary["offline"]
         out = pathlib.Path("results/ablations") / base.name
-        machines = set()
-        for _, c in points:
-            path = pathlib.Path(c.run_root) / c.name / "train_provenance.json"
-            if path.exists():
-                machine = json.loads(path.read_text())["machine"]
-                machines.add(f"{machine['host']}, {machine['cpus']} CPUs, jax on {machine['jax_devices']}")
+        machines = {m for _, c in points if (m := trained_on(pathlib.Path(c.run_root) / c.name))}
         preamble = (f"Made by `{source}` from the points of `python experiments/sweep.py {args.config}` "
                     f"(trained on: {'; '.join(sorted(machines)) or 'unknown'}). Trials per screw: {base.eval.trials}; "
                     "offline_* columns: open-loop test-split error in mm (close: |d| < 16 mm; zero_predictor: "
@@ -68,8 +72,8 @@ def main() -> None:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
         out = pathlib.Path(base.results_dir or f"results/{base.name}")
         print(figures.training_curves(runs, out / "fig6_training", source))
-        machines = [f"- {name}: trained on {json.loads((path.parent / 'train_provenance.json').read_text())['machine']}"
-                    for name, path in runs.items() if (path.parent / "train_provenance.json").exists()]
+        machines = [f"- {name}: trained on {trained_on(path.parent)}" for name, path in runs.items()
+                    if trained_on(path.parent)]
         (out / "training_summary.md").write_text(figures.training_summary(runs, source) + "\n" + "\n".join(machines) + "\n")
         print(out / "training_summary.md")
     else:

@@ -16,8 +16,8 @@ from omegaconf import OmegaConf
 from research.config import Config, to_yaml
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
-RESULT_NEUTRAL_TRAIN_KEYS = ("checkpoint_every",)  # change how often state is written, not the parameters
-SPEED_ONLY_DATA_KEYS = ("render_batch",)  # change how fast a dataset is made, not its contents
+# Config entries that change how fast or how often things are done, not what a stage produces.
+NOT_HASHED = {"data": ("render_batch",), "train": ("checkpoint_every",)}
 
 
 def _key(fields: dict) -> str:
@@ -25,16 +25,19 @@ def _key(fields: dict) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
+def _hashed(config: Config, section: str) -> dict:
+    """The entries of one config section that determine a stage's result (all but `NOT_HASHED`)."""
+    return {k: v for k, v in vars(getattr(config, section)).items() if k not in NOT_HASHED.get(section, ())}
+
+
 def dataset_key(config: Config) -> str:
     """A short hash of everything that determines a dataset's contents (scene, data, seed)."""
-    data = {k: v for k, v in vars(config.data).items() if k not in SPEED_ONLY_DATA_KEYS}
-    return _key({"scene": config.scene, "data": {**data, "path": ""}, "seed": config.seed})
+    return _key({"scene": config.scene, "data": {**_hashed(config, "data"), "path": ""}, "seed": config.seed})
 
 
 def stage_key(config: Config, stage: str) -> str:
     """A short hash of every config section a stage's result depends on."""
-    train = {k: v for k, v in vars(config.train).items() if k not in RESULT_NEUTRAL_TRAIN_KEYS}
-    fields = {"data": dataset_key(config), "model": config.model, "train": train}
+    fields = {"data": dataset_key(config), "model": config.model, "train": _hashed(config, "train")}
     if stage == "eval":
         fields.update(control=config.control, eval=config.eval)
     return _key(fields)

@@ -10,12 +10,7 @@
 # `python experiments/gpu/collect.py --bench /work/.device/<call>/files/bench_*.md` files them under
 # results/bench/. BUDGET_S (default 540) bounds the whole call; each step gets what is left.
 set -uo pipefail
-source /tmp/site/env.sh
-if [ -d .gl ]; then for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig; fi
-vendor=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
-[ -f "$vendor" ] && export __EGL_VENDOR_LIBRARY_FILENAMES=$vendor
-export MUJOCO_GL=egl PYOPENGL_PLATFORM=egl PYTHONUNBUFFERED=1
-export JAX_COMPILATION_CACHE_DIR=$PWD/runs/jax_cache
+source experiments/gpu/env.sh
 deadline=$(( $(date +%s) + ${BUDGET_S:-540} ))
 left() { echo $(( deadline - $(date +%s) )); }
 gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -n 1)
