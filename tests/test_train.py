@@ -76,7 +76,7 @@ def test_tiny_model_overfits_32_samples(dataset, tmp_path):
 
 
 def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
-    noisy = ["train.augment=true", "model.dropout=0.2"]  # dropout and augmentation keys must resume too
+    noisy = ["train.augment=true", "train.shift_pixels=2", "model.dropout=0.2"]  # their keys must resume too
     whole = train(config(tmp_path, "whole", "train.epochs=3", *noisy), dataset)
     interrupted = train(config(tmp_path, "parts", "train.epochs=1", *noisy), dataset)
     with (interrupted / "metrics.jsonl").open("a") as file:  # an epoch logged but killed before its checkpoint
@@ -191,3 +191,19 @@ def test_four_device_step_equals_one_device_step(dataset):
                             cwd=root, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     assert "data-parallel OK" in result.stdout
+
+
+def test_random_shift_translates_each_image_by_its_own_amount():
+    """Each image is its own integer translation within +-pixels, edges replicated; 0 pixels is the identity."""
+    rng = np.random.default_rng(0)
+    images = rng.integers(0, 255, (6, 10, 12, 3)).astype(np.float32)
+    key = jax.random.key(3)
+    assert np.array_equal(step_module.random_shift(images, key, 0), images)
+    shifted = np.asarray(step_module.random_shift(images, key, 2))
+    padded_images = np.pad(images, ((0, 0), (2, 2), (2, 2), (0, 0)), mode="edge")
+    offsets = []
+    for image, out in zip(padded_images, shifted):
+        hits = [(dy, dx) for dy in range(5) for dx in range(5) if np.array_equal(image[dy:dy + 10, dx:dx + 12], out)]
+        assert len(hits) == 1
+        offsets.append(hits[0])
+    assert len(set(offsets)) > 1  # the shift is drawn per image

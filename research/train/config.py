@@ -20,6 +20,7 @@ class TrainConfig:
     grad_clip: float = 1.0  # global-norm clip; 0 disables
     loss_k: float = 1.0  # weight k of the distance loss against the confidence loss
     augment: bool = True  # small photometric augmentation of training images
+    shift_pixels: int = 0  # random translation of each training image by up to this many pixels per axis
     eval_every: int = 1  # epochs between validation passes
     checkpoint_every: int = 1  # epochs between checkpoints (and after the last); a resume repeats the epochs since
     prefetch: int = 2  # batches prepared ahead of the device
@@ -35,6 +36,7 @@ class TrainConfig:
                 f"must be 'constant' or 'cosine', got {self.schedule!r}")
         require(self.grad_clip >= 0, "train.grad_clip", "must be >= 0")
         require(self.loss_k > 0, "train.loss_k", f"must be > 0, got {self.loss_k}")
+        require(self.shift_pixels >= 0, "train.shift_pixels", f"must be >= 0, got {self.shift_pixels}")
         require(self.eval_every >= 1, "train.eval_every", "must be >= 1")
         require(self.checkpoint_every >= 1, "train.checkpoint_every", "must be >= 1")
         require(self.prefetch >= 0, "train.prefetch", "must be >= 0")

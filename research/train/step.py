@@ -39,16 +39,31 @@ def augment(images: jax.Array, key: jax.Array) -> jax.Array:
     return jnp.clip(images.astype(jnp.float32) * gain + bias, 0.0, 255.0)
 
 
+def random_shift(images: jax.Array, key: jax.Array, pixels: int) -> jax.Array:
+    """Translate each image by its own integer shift in [-pixels, pixels]^2, edges replicated: (B, H, W, C).
+
+    The tip-to-screw displacement in the image, which the offset is read from, is unchanged by a shift;
+    what the shift removes is the network's option to memorise where a scene's screw sits in the frame.
+    """
+    if pixels == 0:
+        return images
+    b, h, w, _ = images.shape
+    padded = jnp.pad(images, ((0, 0), (pixels, pixels), (pixels, pixels), (0, 0)), mode="edge")
+    corners = jax.random.randint(key, (b, 2), 0, 2 * pixels + 1)
+    crop = lambda image, corner: jax.lax.dynamic_slice(image, (corner[0], corner[1], 0), (h, w, image.shape[-1]))
+    return jax.vmap(crop)(padded, corners)
+
+
 class Steps:
     """Compiled steps for one network structure (`graphdef`), head spec, optimiser and mesh."""
 
     def __init__(self, graphdef: nnx.GraphDef, spec: HeadSpec, tx: optax.GradientTransformation, k: float,
-                 augment_images: bool, noise_key: jax.Array, mesh: Mesh):
+                 augment_images: bool, noise_key: jax.Array, mesh: Mesh, shift_pixels: int = 0):
         self.mesh = mesh
         self.replicated = NamedSharding(mesh, PartitionSpec())
         self.split = NamedSharding(mesh, PartitionSpec("data"))
         self._graphdef, self._spec, self._tx, self._k = graphdef, spec, tx, k
-        self._augment, self._noise_key = augment_images, noise_key
+        self._augment, self._noise_key, self._shift = augment_images, noise_key, shift_pixels
         self.train = jax.jit(self._train, donate_argnums=(0, 1),
                              out_shardings=(self.replicated, self.replicated, self.replicated))
         self.eval = jax.jit(self._eval, out_shardings=self.replicated)
@@ -79,6 +94,9 @@ class Steps:
         if self._augment:
             k_head, k_torso = jax.random.split(jax.random.fold_in(key, 1))
             head, torso = augment(head, k_head), augment(torso, k_torso)
+        if self._shift:
+            k_head, k_torso = jax.random.split(jax.random.fold_in(key, 2))
+            head, torso = random_shift(head, k_head, self._shift), random_shift(torso, k_torso, self._shift)
         grad_fn = jax.value_and_grad(self._forward, has_aux=True)
         (_, (out, terms)), grads = grad_fn(params, batch, jax.random.fold_in(key, 0), head, torso)
         updates, opt_state = self._tx.update(grads, opt_state, params)

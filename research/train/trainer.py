@@ -114,7 +114,8 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
     log = runs.job_logger(run_dir, "train")
     graphdef, params = nnx.split(registry.build(config.model, ds.image_shape, registry.init_rngs(config.seed)))
     tx = make_optimizer(cfg, cfg.epochs * steps_per_epoch)
-    steps = Steps(graphdef, head_spec(config.model), tx, cfg.loss_k, cfg.augment, jax_key(config.seed, "noise"), mesh)
+    steps = Steps(graphdef, head_spec(config.model), tx, cfg.loss_k, cfg.augment, jax_key(config.seed, "noise"), mesh,
+                  cfg.shift_pixels)
     params = steps.replicate(params)
     opt_state = steps.replicate(tx.init(params))
     checkpoints = Checkpoints(run_dir)
