@@ -6,15 +6,14 @@
 #   or one model per call:  bash experiments/gpu/paper_run.sh all det_mph   (then det_sph, resnet_mlp)
 #   Any machine:    python experiments/reproduce.py configs/paper.yaml   (after collect.py; see that script)
 #
-# Machine: one H100 and its 16 CPU cores. Expected time: data ~3.2 min (480 groups at ~55 samples/s, one
-# process), compile ~2 min, 20 epochs of one model ~2.5 min alone at ~1100 samples/s (batch 32); three at
-# once share the GPU (a training cut off by the first call resumes in the second); 300 trials per model
-# ~2-4 min. Expected result: results/paper/table2.md, 100 trials
+# Machine: one H100 and its 16 CPU cores. Expected time for one model (`all`): data ~2.7 min (360 groups at
+# ~55 samples/s, one process), compile ~2 min, 25 epochs ~2.2 min at ~1100 samples/s (batch 32), 300
+# trials on 15 workers ~1.5 min: ~8.7 min of a call's 10. Expected result: results/paper/table2.md, 100 trials
 # per screw per model, beside the paper's numbers.
 # Departures from the paper, and why: images 320x240 (half of 640x480: at full size one training alone
 # would outlast a 10-minute call); no pretrained backbone can be downloaded here, so the ResNet18s train
 # from scratch, which overfits the paper's 120 groups (session-1 run: train / val error 3.3 / 12.7 mm after
-# 125 epochs). So: four times the groups and 20 epochs (on the CPU probe, 4x the groups at equal steps
+# 125 epochs). So: three times the groups and 25 epochs (on the CPU probe, 4x the groups at equal steps
 # halved the close-range validation error), random image shifts of up to 8 px (train.shift_pixels; on
 # the CPU probe they cut validation error by 25% at equal steps), lr 1e-4 with cosine decay.
 name: paper
@@ -22,12 +21,12 @@ seed: 0
 scene:
   image_scale: 0.5
 data:
-  groups: 480                # paper: 40 measurement groups per screw (120), 15-25 points each
+  groups: 360                # paper: 40 measurement groups per screw (120), 15-25 points each
   batch_groups: 60
 model:                       # ResNet18 per camera, d_model 256, 4 + 4 Transformer layers
   compute_dtype: bfloat16
 train:
-  epochs: 20                 # paper: 125 (on a quarter of the groups)
+  epochs: 25                 # paper: 125 (on a third of the groups)
   batch_size: 32
   lr: 0.0001                 # paper: 1e-5 (their backbone was likely pretrained; ours trains from scratch)
   schedule: cosine
@@ -36,8 +35,8 @@ train:
   checkpoint_every: 2        # a checkpoint of 30M parameters + AdamW state takes ~1 s to write
 eval:
   trials: 100                # paper
-  workers: 5                 # x 3 models evaluated at once: 15 processes on the GPU machine's 16 cores
-  batch: 25
+  workers: 15                # the GPU machine's 16 cores
+  batch: 5                   # trials a worker steps at once; its finished rows are saved after each batch
   gif_trials: 3
 sweep:
   det_mph: [model.name=det_mph]
