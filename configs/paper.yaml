@@ -1,9 +1,7 @@
 # The paper's main experiment (Table II, Fig. 6) at GPU scale: DET-MPH, DET-SPH and ResNet18+MLP on M8/M6/M4.
 #
-#   GPU (one H100), two calls on one machine (the second within 30 s of the first):
-#                   bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp
-#                   bash experiments/gpu/paper_run.sh eval det_mph det_sph resnet_mlp
-#   or one model per call:  bash experiments/gpu/paper_run.sh all det_mph   (then det_sph, resnet_mlp)
+#   GPU (one H100), one model per call (nothing needs to survive between calls):
+#                   bash experiments/gpu/paper_run.sh all det_mph      (then det_sph, resnet_mlp)
 #   Any machine:    python experiments/reproduce.py configs/paper.yaml   (after collect.py; see that script)
 #
 # Machine: one H100 and its 16 CPU cores. Expected time for one model (`all`): data ~2.7 min (360 groups at
