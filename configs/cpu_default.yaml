@@ -13,20 +13,20 @@ seed: 0
 scene:
   image_scale: 0.25          # 160x120 network input (paper: 640x480)
 data:
-  groups: 240                # 80 per screw size, ~20 points each (paper: 40 groups per screw)
+  groups: 640                # ~213 per screw size, ~20 points each (paper: 40 groups per screw)
   batch_groups: 48
-model:                       # a slim DET: a three-stage ResNet with one block per stage, base width 16
+model:                       # a slim DET: a three-stage ResNet with one block per stage, base width 8
   stage_sizes: [1, 1, 1]     # three stages: stride-16 feature maps (10x8 tokens per camera at 160x120)
-  base_width: 16
+  base_width: 8
   d_model: 64
   num_heads: 4
-  enc_layers: 2
-  dec_layers: 2
+  enc_layers: 1
+  dec_layers: 1
   ff_dim: 128
   mlp_hidden: 64
   dropout: 0.0
 train:
-  epochs: 8
+  epochs: 4
   batch_size: 32
   lr: 0.0005                 # paper: 1e-5 for the full-size network over 125 epochs
   schedule: cosine
