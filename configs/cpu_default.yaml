@@ -13,7 +13,7 @@ seed: 0
 scene:
   image_scale: 0.25          # 160x120 network input (paper: 640x480)
 data:
-  groups: 640                # ~213 per screw size, ~20 points each (paper: 40 groups per screw)
+  groups: 960                # 320 per screw size, ~20 points each (paper: 40 groups per screw)
   batch_groups: 48
 model:                       # a slim DET: a three-stage ResNet with one block per stage, base width 8
   stage_sizes: [1, 1, 1]     # three stages: stride-16 feature maps (10x8 tokens per camera at 160x120)
@@ -26,7 +26,7 @@ model:                       # a slim DET: a three-stage ResNet with one block p
   mlp_hidden: 64
   dropout: 0.0
 train:
-  epochs: 4
+  epochs: 3
   batch_size: 32
   lr: 0.0005                 # paper: 1e-5 for the full-size network over 125 epochs
   schedule: cosine
