@@ -4,14 +4,14 @@
 #                   bash experiments/gpu/paper_run.sh all det_mph      (then det_sph, resnet_mlp)
 #   Any machine:    python experiments/reproduce.py configs/paper.yaml   (after collect.py; see that script)
 #
-# Machine: one H100 and its 16 CPU cores. Expected time for one model (`all`): data ~2.7 min (360 groups at
-# ~55 samples/s, one process), compile ~2 min, 25 epochs ~2.2 min at ~1100 samples/s (batch 32), 300
-# trials on 15 workers ~1.5 min: ~8.7 min of a call's 10. Expected result: results/paper/table2.md, 100 trials
+# Machine: one H100 and its 16 CPU cores. Expected time for one model (`all`): data ~2.3 min (300 groups at
+# ~55 samples/s, one process), compile ~2 min, 25 epochs ~1.8 min at ~1100 samples/s (batch 32), 300
+# trials on 15 workers ~1.5 min: ~8 min of a call's 10. Expected result: results/paper/table2.md, 100 trials
 # per screw per model, beside the paper's numbers.
 # Departures from the paper, and why: images 320x240 (half of 640x480: at full size one training alone
 # would outlast a 10-minute call); no pretrained backbone can be downloaded here, so the ResNet18s train
 # from scratch, which overfits the paper's 120 groups (session-1 run: train / val error 3.3 / 12.7 mm after
-# 125 epochs). So: three times the groups and 25 epochs (on the CPU probe, 4x the groups at equal steps
+# 125 epochs). So: 2.5 times the groups and 25 epochs (on the CPU probe, 4x the groups at equal steps
 # halved the close-range validation error), random image shifts of up to 8 px (train.shift_pixels; on
 # the CPU probe they cut validation error by 25% at equal steps), lr 1e-4 with cosine decay.
 name: paper
@@ -19,7 +19,7 @@ seed: 0
 scene:
   image_scale: 0.5
 data:
-  groups: 360                # paper: 40 measurement groups per screw (120), 15-25 points each
+  groups: 300                # paper: 40 measurement groups per screw (120), 15-25 points each
   batch_groups: 60
 model:                       # ResNet18 per camera, d_model 256, 4 + 4 Transformer layers
   compute_dtype: bfloat16
