@@ -1,9 +1,13 @@
 """Benchmark data generation: samples/s end to end (IK + render + preprocess + write) and without the write.
 
     python experiments/bench_generate.py [CONFIG] [key=value ...] [--groups 48] [--scales 0.25 0.5 1.0]
+                                         [--workers 1 2]
 
 Prints a Markdown table (machine, resolution, renderer, samples/s with and without writing). The first
-batch of each resolution is a warm-up (it compiles the batched IK) and is not timed.
+batch of each resolution is a warm-up (it compiles the batched IK) and is not timed. With --workers, a
+second table times `generate()` itself, start to finished file, with that many worker processes
+(`data.workers`), start-up included (compiled programs come from the persistent cache the first table
+filled).
 """
 
 from research.env import configure
@@ -14,10 +18,12 @@ import argparse  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
+import h5py  # noqa: E402
+
 from research import cli  # noqa: E402
 from research.config import Config, replace  # noqa: E402
 from research.data.dataset import DatasetWriter  # noqa: E402
-from research.data.generate import Generator  # noqa: E402
+from research.data.generate import Generator, generate  # noqa: E402
 from research.runs import machine  # noqa: E402
 
 
@@ -45,10 +51,22 @@ def bench(config, groups: int) -> tuple[int, float, float]:
         gen.renderer.close()
 
 
+def bench_end_to_end(config: Config, groups: int, workers: int) -> tuple[int, float]:
+    """(samples, s) of `generate()` writing `groups` groups with `workers` processes, start-up included."""
+    cfg = replace(config, [f"data.groups={groups}", f"data.workers={workers}"])
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        path = generate(cfg, f"{tmp}/bench.h5", progress=False)
+        seconds = time.perf_counter() - start
+        with h5py.File(path) as f:
+            return f["label"].shape[0], seconds
+
+
 def main() -> None:
     p = cli.parser(__doc__)
     p.add_argument("--groups", type=int, default=48)
     p.add_argument("--scales", type=float, nargs="+", default=[0.25])
+    p.add_argument("--workers", type=int, nargs="*", default=[], help="also time generate() with these workers")
     p.add_argument("--out", default=None, help="also write the table to this file (e.g. results/bench/...md)")
     args, config = cli.parse(p)
     with cli.tee(args.out):
@@ -65,6 +83,16 @@ def _run(args: argparse.Namespace, config: Config) -> None:
         n, compute, total = bench(cfg, args.groups)
         w, h = int(640 * scale), int(480 * scale)
         print(f"| {w}x{h} | {cfg.data.renderer} | {args.groups} | {n} | {n / compute:.0f} | {n / total:.0f} |", flush=True)
+    if not args.workers:
+        return
+    print("\n| resolution | renderer | workers | groups | samples | samples/s, generate() start to finished file |")
+    print("|---|---|---|---|---|---|")
+    for scale in args.scales:
+        for workers in args.workers:
+            cfg = replace(config, [f"scene.image_scale={scale}"])
+            n, seconds = bench_end_to_end(cfg, args.groups, workers)
+            w, h = int(640 * scale), int(480 * scale)
+            print(f"| {w}x{h} | {cfg.data.renderer} | {workers} | {args.groups} | {n} | {n / seconds:.0f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ from research.config import Config, to_yaml
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 # Config entries that change how fast or how often things are done, not what a stage produces.
-NOT_HASHED = {"data": ("render_batch",), "train": ("checkpoint_every",)}
+NOT_HASHED = {"data": ("render_batch", "workers"), "train": ("checkpoint_every",)}
 
 
 def _key(fields: dict) -> str:

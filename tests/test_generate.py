@@ -142,3 +142,12 @@ def test_four_devices_generate_the_one_device_dataset(dataset_pair, tmp_path):
     for camera in ("head", "torso"):
         diff = np.abs(one.array(f"images/{camera}").astype(int) - four.array(f"images/{camera}").astype(int))
         assert diff.max() <= 2 and np.mean(diff > 0) < 1e-3, camera
+
+
+def test_two_worker_processes_write_the_one_process_file(dataset_pair, tmp_path):
+    """`data.workers` changes who generates each batch of groups, not what is written."""
+    path = generate(load_config(overrides=[*TINY, "data.workers=2"]), tmp_path / "two.h5", progress=False)
+    one, two = dataset_pair[0], Dataset.open(path)
+    for name in ("label", "q_arm", "q_arm_bench", "head_angles", "true_offset", "group", "screw", "split",
+                 "images/head", "images/torso"):
+        assert np.array_equal(one.array(name), two.array(name)), name

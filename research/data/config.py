@@ -26,6 +26,7 @@ class DataConfig:
     renderer: str = "classic"  # 'classic' (CPU OpenGL) or 'warp' (MJX Warp batch renderer)
     batch_groups: int = 64  # groups generated per batched call
     render_batch: int = 256  # worlds per Warp render call (speed only: the images do not depend on it)
+    workers: int = 1  # processes generating batches of groups (speed only: the file does not depend on it)
     path: str = ""  # dataset file; empty: runs/datasets/<content hash>.h5
 
     def __post_init__(self) -> None:
@@ -45,3 +46,4 @@ class DataConfig:
                 f"must be 'classic' or 'warp', got {self.renderer!r}")
         require(self.batch_groups >= 1, "data.batch_groups", "must be >= 1")
         require(self.render_batch >= 1, "data.render_batch", "must be >= 1")
+        require(self.workers >= 1, "data.workers", f"must be >= 1, got {self.workers}")

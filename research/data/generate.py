@@ -16,8 +16,12 @@ one batched IK (`research.data.batched_ik`) serves both the true benchmark and t
 
 from __future__ import annotations
 
+import collections
 import json
+import multiprocessing
 import pathlib
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import mujoco
@@ -304,21 +308,57 @@ def minimal_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def generate(config: Config, path: str | pathlib.Path, resume: bool = False, progress: bool = True) -> pathlib.Path:
-    """Write the dataset of `config` to `path` (atomically; `resume` continues a `.partial` file)."""
+    """Write the dataset of `config` to `path` (atomically; `resume` continues a `.partial` file).
+
+    Groups are generated in batches of `data.batch_groups`, by this process or (`data.workers` > 1) by
+    that many worker processes, each with its own generator; batches are written in order either way, and
+    each batch is a pure function of the seed and its group indices, so the file does not depend on the
+    number of workers."""
     gen = Generator(config)
     writer = DatasetWriter(path, gen.height, gen.width, gen.attrs(), resume=resume)
-    total = config.data.groups
+    total, size = config.data.groups, config.data.batch_groups
+    spans = [(a, min(total, a + size)) for a in range(writer.groups_done, total, size)]
     try:
         with tqdm(total=total, initial=writer.groups_done, unit="group", desc="generate",
                   disable=not progress) as bar:
-            while writer.groups_done < total:
-                start = writer.groups_done
-                stop = min(total, start + config.data.batch_groups)
-                for samples in gen.batch([gen.plan(i) for i in range(start, stop)]):
-                    writer.append_group(samples)
-                    bar.update(1)
-                    bar.set_postfix(samples=writer.file["label"].shape[0])
+            for samples in _batches(gen, config, spans):
+                writer.append_group(samples)
+                bar.update(1)
+                bar.set_postfix(samples=writer.file["label"].shape[0])
         return writer.finish()
     finally:
         writer.close()
         gen.renderer.close()
+
+
+def _batches(gen: Generator, config: Config, spans: list[tuple[int, int]]) -> Iterator[dict[str, np.ndarray]]:
+    """The groups of every span [start, stop), in order: made here, or by `data.workers` processes."""
+    workers = min(config.data.workers, len(spans))
+    if workers <= 1:
+        for start, stop in spans:
+            yield from gen.batch([gen.plan(i) for i in range(start, stop)])
+        return
+    context = multiprocessing.get_context("spawn")  # a fresh interpreter: no forked JAX or OpenGL state
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker, initargs=(config,)) as pool:
+        queue = collections.deque()
+        for span in spans:
+            queue.append(pool.submit(_worker_batch, span))
+            if len(queue) > 2 * workers:  # a bounded number of batches in flight (their images are large)
+                yield from queue.popleft().result()
+        while queue:
+            yield from queue.popleft().result()
+
+
+_WORKER: Generator | None = None  # the generator of a worker process
+
+
+def _start_worker(config: Config) -> None:
+    from research.env import configure
+
+    configure()
+    global _WORKER
+    _WORKER = Generator(config)
+
+
+def _worker_batch(span: tuple[int, int]) -> list[dict[str, np.ndarray]]:
+    return _WORKER.batch([_WORKER.plan(i) for i in range(*span)])
