@@ -9,8 +9,11 @@ results/paper/ from these files (it trains and evaluates nothing again).
 
 import argparse
 import pathlib
-import shutil
+import re
 import tarfile
+
+
+LOG_LINE = re.compile(r"^[WIEF]\d{4} \d\d:\d\d:\d\d")  # absl/XLA log lines (e.g. CUDA timer warnings)
 
 
 def main() -> None:
@@ -24,7 +27,8 @@ def main() -> None:
         out.mkdir(parents=True, exist_ok=True)
         for table in args.archives:
             target = out / f"gpu_{pathlib.Path(table).name}"
-            shutil.copyfile(table, target)
+            lines = pathlib.Path(table).read_text().splitlines(keepends=True)
+            target.write_text("".join(line for line in lines if not LOG_LINE.match(line)))  # tables, no log noise
             print(f"{table} -> {target}")
         return
     root = pathlib.Path(args.run_root)
