@@ -4,7 +4,7 @@ import h5py
 import numpy as np
 import pytest
 
-from research.data.dataset import Dataset, DatasetError, DatasetWriter, partial_path, write_synthetic
+from research.data.dataset import Dataset, DatasetError, DatasetWriter, partial_path, read_rows, write_synthetic
 
 
 def test_synthetic_round_trip_and_splits(tmp_path):
@@ -76,3 +76,13 @@ def test_interrupted_writer_leaves_no_whole_looking_file_and_resumes(tmp_path):
     writer.append_group({**group, "group": np.ones(3)})
     ds = Dataset.open(writer.finish())
     assert len(ds) == 6 and not partial_path(path).exists()
+
+
+def test_read_rows_equals_point_selection(tmp_path):
+    """Rows read as contiguous runs equal h5py's own selection of the same sorted rows (and none)."""
+    with h5py.File(tmp_path / "rows.h5", "w") as f:
+        data = f.create_dataset("x", data=np.arange(40 * 3).reshape(40, 3), chunks=(4, 3), compression="lzf")
+        for rows in ([0, 1, 2, 7, 8, 20, 39], [5], list(range(40)), []):
+            rows = np.array(rows, dtype=int)
+            expected = data[rows] if len(rows) else np.zeros((0, 3), data.dtype)
+            assert np.array_equal(read_rows(data, rows), expected)

@@ -154,20 +154,15 @@ class Dataset:
 
     def array(self, name: str, split: str | None = None) -> np.ndarray:
         """One dataset (all rows, or one split's rows) as a numpy array."""
-        rows = slice(None) if split is None else self.indices(split)
         data = self._file[name]
-        return data[:] if split is None else data[rows]
+        return data[:] if split is None else read_rows(data, self.indices(split))
 
     def _split_arrays(self, split: str) -> dict[str, np.ndarray]:
         if split not in self._cache:
             idx = self.indices(split)
-            self._cache[split] = {
-                "head": self._file["images/head"][idx] if len(idx) else np.zeros((0, *self.image_shape, 3), np.uint8),
-                "torso": self._file["images/torso"][idx] if len(idx) else np.zeros((0, *self.image_shape, 3), np.uint8),
-                "head_angles": self._file["head_angles"][idx],
-                "label": self._file["label"][idx],
-                "screw": self._file["screw"][idx],
-            }
+            names = {"head": "images/head", "torso": "images/torso", "head_angles": "head_angles", "label": "label",
+                     "screw": "screw"}
+            self._cache[split] = {key: read_rows(self._file[name], idx) for key, name in names.items()}
         return self._cache[split]
 
     def batches(self, split: str, batch_size: int, seed: int = 0, epoch: int = 0, shuffle: bool = True,
@@ -190,6 +185,15 @@ class Dataset:
 
     def close(self) -> None:
         self._file.close()
+
+
+def read_rows(data: h5py.Dataset, rows: np.ndarray) -> np.ndarray:
+    """`data[rows]` for sorted row indices, read as contiguous slices: a split is made of whole groups,
+    so its rows come in runs, and h5py reads a slice ~10x faster than the same rows as a point list."""
+    if len(rows) == 0:
+        return np.zeros((0, *data.shape[1:]), data.dtype)
+    runs = np.split(rows, np.flatnonzero(np.diff(rows) != 1) + 1)
+    return np.concatenate([data[run[0]:run[-1] + 1] for run in runs])
 
 
 def prefetch(iterator: Iterator, size: int = 2) -> Iterator:
