@@ -14,6 +14,7 @@ import pathlib
 from typing import Sequence
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from research.model.config import ModelConfig
 from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, save
@@ -64,6 +65,8 @@ def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: s
     ax_a.set(xlabel="epoch", ylabel="distance loss", yscale="log", title="(a) distance loss")
     ax_b.set(xlabel="epoch", ylabel="error, |d| < 16 mm (mm)", yscale="log", title="(b) close-range error (val)")
     ax_b.axhline(1.0, color="0.5", lw=0.8, ls=":")
+    for ax in (ax_a, ax_b):
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # epochs are whole numbers
     ax_a.legend()
     ax_b.legend()
     return save(fig, path, source)
