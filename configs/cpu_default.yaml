@@ -2,12 +2,16 @@
 #
 #   python experiments/reproduce.py configs/cpu_default.yaml
 #
-# Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-13: 29.3 min from nothing (dataset 1.6 min,
-# three trainings ~7 min each, 3 x 3 x 30 closed-loop trials ~2-3 min per model). Result: results/cpu_default/
-# with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures. At this scale (160x120
-# images, a slim ResNet, 8 epochs) the networks learn coarse offsets only (test error ~16-25 mm against
-# ~40 mm for predicting zero; close range no better than zero) and the servo rarely succeeds (SR 0-7%);
-# the paper-scale numbers come from configs/paper.yaml on the GPU.
+# Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-13 (session 3): 27.6 min from nothing (dataset of
+# 960 groups 4.7 min, trainings 6 / 5.5 / 4 min, 3 x 3 x 30 closed-loop trials ~2 min per model); a
+# second run from nothing gave the same arrays and the same table. Result: results/cpu_default/ with
+# table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures. At this scale (160x120 images,
+# a slim ResNet, 3 epochs) the close range is barely learnt (DET-MPH's test error for |d| < 16 mm is 6.1 mm
+# against 6.4 mm for predicting zero, and worse than zero below 8 mm: 4.0 against 2.9 mm) and the servo
+# seldom succeeds (SR 7-13% for DET-MPH, 3-10% DET-SPH, 0-7% ResNet+MLP); the paper-scale numbers come from
+# configs/paper.yaml on the GPU.
+# Why many groups and few epochs: at equal steps, 960 groups instead of 240 halved the close-range
+# validation error of a probe (9.4 -> 4.9 mm); the networks overfit the scenes of a small dataset.
 name: cpu_default
 seed: 0
 scene:
