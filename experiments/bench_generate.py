@@ -18,13 +18,12 @@ import argparse  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
-import h5py  # noqa: E402
-
 from research import cli  # noqa: E402
 from research.config import Config, replace  # noqa: E402
-from research.data.dataset import DatasetWriter  # noqa: E402
+from research.data.dataset import Dataset, DatasetWriter  # noqa: E402
 from research.data.generate import Generator, generate  # noqa: E402
 from research.runs import machine  # noqa: E402
+from research.sim.cameras import crop_size  # noqa: E402
 
 
 def bench(config, groups: int) -> tuple[int, float, float]:
@@ -32,12 +31,11 @@ def bench(config, groups: int) -> tuple[int, float, float]:
     gen = Generator(config)
     try:
         size = config.data.batch_groups
-        gen.batch([gen.plan(i) for i in range(size)])  # warm-up: compiles
-        plans = range(size, size + groups)
+        gen.groups(0, size)  # warm-up: compiles
         start = time.perf_counter()
         out = []
-        for first in range(0, groups, size):
-            out += gen.batch([gen.plan(i) for i in list(plans)[first:first + size]])
+        for first in range(size, size + groups, size):
+            out += gen.groups(first, min(first + size, size + groups))
         compute = time.perf_counter() - start
         with tempfile.TemporaryDirectory() as tmp:
             writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs())
@@ -56,10 +54,11 @@ def bench_end_to_end(config: Config, groups: int, workers: int) -> tuple[int, fl
     cfg = replace(config, [f"data.groups={groups}", f"data.workers={workers}"])
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        path = generate(cfg, f"{tmp}/bench.h5", progress=False)
+        dataset = Dataset.open(generate(cfg, f"{tmp}/bench.h5", progress=False))
         seconds = time.perf_counter() - start
-        with h5py.File(path) as f:
-            return f["label"].shape[0], seconds
+        samples = len(dataset)
+        dataset.close()
+        return samples, seconds
 
 
 def main() -> None:
@@ -81,7 +80,7 @@ def _run(args: argparse.Namespace, config: Config) -> None:
     for scale in args.scales:
         cfg = replace(config, [f"scene.image_scale={scale}", f"data.batch_groups={min(args.groups, config.data.batch_groups)}"])
         n, compute, total = bench(cfg, args.groups)
-        w, h = int(640 * scale), int(480 * scale)
+        w, h = crop_size(scale)
         print(f"| {w}x{h} | {cfg.data.renderer} | {args.groups} | {n} | {n / compute:.0f} | {n / total:.0f} |", flush=True)
     if not args.workers:
         return
@@ -91,7 +90,7 @@ def _run(args: argparse.Namespace, config: Config) -> None:
         for workers in args.workers:
             cfg = replace(config, [f"scene.image_scale={scale}"])
             n, seconds = bench_end_to_end(cfg, args.groups, workers)
-            w, h = int(640 * scale), int(480 * scale)
+            w, h = crop_size(scale)
             print(f"| {w}x{h} | {cfg.data.renderer} | {workers} | {args.groups} | {n} | {n / seconds:.0f} |", flush=True)
 
 

@@ -72,8 +72,8 @@ def main() -> None:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
         out = pathlib.Path(base.results_dir or f"results/{base.name}")
         print(figures.training_curves(runs, out / "fig6_training", source))
-        machines = [f"- {name}: trained on {trained_on(path.parent)}" for name, path in runs.items()
-                    if trained_on(path.parent)]
+        machines = [f"- {name}: trained on {machine}" for name, path in runs.items()
+                    if (machine := trained_on(path.parent))]
         (out / "training_summary.md").write_text(figures.training_summary(runs, source) + "\n" + "\n".join(machines) + "\n")
         print(out / "training_summary.md")
     else:

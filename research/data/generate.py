@@ -162,6 +162,10 @@ class Generator:
     def _encoders(self, q_true: np.ndarray) -> np.ndarray:
         return robot.read_encoders(q_true, self.offsets, self.scene.encoder_bits)
 
+    def groups(self, start: int, stop: int) -> list[dict[str, np.ndarray]]:
+        """The samples of groups start..stop-1, planned and generated as one batch."""
+        return self.batch([self.plan(i) for i in range(start, stop)])
+
     def batch(self, groups: list[Group]) -> list[dict[str, np.ndarray]]:
         """IK, encoder readings, labels, visibility and images of a batch of groups."""
         offsets = self.offsets
@@ -335,8 +339,8 @@ def _batches(gen: Generator, config: Config, spans: list[tuple[int, int]]) -> It
     """The groups of every span [start, stop), in order: made here, or by `data.workers` processes."""
     workers = min(config.data.workers, len(spans))
     if workers <= 1:
-        for start, stop in spans:
-            yield from gen.batch([gen.plan(i) for i in range(start, stop)])
+        for span in spans:
+            yield from gen.groups(*span)
         return
     context = multiprocessing.get_context("spawn")  # a fresh interpreter: no forked JAX or OpenGL state
     with ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker, initargs=(config,)) as pool:
@@ -361,4 +365,4 @@ def _start_worker(config: Config) -> None:
 
 
 def _worker_batch(span: tuple[int, int]) -> list[dict[str, np.ndarray]]:
-    return _WORKER.batch([_WORKER.plan(i) for i in range(*span)])
+    return _WORKER.groups(*span)
