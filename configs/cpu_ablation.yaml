@@ -3,7 +3,10 @@
 # Each ablation config names this file under `base:` and adds a `sweep:`.
 base: cpu_default.yaml
 # The ablations ran (session 2) on the CPU default of that time: 240 groups, a base-width-16 DET with 2 + 2
-# Transformer layers. Pinned here so that their results stay reproducible (same stage keys).
+# Transformer layers, in a world whose fixture showed all three screws (scene.other_screws, default off since
+# session 4). Pinned here so that their results stay reproducible (same stage keys).
+scene:
+  other_screws: true
 data:
   groups: 240
 model:

@@ -18,6 +18,9 @@ from research.config import Config, to_yaml
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 # Config entries that change how fast or how often things are done, not what a stage produces.
 NOT_HASHED = {"data": ("render_batch", "workers"), "train": ("checkpoint_every",)}
+# Config entries added after results were made, with the value that gives the behaviour from before they
+# existed: at that value they are left out of the hash, so that those results keep their keys.
+ADDED_LATER = {"scene": {"other_screws": True}}
 
 
 def _key(fields: dict) -> str:
@@ -26,13 +29,17 @@ def _key(fields: dict) -> str:
 
 
 def _hashed(config: Config, section: str) -> dict:
-    """The entries of one config section that determine a stage's result (all but `NOT_HASHED`)."""
-    return {k: v for k, v in vars(getattr(config, section)).items() if k not in NOT_HASHED.get(section, ())}
+    """The entries of one config section that determine a stage's result (all but `NOT_HASHED`, and those of
+    `ADDED_LATER` that keep their old behaviour)."""
+    later = ADDED_LATER.get(section, {})
+    return {k: v for k, v in vars(getattr(config, section)).items()
+            if k not in NOT_HASHED.get(section, ()) and not (k in later and v == later[k])}
 
 
 def dataset_key(config: Config) -> str:
     """A short hash of everything that determines a dataset's contents (scene, data, seed)."""
-    return _key({"scene": config.scene, "data": {**_hashed(config, "data"), "path": ""}, "seed": config.seed})
+    return _key({"scene": _hashed(config, "scene"), "data": {**_hashed(config, "data"), "path": ""},
+                 "seed": config.seed})
 
 
 def stage_key(config: Config, stage: str) -> str:

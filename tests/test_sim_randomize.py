@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from research.sim import randomize, world
+from research.sim import randomize, render, world
 from research.sim.config import SceneConfig
 
 
@@ -53,7 +53,7 @@ def test_apply_changes_a_copy_within_bounds(nominal):
 
 def test_knobs_off_give_the_nominal_world(nominal):
     cfg = SceneConfig(grasp_offset=0, grasp_tilt=0, fixture_range=0, fixture_yaw_range=0, slot_angle_range=0,
-                      randomize_lighting=False, randomize_materials=False, screws=[4, 6, 8])
+                      randomize_lighting=False, randomize_materials=False, screws=[4, 6, 8], other_screws=True)
     group = randomize.sample_group(cfg, np.random.default_rng(0), 4)
     model = randomize.apply(nominal, group)
     for name in ("light_dir", "light_diffuse", "light_ambient"):
@@ -61,6 +61,24 @@ def test_knobs_off_give_the_nominal_world(nominal):
     np.testing.assert_allclose(model.body_quat, nominal.body_quat, atol=1e-6)
     rest = [i for i in range(nominal.nbody) if not nominal.body(i).name.startswith(("clutter", world.FIXTURE_BODY))]
     np.testing.assert_allclose(model.body_pos[rest], nominal.body_pos[rest], atol=1e-6)
+
+
+@pytest.mark.parametrize("other_screws", [False, True])
+def test_fixture_shows_the_target_and_the_others_only_if_asked(nominal, other_screws):
+    """Off: only the target screw is in view of either camera (the others sink into the bench); on: all."""
+    cfg = SceneConfig(other_screws=other_screws)
+    group = randomize.sample_group(cfg, np.random.default_rng(3), 6)
+    model = randomize.apply(nominal, group)
+    data = mujoco.MjData(model)
+    data.qpos[:] = world.READY_POSE
+    mujoco.mj_kinematics(model, data)
+    with render.ClassicRenderer(model) as renderer:
+        seen = set(np.unique(np.concatenate([renderer.segment(data, cam).ravel() for cam in world.CAMERAS])))
+    for size in (4, 6, 8):
+        shown = other_screws or size == 6
+        slot_height = data.site(world.slot_site(size)).xpos[2]
+        assert (slot_height > world.BENCH_TOP) == shown
+        assert (model.geom(f"head_M{size}").id in seen) == shown, f"M{size} head visible: {not shown}"
 
 
 def test_batch_fields_equal_apply(nominal):

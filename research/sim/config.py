@@ -14,6 +14,10 @@ class SceneConfig:
     # Images: the network input is the central 640x480 of the frame resized to 1280x960, times this scale.
     image_scale: float = 0.25
     screws: list[int] = field(default_factory=lambda: [4, 6, 8])  # ISO 1207 sizes on the fixture, mm
+    # Whether the non-target screws show on the fixture. Off (default): each group's fixture carries only its
+    # target screw, one test fixture per task as in the paper (Fig. 4a); the network has no input that says
+    # which screw is the target, so with the others showing (45 mm apart) the far range is ambiguous.
+    other_screws: bool = False
     # Robot realism.
     calibration_std: float = 0.003  # joint zero-point offset of the true robot vs the model, rad (1 sigma)
     encoder_bits: int = 14  # joint encoders quantise one turn into 2**bits steps

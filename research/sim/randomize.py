@@ -3,7 +3,7 @@
 Two kinds of draw:
 - `sample_robot` -> `RobotInstance`: what is fixed for one physical robot (joint zero-point offsets).
 - `sample_group` -> `GroupParams`: what changes between measurement groups (paper Sec. II-D): fixture
-  placement and slot directions, tool grasp (offset and tilt in the hand), the tool-to-screw
+  placement, which screws it carries (`scene.other_screws`) and their slot directions, tool grasp (offset and tilt in the hand), the tool-to-screw
   rotational misalignment, head angles, lighting, materials, clutter and exposure.
 
 `apply(model, group)` returns a modified copy of a CPU model; `batch_fields(model, groups)` gives the
@@ -31,6 +31,7 @@ LIGHT_TINT = 0.1  # per-channel colour factor 1 +- this
 MATERIAL_TINT = (0.75, 1.1)  # per-channel material colour factor range
 CLUTTER_AREA = ((0.25, 0.75), (-0.45, 0.35))  # (x, y) ranges on the bench, m
 CLUTTER_CLEARANCE = 0.13  # clutter stays this far (m, in x-y) from the nominal work point
+HIDDEN_SCREW_DEPTH = 0.04  # a screw not on this group's fixture sits this far down, inside the bench, m
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,7 @@ class GroupParams:
     """One measurement group's world. Positions in m, angles in rad, quaternions (w, x, y, z)."""
 
     screw: int  # the target screw size (4, 6 or 8)
+    other_screws: bool  # the non-target screws show (else they are sunk into the bench, out of view)
     fixture_pos: np.ndarray  # (3,) fixture body position, world
     fixture_yaw: float  # fixture rotation about the vertical
     slot_angles: np.ndarray  # (len(cfg.screws),) each screw's slot direction about its nominal one
@@ -108,6 +110,7 @@ def sample_group(cfg: SceneConfig, rng: np.random.Generator, screw: int) -> Grou
     materials = _sample_materials(cfg, rng)
     return GroupParams(
         screw=screw,
+        other_screws=cfg.other_screws,
         fixture_pos=np.array([*fixture_xy, world.BENCH_TOP]),
         fixture_yaw=float(_uniform(rng, cfg.fixture_yaw_range)),
         slot_angles=_uniform(rng, cfg.slot_angle_range, len(cfg.screws)),
@@ -173,7 +176,10 @@ def _write(m: mujoco.MjModel, group: GroupParams) -> None:
     m.body_pos[fixture] = group.fixture_pos
     m.body_quat[fixture] = _axis_angle_quat([0, 0, 1.0], group.fixture_yaw)
     for size, angle in zip(_screws_in(m), group.slot_angles, strict=True):
-        m.body_quat[m.body(world.screw_body(size)).id] = _axis_angle_quat([0, 0, 1.0], world.SLOT_YAW + angle)
+        screw = m.body(world.screw_body(size)).id
+        m.body_quat[screw] = _axis_angle_quat([0, 0, 1.0], world.SLOT_YAW + angle)
+        shown = group.other_screws or size == group.screw
+        m.body_pos[screw] = [*world.screw_xy_on_plate(size), 0.0 if shown else -HIDDEN_SCREW_DEPTH]
     tool = m.body(world.TOOL_BODY).id
     m.body_pos[tool], m.body_quat[tool] = group.grasp_pos, group.grasp_quat
     lights = [m.light(name).id for name in world.LIGHTS]
