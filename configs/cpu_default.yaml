@@ -2,14 +2,13 @@
 #
 #   python experiments/reproduce.py configs/cpu_default.yaml
 #
-# Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-13 (session 3): 27.6 min from nothing (dataset of
-# 960 groups 4.7 min, trainings 6 / 5.5 / 4 min, 3 x 3 x 30 closed-loop trials ~2 min per model); a
-# second run from nothing gave the same arrays and the same table. Result: results/cpu_default/ with
-# table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures. At this scale (160x120 images,
-# a slim ResNet, 3 epochs) the close range is barely learnt (DET-MPH's test error for |d| < 16 mm is 6.1 mm
-# against 6.4 mm for predicting zero, and worse than zero below 8 mm: 4.0 against 2.9 mm) and the servo
-# seldom succeeds (SR 7-13% for DET-MPH, 3-10% DET-SPH, 0-7% ResNet+MLP); the paper-scale numbers come from
-# configs/paper.yaml on the GPU.
+# Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-13 (session 4): 28.7 min from nothing (dataset of
+# 960 groups 4.5 min, trainings 6 / 6 / 4 min, 3 x 3 x 30 closed-loop trials ~2.5 min per model). Result:
+# results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures. At this
+# scale (160x120 images, a slim ResNet, 3 epochs) the close range is only partly learnt (DET-MPH's test error
+# for |d| < 16 mm is 4.9 mm against 6.4 mm for predicting zero, but still worse than zero below 8 mm: 3.3
+# against 2.9 mm) and the servo succeeds in a quarter of the trials (SR 23-27% for DET-MPH, 17-20% DET-SPH,
+# 3% ResNet+MLP, 30 trials per screw); the paper-scale numbers come from configs/paper.yaml on the GPU.
 # Why many groups and few epochs: at equal steps, 960 groups instead of 240 halved the close-range
 # validation error of a probe (9.4 -> 4.9 mm); the networks overfit the scenes of a small dataset.
 name: cpu_default
