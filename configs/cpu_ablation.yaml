@@ -4,7 +4,8 @@
 base: cpu_default.yaml
 # The ablations ran (session 2) on the CPU default of that time: 240 groups, a base-width-16 DET with 2 + 2
 # Transformer layers, in a world whose fixture showed all three screws (scene.other_screws, default off since
-# session 4). Pinned here so that their results stay reproducible (same stage keys).
+# session 4), with trial starts not required in view (eval.start_in_view, default on since session 4).
+# Pinned here so that their results stay reproducible (same stage keys).
 scene:
   other_screws: true
 data:
@@ -17,5 +18,6 @@ model:
 train:
   epochs: 6
 eval:
+  start_in_view: false
   trials: 10
   gif_trials: 0

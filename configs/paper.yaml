@@ -32,6 +32,11 @@ train:
   shift_pixels: 8            # random translation of each training image, pixels (4% of the width)
   checkpoint_every: 2        # a checkpoint of 30M parameters + AdamW state takes ~1 s to write
 eval:
+  # Session 4's DET-MPH run (results/paper/) was evaluated before trial starts had to be in view: a quarter of
+  # its starts had the tip or the slot outside a camera's view, and those produced every CE > 20 mm
+  # (results/paper/table2_in_view.md splits them). Pinned so that run keeps its key; the next GPU session
+  # should delete this line and run all three models (det_mph included) with in-view starts.
+  start_in_view: false
   trials: 100                # paper
   workers: 15                # the GPU machine's 16 cores
   batch: 5                   # trials a worker steps at once; its finished rows are saved after each batch

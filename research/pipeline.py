@@ -20,7 +20,7 @@ DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 NOT_HASHED = {"data": ("render_batch", "workers"), "train": ("checkpoint_every",)}
 # Config entries added after results were made, with the value that gives the behaviour from before they
 # existed: at that value they are left out of the hash, so that those results keep their keys.
-ADDED_LATER = {"scene": {"other_screws": True}}
+ADDED_LATER = {"scene": {"other_screws": True}, "eval": {"start_in_view": False}}
 
 
 def _key(fields: dict) -> str:
@@ -46,7 +46,7 @@ def stage_key(config: Config, stage: str) -> str:
     """A short hash of every config section a stage's result depends on."""
     fields = {"data": dataset_key(config), "model": config.model, "train": _hashed(config, "train")}
     if stage == "eval":
-        fields.update(control=config.control, eval=config.eval)
+        fields.update(control=config.control, eval=_hashed(config, "eval"))
     return _key(fields)
 
 

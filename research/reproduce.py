@@ -31,19 +31,23 @@ def results_dir(config: Config) -> pathlib.Path:
     return pathlib.Path(config.results_dir or f"results/{config.name}")
 
 
-def reproduce(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bool = False) -> pathlib.Path:
-    """Run every point of the config (skipping finished ones unless `force`), then write the results."""
+def reproduce(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bool = False,
+              only: Sequence[str] = ()) -> pathlib.Path:
+    """Run every point of the config, or just `only` (skipping finished ones unless `force`), then write the
+    results of those points."""
     start = time.perf_counter()
     base = load_config(path, overrides)
-    points = sweep_configs(path, overrides)
+    points = sweep_configs(path, overrides, only)
     for i, (name, config) in enumerate(points):
         print(f"[reproduce] point {i + 1}/{len(points)}: {name} -> {point_dir(config)}", flush=True)
         run_point(config, force=force)
     out = results_dir(base)
     out.mkdir(parents=True, exist_ok=True)
-    command = "python experiments/reproduce.py " + " ".join(shlex.quote(a) for a in [str(path), *overrides])
+    args = [str(path), *overrides, *(["--only", *only] if only else [])]
+    command = "python experiments/reproduce.py " + " ".join(shlex.quote(a) for a in args)
     write_results(base, points, out, command)
-    (out / "README.md").write_text(manifest(base, points, command, time.perf_counter() - start))
+    left_out = [name for name, _ in sweep_configs(path, overrides) if name not in {n for n, _ in points}]
+    (out / "README.md").write_text(manifest(base, points, command, time.perf_counter() - start, left_out))
     return out
 
 
@@ -108,14 +112,16 @@ def _machine(path: pathlib.Path) -> str:
     return f"{m.get('host')} ({m.get('cpus')} CPUs, {m.get('jax_devices')}), commit {prov['git_commit'][:12]}"
 
 
-def manifest(base: Config, points: list[tuple[str, Config]], command: str, seconds: float) -> str:
+def manifest(base: Config, points: list[tuple[str, Config]], command: str, seconds: float,
+             left_out: Sequence[str] = ()) -> str:
     prov = provenance()
     return "\n".join([
         f"# {base.name}: how these files were made", "",
         f"Command: `{command}`", f"Wall time of that command: {seconds / 60:.1f} min (finished points are skipped,",
         "so a re-run is faster than the first run).",
         f"Machine: {json.dumps(prov['machine'])}", f"Commit: {prov['git_commit']}",
-        f"Points: {', '.join(n for n, _ in points)}; run directories under `{base.run_root}/`.",
+        f"Points: {', '.join(n for n, _ in points)}; run directories under `{base.run_root}/`."
+        + (f" Not in these results (not run): {', '.join(left_out)}." if left_out else ""),
         *[f"- {name}: trained on {_machine(point_dir(c) / 'train_provenance.json')}, "
           f"evaluated on {_machine(point_dir(c) / 'eval' / 'provenance.json')}" for name, c in points],
         f"Python: {sys.version.split()[0]}; packages: {json.dumps(prov['packages'])}", ""])

@@ -103,6 +103,28 @@ def test_oracle_servo_succeeds_on_every_screw_with_sub_0_3_mm_error():
         assert trace[0]["est_x_mm"] == pytest.approx(trace[0]["true_x_mm"])  # the oracle sees the truth
 
 
+def _starts_in_view(config, seeds, screw=6):
+    from research.control.kinematics import Kinematics
+    from research.evaluate.plant import setup_trial, start_in_view
+    from research.evaluate.trial import TrialSpec
+    from research.sim import world
+
+    scene = world.build(config.scene)
+    kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
+    seen = []
+    for seed in seeds:  # judged after the arm settled (set-up judged it before; the margin covers the sag)
+        trial = setup_trial(scene, config, TrialSpec(screw, seed), kin)
+        seen.append(start_in_view(trial.plant.model, trial.plant.data, screw, config))
+        trial.plant.close()
+    return seen
+
+
+def test_trials_start_with_tip_and_slot_in_both_views_unless_told_otherwise():
+    seeds = range(1_000_000, 1_000_012)
+    assert all(_starts_in_view(oracle_config(), seeds))
+    assert not all(_starts_in_view(oracle_config(**{"eval.start_in_view": "false"}), seeds))
+
+
 def test_oracle_noise_grows_the_error_as_expected():
     """Per axis the command low-passes the estimate noise (std s): each 10 Hz tick moves it a share
     k = 1 - exp(-gain / 10 Hz) of the way, so its std is s sqrt(k / (2 - k)) ~ 0.27 s, and the 3D

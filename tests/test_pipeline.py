@@ -56,6 +56,15 @@ def test_finished_points_are_skipped(tiny_sweep, monkeypatch):
     assert run_point(point) == marker
 
 
+def test_reproduce_only_some_points_tabulates_them_and_names_the_rest(tiny_sweep, tmp_path, monkeypatch):
+    config, overrides, _ = tiny_sweep
+    monkeypatch.setattr("research.pipeline.ensure_dataset", lambda *a, **k: pytest.fail("ran a point"))
+    out = reproduce(config, [*overrides, f"results_dir={tmp_path}"], only=["det_mph"])
+    table = (out / "table2.md").read_text()
+    assert "det_mph" in table and "det_sph" not in table and "--only det_mph" in table
+    assert "Not in these results (not run): det_sph." in (out / "README.md").read_text()
+
+
 def test_a_bad_sweep_override_fails_before_any_work(tmp_path):
     config = tmp_path / "bad.yaml"
     config.write_text("name: bad\nsweep:\n  a: [train.epochz=3]\n")

@@ -36,7 +36,6 @@ from research.runs import provenance
 from research.seeding import stream
 from research.sim import cameras, placement, randomize, render, robot, world
 
-VIEW_MARGIN = 0.04  # tip and slot must lie this fraction of the image size inside every border
 IK_POSITION_TOL = 2e-5  # m; a point's label is computed from where it really went, so this is loose
 IK_ROTATION_TOL = 2e-4  # rad
 IK_ITERATIONS = 25  # damped least squares steps; >99% of points converge, rejects are replaced
@@ -210,7 +209,7 @@ class Generator:
             mujoco.mj_kinematics(g.model, data)
             mujoco.mj_camlight(g.model, data)
             tip, slot = data.site_xpos[tip_id].copy(), data.site_xpos[slot_id].copy()
-            if (ok[j] or j == 0) and self._visible(g.model, data, (tip, slot)):
+            if (ok[j] or j == 0) and placement.in_views(g.model, data, (tip, slot), self.scene.image_scale):
                 keep.append(j)
                 true_offset.append(tip - slot)
         q_true = q_true[keep]
@@ -271,21 +270,6 @@ class Generator:
         stacked = {cam: np.concatenate(v) for cam, v in views.items()}
         bounds = np.cumsum([0, *[len(q) for q in q_trues]])
         return [{cam: stacked[cam][a:b] for cam in world.CAMERAS} for a, b in zip(bounds, bounds[1:])]
-
-    def _visible(self, model: mujoco.MjModel, data: mujoco.MjData, points) -> bool:
-        """True if every point projects inside both preprocessed views (with a margin); needs mj_camlight."""
-        for cam in world.CAMERAS:
-            k = cameras.crop_intrinsics(cam, self.scene.image_scale)
-            cam_id = model.camera(cam).id
-            for p in points:
-                try:
-                    u, v = cameras.project(k, data.cam_xpos[cam_id], data.cam_xmat[cam_id], p)
-                except ValueError:
-                    return False
-                if not (VIEW_MARGIN * k.width <= u <= (1 - VIEW_MARGIN) * k.width
-                        and VIEW_MARGIN * k.height <= v <= (1 - VIEW_MARGIN) * k.height):
-                    return False
-        return True
 
     def attrs(self) -> dict:
         return {"config_yaml": to_yaml(self.config), "seed": self.config.seed,

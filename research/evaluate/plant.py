@@ -11,7 +11,8 @@ a training group is (`research.sim.randomize.sample_group`: screw placement and 
 misalignment, lighting, materials, clutter, head angles, exposure) from seed stream "eval"; the
 tool tip is placed (CPU IK on the true model) `start_min`-`start_max` from the slot centre in a
 direction at least `start_elevation` above the head plane, the tool axis along the screw axis turned
-by the group's misalignment; the actuators hold that pose and the arm settles for `SETTLE_S`.
+by the group's misalignment (with `eval.start_in_view`, redrawn until the tip and the slot centre are in both
+network views, as in every data point); the actuators hold that pose and the arm settles for `SETTLE_S`.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from research.seeding import stream
 from research.sim import placement, randomize, render, robot, world
 
 SETTLE_S = 0.3  # simulated time the arm settles on its start pose before the servo starts, s
-PLACEMENT_TRIES = 10  # start offsets drawn before a trial is declared impossible
+PLACEMENT_TRIES = 20  # start offsets drawn before a trial is declared impossible
 READY_POSE = np.array([-0.8, -0.3, 0.0, -1.2, 0.0, 0.0, 0.0])  # IK seed of the placement (arm forward), rad
 
 
@@ -145,7 +146,8 @@ def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinema
 def _place_tool(model: mujoco.MjModel, data: mujoco.MjData, spec: TrialSpec, misalignment: np.ndarray,
                 config: Config, rng: np.random.Generator) -> None:
     """Set the true arm joints so the tip is at a random start offset from the slot (CPU IK seeded with the
-    ready pose, then via a pose straight above the slot); an unreachable start is redrawn."""
+    ready pose, then via a pose straight above the slot); a start that is unreachable (or, with
+    `eval.start_in_view`, not in both views) is redrawn."""
     arm = [model.joint(j).qposadr[0] for j in world.ARM_JOINTS]
     above = placement.tool_target(model, data, spec.screw, (0.0, 0.0, config.eval.start_min), misalignment)
     for _ in range(PLACEMENT_TRIES):
@@ -155,8 +157,19 @@ def _place_tool(model: mujoco.MjModel, data: mujoco.MjData, spec: TrialSpec, mis
             if via_above:
                 placement.solve_ik(model, data, world.TIP_SITE, *above)
             if placement.solve_ik(model, data, world.TIP_SITE, *target).converged():
-                return
-    raise RuntimeError(f"trial {spec}: no reachable start pose in {PLACEMENT_TRIES} draws")
+                if not config.eval.start_in_view or start_in_view(model, data, spec.screw, config):
+                    return
+                break  # reachable but out of view: draw another start
+    raise RuntimeError(f"trial {spec}: no reachable start pose{' in view' if config.eval.start_in_view else ''} "
+                       f"in {PLACEMENT_TRIES} draws")
+
+
+def start_in_view(model: mujoco.MjModel, data: mujoco.MjData, screw: int, config: Config) -> bool:
+    """Whether the tool tip and the slot centre of screw M`screw` are in both network views now."""
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
+    points = (data.site(world.TIP_SITE).xpos, data.site(world.slot_site(screw)).xpos)
+    return placement.in_views(model, data, points, config.scene.image_scale)
 
 
 def _start_offset(config: Config, rng: np.random.Generator) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Placing the robot on CPU MuJoCo: damped-least-squares IK of a site, and aiming the head.
+"""Placing the robot on CPU MuJoCo: damped-least-squares IK of a site, aiming the head, and checking
+that points (tool tip, slot centre) are in both cameras' network views.
 
 Frames: world = torso frame, metres, radians. All functions read and write `data.qpos` of the
 given joints only, and leave `data` with its kinematics updated (`mj_kinematics`, `mj_comPos`).
@@ -11,7 +12,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from research.sim import world
+from research.sim import cameras, world
+
+VIEW_MARGIN = 0.04  # a point "in view" lies this fraction of the image size inside every border
 
 
 @dataclass(frozen=True)
@@ -130,3 +133,22 @@ def aim_head(model: mujoco.MjModel, data: mujoco.MjData, point: np.ndarray, iter
         data.qpos[qadr] = np.clip(data.qpos[qadr] + np.linalg.lstsq(jac, err, rcond=None)[0], lo, hi)
     mujoco.mj_kinematics(model, data)
     return data.qpos[qadr].copy()
+
+
+def in_views(model: mujoco.MjModel, data: mujoco.MjData, points, image_scale: float,
+             margin: float = VIEW_MARGIN) -> bool:
+    """True if every point (world frame, m) projects inside both preprocessed network views, `margin` (a
+    fraction of the image size) clear of every border. Reads the cameras' poses from `data` (call
+    `mj_kinematics` and `mj_camlight` first)."""
+    for cam in world.CAMERAS:
+        k = cameras.crop_intrinsics(cam, image_scale)
+        cam_id = model.camera(cam).id
+        for p in points:
+            try:
+                u, v = cameras.project(k, data.cam_xpos[cam_id], data.cam_xmat[cam_id], p)
+            except ValueError:  # behind the camera
+                return False
+            if not (margin * k.width <= u <= (1 - margin) * k.width
+                    and margin * k.height <= v <= (1 - margin) * k.height):
+                return False
+    return True
