@@ -104,19 +104,12 @@ def test_oracle_servo_succeeds_on_every_screw_with_sub_0_3_mm_error():
 
 
 def _starts_in_view(config, seeds, screw=6):
-    from research.control.kinematics import Kinematics
-    from research.evaluate.plant import setup_trial, start_in_view
+    from research.evaluate.plant import place_start, start_in_view
     from research.evaluate.trial import TrialSpec
     from research.sim import world
 
     scene = world.build(config.scene)
-    kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
-    seen = []
-    for seed in seeds:  # judged after the arm settled (set-up judged it before; the margin covers the sag)
-        trial = setup_trial(scene, config, TrialSpec(screw, seed), kin)
-        seen.append(start_in_view(trial.plant.model, trial.plant.data, screw, config))
-        trial.plant.close()
-    return seen
+    return [start_in_view(*place_start(scene, config, TrialSpec(screw, seed))[:2], screw, config) for seed in seeds]
 
 
 def test_trials_start_with_tip_and_slot_in_both_views_unless_told_otherwise():

@@ -119,8 +119,10 @@ class Trial:
     start_distance: float  # |tip - slot centre| when the servo starts, m
 
 
-def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinematics) -> Trial:
-    """The randomised world of `spec`, the tool placed at its start, and a fresh servo."""
+def place_start(scene: world.World, config: Config, spec: TrialSpec
+                ) -> tuple[mujoco.MjModel, mujoco.MjData, randomize.GroupParams, np.random.Generator]:
+    """The randomised world of `spec` with the tool placed at its start (before the arm settles), the group
+    drawn and the trial's random stream, which goes on to drive its camera noise."""
     rng = stream(config.seed, "eval", spec.seed, spec.screw)
     group = randomize.sample_group(config.scene, rng, spec.screw)
     model = randomize.apply(scene.model, group)
@@ -129,6 +131,12 @@ def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinema
     head = [model.joint(j).qposadr[0] for j in world.HEAD_JOINTS]
     data.qpos[head] = group.head_angles
     _place_tool(model, data, spec, group.misalignment, config, rng)
+    return model, data, group, rng
+
+
+def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinematics) -> Trial:
+    """The randomised world of `spec`, the tool placed at its start, and a fresh servo."""
+    model, data, group, rng = place_start(scene, config, spec)
     data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
     offsets = randomize.sample_robot(config.scene, stream(config.seed, "scene")).joint_offsets  # the data's robot
     plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits, group.exposure,
