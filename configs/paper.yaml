@@ -1,13 +1,14 @@
 # The paper's main experiment (Table II, Fig. 6) at GPU scale: DET-MPH, DET-SPH and ResNet18+MLP on M8/M6/M4.
 #
-#   GPU (one H100), one model per call (nothing needs to survive between calls):
+#   GPU (one H100), one model at a time (a call cut short is resumed by the next on the same warm machine):
 #                   bash experiments/gpu/paper_run.sh all det_mph      (then det_sph, resnet_mlp)
-#   Any machine:    python experiments/reproduce.py configs/paper.yaml   (after collect.py; see that script)
+#   Any machine:    python experiments/reproduce.py configs/paper.yaml [--only POINT ...]   (after collect.py)
 #
-# Machine: one H100 and its 16 CPU cores. Expected time for one model (`all`): data ~2.3 min (300 groups at
-# ~55 samples/s, one process), compile ~2 min, 25 epochs ~1.8 min at ~1100 samples/s (batch 32), 300
-# trials on 15 workers ~1.5 min: ~8 min of a call's 10. Expected result: results/paper/table2.md, 100 trials
-# per screw per model, beside the paper's numbers.
+# Machine: one H100 and its 16 CPU cores. Measured there (session 4, DET-MPH): data 3.6 min (300 groups, one
+# process), compile 1.7 min, 25 epochs 2.7 min (~900 samples/s, batch 32), 300 trials on 15 workers ~3.7 min:
+# ~11.7 min for the first model, more than one 10-minute call (the next call on the warm machine resumes),
+# ~8 min for each further one (the dataset is cached). Result: results/paper/table2.md, 100 trials per screw
+# per model, beside the paper's numbers.
 # Departures from the paper, and why: images 320x240 (half of 640x480: at full size one training alone
 # would outlast a 10-minute call); no pretrained backbone can be downloaded here, so the ResNet18s train
 # from scratch, which overfits the paper's 120 groups (session-1 run: train / val error 3.3 / 12.7 mm after
