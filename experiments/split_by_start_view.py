@@ -21,7 +21,7 @@ from research import cli  # noqa: E402
 from research.evaluate import stats  # noqa: E402
 from research.evaluate.plant import place_start, start_in_view  # noqa: E402
 from research.evaluate.trial import TrialSpec  # noqa: E402
-from research.reproduce import results_dir  # noqa: E402
+from research.reproduce import measured_cells, results_dir  # noqa: E402
 from research.sim import world  # noqa: E402
 
 
@@ -58,9 +58,7 @@ def markdown(summary: list[dict], command: str, in_view: int, starts: int) -> st
              "(the evaluation now draws only such starts: `eval.start_in_view`).", "",
              "| start | model | screw | trials | SR [95% CI] | strict SR | CE (mm) |", "|---|---|---|---|---|---|---|"]
     for s in summary:
-        lines.append(f"| {s['start']} | {s['model']} | {s['screw']} | {s['trials']} | {100 * s['sr']:.0f}% "
-                     f"[{100 * s['sr_lo']:.0f}-{100 * s['sr_hi']:.0f}] | {100 * s['sr_strict']:.0f}% | "
-                     f"{s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f} |")
+        lines.append(f"| {s['start']} | {s['model']} | {s['screw']} | {measured_cells(s)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -19,7 +19,7 @@ import time
 from typing import Sequence
 
 from research import paper
-from research.config import Config, load_config
+from research.config import Config, load_config, read_sweep
 from research.evaluate import stats
 from research.pipeline import point_dir, run_point, stage_done
 from research.plots import figures
@@ -46,7 +46,7 @@ def reproduce(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bo
     args = [str(path), *overrides, *(["--only", *only] if only else [])]
     command = "python experiments/reproduce.py " + " ".join(shlex.quote(a) for a in args)
     write_results(base, points, out, command)
-    left_out = [name for name, _ in sweep_configs(path, overrides) if name not in {n for n, _ in points}]
+    left_out = [name for name in read_sweep(path) if only and name not in only]
     (out / "README.md").write_text(manifest(base, points, command, time.perf_counter() - start, left_out))
     return out
 
@@ -97,10 +97,14 @@ def table2_markdown(summary: list[dict], command: str) -> str:
     for s in summary:
         ref = paper.TABLE2.get(s["model"], {}).get(s["screw"])
         paper_cells = f"{ref[0]}% | {ref[1]:.1f} ± {ref[2]:.1f}" if ref else "- | -"
-        lines.append(f"| {s['model']} | {s['screw']} | {s['trials']} | {100 * s['sr']:.0f}% "
-                     f"[{100 * s['sr_lo']:.0f}-{100 * s['sr_hi']:.0f}] | {100 * s['sr_strict']:.0f}% | "
-                     f"{s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f} | {paper_cells} |")
+        lines.append(f"| {s['model']} | {s['screw']} | {measured_cells(s)} | {paper_cells} |")
     return "\n".join(lines) + "\n"
+
+
+def measured_cells(s: dict) -> str:
+    """The cells 'trials | SR [95% CI] | strict SR | CE (mm)' of one `stats.summarize` row."""
+    return (f"{s['trials']} | {100 * s['sr']:.0f}% [{100 * s['sr_lo']:.0f}-{100 * s['sr_hi']:.0f}] | "
+            f"{100 * s['sr_strict']:.0f}% | {s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f}")
 
 
 def _machine(path: pathlib.Path) -> str:
