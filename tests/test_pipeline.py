@@ -42,7 +42,8 @@ def test_sweep_points_are_named_and_share_one_dataset(tiny_sweep):
 def test_reproduce_writes_table_figures_and_manifest(tiny_sweep):
     _, _, out = tiny_sweep
     for name in ("table2.md", "table2.csv", "trials.csv", "fig5_gcw.png", "fig6_training.png",
-                 "error_vs_distance.png", "servo_trajectories.png", "engagement.png", "README.md", "predictions_det_mph.csv"):
+                 "error_vs_distance.png", "servo_trajectories.png", "engagement.png", "README.md", "predictions_det_mph.csv",
+                 "estimation_error.md", "fig_open_vs_closed_loop.png"):
         assert (out / name).exists(), name
     table = (out / "table2.md").read_text()
     assert "det_mph" in table and "det_sph" in table and "paper SR" in table

@@ -3,6 +3,7 @@
 - `gcw_weights`      Fig. 5: GCW weight vs distance per perception head (the config's Table I values).
 - `training_curves`  Fig. 6a/6b: distance loss and close-range (|d| < 16 mm) error per epoch, per model.
 - `error_vs_distance` open-loop estimation error vs distance, per model (test split predictions).
+- `open_vs_closed_loop` that error beside the error of the estimates the servo acted on, per distance bin.
 - `ablation`         SR and CE vs an ablated variable (a sweep's summary rows).
 """
 
@@ -183,4 +184,30 @@ def servo_trajectories(files: Sequence[pathlib.Path], path: pathlib.Path, source
                 ax.plot(t, est, color=colour, ls=":", lw=0.8)
         ax.set(xlabel="time (s)", ylabel="|offset| (mm)", yscale="log", title=f"M{screw}")
     axes[0].legend()
+    return save(fig, path, source)
+
+
+def open_vs_closed_loop(tables: dict, path: pathlib.Path, source: str) -> pathlib.Path:
+    """Median estimation error per true-distance bin, per model: (a) open loop (solid, test split) against
+    closed loop (dashed, every 10 Hz estimate of the trials); (b) the closed-loop estimates split by where the
+    tip was: above the slot's plane (solid, where the data lies) or below it (dotted). `tables`: model name ->
+    `research.evaluate.estimation_error.ModelErrors`."""
+    from research.evaluate.estimation_error import bin_order
+
+    labels = sorted({b.label for m in tables.values() for b in [*m.open_loop, *m.closed_loop, *m.below]},
+                    key=bin_order)
+    x = {label: i for i, label in enumerate(labels)}
+    fig, axes = figure(2.4, width=7.16, ncols=2)
+    panels = ((axes[0], (("open_loop", "-", "open loop"), ("closed_loop", "--", "closed loop")), "(a) open vs closed loop"),
+              (axes[1], (("above", "-", "tip above plane"), ("below", ":", "tip below plane")), "(b) closed loop, by tip height"))
+    for ax, series, title in panels:
+        for model, m in tables.items():
+            colour = PALETTE.get(model, "k")
+            for field, style, what in series:
+                bins = getattr(m, field)
+                ax.plot([x[b.label] for b in bins], [b.median_mm for b in bins], ls=style, marker=".", color=colour,
+                        label=f"{MODEL_LABELS.get(model, model)}, {what}")
+        ax.set_xticks(range(len(labels)), labels, rotation=20, ha="right")
+        ax.set(xlabel="true distance |d| (mm)", ylabel="median estimation error (mm)", yscale="log", title=title)
+        ax.legend(fontsize="x-small", ncols=2)
     return save(fig, path, source)

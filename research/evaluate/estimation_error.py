@@ -1,0 +1,166 @@
+"""Estimation error open loop (the test split) against closed loop (every estimate the servo acted on).
+
+Open loop: `eval/predictions.csv`, one row per test-split sample (distance_mm = |label|, error_mm =
+|estimate - label|). Closed loop: `eval/trajectories.csv`, one row per 10 Hz estimate of every trial (the
+estimate and the simulator's true tip-minus-slot offset at the instant the images were rendered, mm, torso
+frame). Both are binned by the true distance; the test split's benchmarks (distance exactly 0: the tip on the
+slot, as teleoperation left it) get a bin of their own, since closed loop never sits exactly there.
+The closed-loop estimates are also split by where the tip truly was: above the slot's plane (true z >= 0,
+torso frame: the upper hemisphere every data point is drawn from, `research.data.distances`) or below it
+(beside the screw head, or in the slot), where the network has seen no data.
+
+At convergence: the last estimate of each trial that converged, i.e. what the servo believed when it stopped
+(|estimate|, below `control.converge_threshold` by construction) against where the tip really was.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+BIN_EDGES_MM = (0.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0, np.inf)  # true-distance bins, mm
+BENCHMARK = "benchmark"  # the bin label of test samples at distance exactly 0
+
+
+@dataclass(frozen=True)
+class BinStats:
+    """The estimation error of the samples whose true distance lies in [lo, hi) mm (or the benchmarks)."""
+
+    label: str
+    n: int
+    median_mm: float
+    q25_mm: float
+    q75_mm: float
+
+
+def open_loop(rows: Sequence[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """(true distance, error) in mm of the test-split prediction rows."""
+    return (np.array([float(r["distance_mm"]) for r in rows]), np.array([float(r["error_mm"]) for r in rows]))
+
+
+def closed_loop(rows: Sequence[dict], side: str = "all") -> tuple[np.ndarray, np.ndarray]:
+    """(true distance, error) in mm of the closed-loop estimates: |true| and |estimate - true|; `side` "all",
+    "above" (true z >= 0, the data's hemisphere) or "below" (true z < 0) the slot's plane."""
+    est = _vectors(rows, "est")
+    true = _vectors(rows, "true")
+    keep = {"all": np.ones(len(true), bool), "above": true[:, 2] >= 0, "below": true[:, 2] < 0}[side]
+    return np.linalg.norm(true[keep], axis=1), np.linalg.norm(est[keep] - true[keep], axis=1)
+
+
+def below_plane_fraction(rows: Sequence[dict]) -> float:
+    """The share of closed-loop estimates made with the tip below the slot's plane (true z < 0)."""
+    return float(np.mean(_vectors(rows, "true")[:, 2] < 0)) if rows else 0.0
+
+
+def binned(distance_mm: np.ndarray, error_mm: np.ndarray, benchmark_bin: bool) -> list[BinStats]:
+    """Median and quartiles of the error per true-distance bin (empty bins left out); with `benchmark_bin`,
+    distance exactly 0 is a bin of its own and the first distance bin starts above 0."""
+    out = []
+    at_zero = distance_mm == 0.0
+    if benchmark_bin and at_zero.any():
+        out.append(_stats(BENCHMARK, error_mm[at_zero]))
+    for lo, hi in zip(BIN_EDGES_MM[:-1], BIN_EDGES_MM[1:]):
+        inside = (distance_mm >= lo) & (distance_mm < hi)
+        if benchmark_bin:
+            inside &= ~at_zero
+        if inside.any():
+            out.append(_stats(_bin_label(lo, hi), error_mm[inside]))
+    return out
+
+
+def at_convergence(trajectory_rows: Sequence[dict], trial_rows: Sequence[dict]) -> dict[str, float]:
+    """Medians over the converged trials of their last estimate: |estimate|, |true| and |estimate - true|, mm."""
+    converged = {(r["screw"], r["seed"]) for r in trial_rows if r["reason"] == "converged"}
+    last: dict[tuple[str, str], dict] = {}
+    for r in trajectory_rows:
+        key = (r["screw"], r["seed"])
+        if key in converged and (key not in last or float(r["time_s"]) >= float(last[key]["time_s"])):
+            last[key] = r
+    rows = list(last.values())
+    if not rows:
+        return {"trials": 0}
+    est, true = _vectors(rows, "est"), _vectors(rows, "true")
+    return {"trials": len(rows), "estimate_mm": float(np.median(np.linalg.norm(est, axis=1))),
+            "true_mm": float(np.median(np.linalg.norm(true, axis=1))),
+            "error_mm": float(np.median(np.linalg.norm(est - true, axis=1)))}
+
+
+@dataclass(frozen=True)
+class ModelErrors:
+    """One model's binned errors: open loop, closed loop (all, above and below the slot's plane), and the
+    convergence medians."""
+
+    open_loop: list[BinStats]
+    closed_loop: list[BinStats]
+    above: list[BinStats]
+    below: list[BinStats]
+    below_fraction: float
+    final: dict[str, float]
+
+
+def model_errors(predictions: Sequence[dict], trajectories: Sequence[dict], trials: Sequence[dict]) -> ModelErrors:
+    """Everything this module measures for one model, from its eval files' rows."""
+    return ModelErrors(binned(*open_loop(predictions), benchmark_bin=True),
+                       binned(*closed_loop(trajectories), benchmark_bin=False),
+                       binned(*closed_loop(trajectories, "above"), benchmark_bin=False),
+                       binned(*closed_loop(trajectories, "below"), benchmark_bin=False),
+                       below_plane_fraction(trajectories), at_convergence(trajectories, trials))
+
+
+def markdown(tables: dict[str, ModelErrors], command: str) -> str:
+    """One Markdown table per model (open and closed loop side by side per bin), then the convergence rows."""
+    lines = ["# Estimation error: open loop (test split) against closed loop (the servo's estimates)", "",
+             f"Made by `{command}` from each point's eval/predictions.csv and eval/trajectories.csv. "
+             "Median [quartiles] of |estimate - true| in mm per true-distance bin; n = samples (open loop) or "
+             "10 Hz estimates (closed loop). `benchmark`: test samples with the tip exactly on the slot.", ""]
+    for model, m in tables.items():
+        lines += [f"## {model}", "", "| true distance (mm) | open loop: n | error (mm) | closed loop: n | error (mm) "
+                  "| closed, tip above the slot's plane: n | error (mm) | closed, below it: n | error (mm) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        columns = [{b.label: b for b in bins} for bins in (m.open_loop, m.closed_loop, m.above, m.below)]
+        labels = list(dict.fromkeys(label for column in columns for label in column))
+        for label in sorted(labels, key=bin_order):
+            lines.append(f"| {label} | " + " | ".join(_cells(column.get(label)) for column in columns) + " |")
+        lines += ["", f"{100 * m.below_fraction:.0f}% of the closed-loop estimates were made with the tip below the "
+                  "slot's plane (true z < 0, torso frame), where no data point lies (data directions: the upper hemisphere)."]
+        if m.final.get("trials"):
+            lines += [f"At convergence ({m.final['trials']} converged trials, medians): the servo's last estimate "
+                      f"{m.final['estimate_mm']:.2f} mm, the true offset {m.final['true_mm']:.2f} mm, their "
+                      f"difference {m.final['error_mm']:.2f} mm."]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def csv_rows(tables: dict[str, ModelErrors]) -> list[dict]:
+    """The binned statistics as flat rows (model, loop, bin, n, median, quartiles)."""
+    rows = []
+    for model, m in tables.items():
+        for loop, bins in (("open", m.open_loop), ("closed", m.closed_loop), ("closed_above_plane", m.above),
+                           ("closed_below_plane", m.below)):
+            rows += [{"model": model, "loop": loop, "bin_mm": b.label, "n": b.n, "median_mm": round(b.median_mm, 4),
+                      "q25_mm": round(b.q25_mm, 4), "q75_mm": round(b.q75_mm, 4)} for b in bins]
+    return rows
+
+
+def _vectors(rows: Sequence[dict], prefix: str) -> np.ndarray:
+    return np.array([[float(r[f"{prefix}_{axis}_mm"]) for axis in "xyz"] for r in rows]).reshape(-1, 3)
+
+
+def _stats(label: str, errors: np.ndarray) -> BinStats:
+    q25, median, q75 = np.percentile(errors, [25, 50, 75])
+    return BinStats(label, int(errors.size), float(median), float(q25), float(q75))
+
+
+def bin_order(label: str) -> float:
+    """Benchmarks first, then the distance bins by their lower edge."""
+    return -1.0 if label == BENCHMARK else float(label.split("-")[0].rstrip("+"))
+
+
+def _bin_label(lo: float, hi: float) -> str:
+    return f"{lo:g}+" if np.isinf(hi) else f"{lo:g}-{hi:g}"
+
+
+def _cells(b: BinStats | None) -> str:
+    return "0 | -" if b is None else f"{b.n} | {b.median_mm:.2f} [{b.q25_mm:.2f}-{b.q75_mm:.2f}]"
