@@ -103,6 +103,38 @@ def test_oracle_servo_succeeds_on_every_screw_with_sub_0_3_mm_error():
         assert trace[0]["est_x_mm"] == pytest.approx(trace[0]["true_x_mm"])  # the oracle sees the truth
 
 
+class PushingOracle:
+    """The truth, but 4 mm too high: the servo keeps pushing the tip 4 mm down towards the screw."""
+
+    uses_images = False
+
+    def __init__(self, worker: int) -> None:
+        pass
+
+    def __call__(self, head, torso, head_angles, true_offset):
+        return np.asarray(true_offset) + [0.0, 0.0, 0.004]
+
+
+@pytest.mark.parametrize("contacts", [True, False])
+def test_the_tool_rests_on_the_screw_instead_of_passing_into_it(contacts):
+    """With eval.tool_contacts the bit stops on the head top or in the slot (at most its depth t below the
+    top) or, if it slid off the head, on the plate (the head height k below the top); without, the push
+    carries it into the solid head."""
+    from research.sim.world import ISO1207
+
+    config = load_config(overrides=["eval.trials=2", "eval.workers=1", "eval.gif_trials=0", "control.time_limit=4",
+                                    f"eval.tool_contacts={str(contacts).lower()}"])
+    rows, _ = run_trials(config, PushingOracle, "pushing", trial_specs(config.eval, [4, 8]))
+    for r in rows:
+        iso = ISO1207[r["screw"]]
+        over_head = np.hypot(r["along_mm"], r["perpendicular_mm"]) < iso.dk / 2 * 1e3
+        floor_mm = -(iso.t if over_head else iso.k) * 1e3
+        if contacts:
+            assert r["height_mm"] > floor_mm - 0.3, r
+        else:
+            assert r["height_mm"] < floor_mm - 0.1, r  # inside the head (or the plate)
+
+
 def _starts_in_view(config, seeds, screw=6):
     from research.evaluate.plant import place_start, start_in_view
     from research.evaluate.trial import TrialSpec

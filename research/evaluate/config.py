@@ -16,6 +16,7 @@ class EvalConfig:
     start_max: float = 0.10  # ... up to this, m
     start_elevation: float = 0.3  # the start direction from the slot is at least this far above the head plane, rad
     start_in_view: bool = True  # redraw a start until tip and slot are in both network views, as every data point is
+    tool_contacts: bool = True  # the bit and blade collide with screw head, fixture and bench (false: pass through)
     seed_offset: int = 1_000_000  # trial seeds start here: disjoint from every data seed
     # The bit for each screw (ISO 1207 slot width n and head diameter dk come from research.sim.world.ISO1207).
     blade_thickness_ratio: float = 0.8  # blade thickness b as a fraction of the slot width n

@@ -23,7 +23,7 @@ from research.sim import world
 
 def record_gif(config: Config, estimator: Estimator, specs: Sequence[TrialSpec], path: str | pathlib.Path) -> pathlib.Path:
     """Run `specs` in lockstep while recording, then write one GIF with the trials one after another."""
-    scene = world.build(config.scene)
+    scene = world.build(config.scene, tool_contacts=config.eval.tool_contacts)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
     trials = [setup_trial(scene, config, spec, kin) for spec in specs]
     frames: list[list[np.ndarray]] = [[] for _ in trials]

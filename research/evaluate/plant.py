@@ -13,6 +13,8 @@ tool tip is placed (CPU IK on the true model) `start_min`-`start_max` from the s
 direction at least `start_elevation` above the head plane, the tool axis along the screw axis turned
 by the group's misalignment (with `eval.start_in_view`, redrawn until the tip and the slot centre are in both
 network views, as in every data point); the actuators hold that pose and the arm settles for `SETTLE_S`.
+With `eval.tool_contacts` the bit and blade collide with the screw head, the fixture and the bench
+(`world.build(..., tool_contacts=True)`, which the runner builds): the tip rests on the head (or drops into the slot) instead of passing into it.
 """
 
 from __future__ import annotations

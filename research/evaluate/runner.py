@@ -122,7 +122,7 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
     """One worker: build the estimator and the world once, run `specs` in lockstep batches (rows so far
     to `partial/trials_worker<worker>.csv` after each, if given)."""
     estimator = factory(worker)
-    scene = world.build(config.scene)
+    scene = world.build(config.scene, tool_contacts=config.eval.tool_contacts)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
     rows, traces = [], []
     period = 1.0 / config.control.control_hz

@@ -105,6 +105,8 @@ TOOL_TIP = np.array([0.0, 0.0, -0.16])  # tip of the blade in the tool frame
 TOOL_GRASP_POS = np.array([0.0, 0.035, -0.09])  # nominal tool frame in the hand frame (ee at z=-HAND)
 TOOL_GRASP_QUAT = np.array([0.5, 0.5, 0.5, 0.5])  # tool axes (x, y, z) = hand axes (y, z, x)
 BLADE = (0.0045, 0.0004, 0.004)  # slotted blade half-width, half-thickness, length, m
+TOOL_CONTACT_GEOMS = ("bit", "blade")  # the tool's parts that can touch the screw head and the fixture
+TOOL_FRICTION = 0.3  # sliding friction of steel bit on steel head (MuJoCo's default, 1, is rubber on rubber)
 
 # ---- Bench and fixture -----------------------------------------------------------------------------
 BENCH_TOP = 0.06  # bench top height, m
@@ -131,16 +133,20 @@ class World:
     cfg: SceneConfig
 
 
-def build(cfg: SceneConfig) -> World:
-    """Compile the nominal world (no calibration offsets, nominal grasp, nominal fixture, all screws)."""
-    return World(model=compile_spec(build_spec(cfg)), kinematics_xml=robot_spec(cfg).to_xml(), cfg=cfg)
+def build(cfg: SceneConfig, tool_contacts: bool = False) -> World:
+    """Compile the nominal world (no calibration offsets, nominal grasp, nominal fixture, all screws); with
+    `tool_contacts`, the bit and blade collide with the scene (see `_make_tool_collide`)."""
+    return World(model=compile_spec(build_spec(cfg, tool_contacts)), kinematics_xml=robot_spec(cfg).to_xml(),
+                 cfg=cfg)
 
 
-def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
+def build_spec(cfg: SceneConfig, tool_contacts: bool = False) -> mujoco.MjSpec:
     """The world's spec (robot, bench, fixture, cameras, lights), before compilation."""
     spec = _new_spec("det_world")
     _add_appearance_assets(spec)
     _add_robot(spec, cfg)
+    if tool_contacts:
+        _make_tool_collide(spec)
     _add_scene(spec, cfg)
     _add_cameras(spec, cfg)
     return spec
@@ -274,6 +280,20 @@ def _add_tool(tool: mujoco.MjsBody) -> None:
     _visual(tool, (0.62, 0.62, 0.66, 1), type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, half_t, length / 2],
             pos=TOOL_TIP + [0, 0, length / 2], name="blade")
     tool.add_site(name=TIP_SITE, pos=TOOL_TIP, size=[0.001] * 3, group=SITE_GROUP)
+
+
+def _make_tool_collide(spec: mujoco.MjSpec) -> None:
+    """Let the bit and blade collide with the scene (screw heads, fixture plate, bench).
+
+    Every robot and tool geom is otherwise visual-only: the data generator places the arm kinematically and
+    needs no contacts. A closed-loop trial needs them for the parts that reach the screw, or the servo could
+    push the tip into the head or the plate, where no real tool can be. The tool's geoms get priority, so
+    their friction (`TOOL_FRICTION`) is the contact's. (Set before compiling: MuJoCo leaves bodies without
+    collision geoms out of its collision phases, so switching contypes on a compiled model does nothing.)"""
+    for name in TOOL_CONTACT_GEOMS:
+        geom = spec.geom(name)
+        geom.contype, geom.conaffinity, geom.priority = 1, 1, 1
+        geom.friction = [TOOL_FRICTION, 0.005, 0.0001]
 
 
 def _add_head(spec: mujoco.MjSpec, robot: mujoco.MjsBody, cfg: SceneConfig) -> None:
