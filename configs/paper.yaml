@@ -37,6 +37,11 @@ train:
   shift_pixels: 8            # random translation of each training image, pixels (4% of the width)
   checkpoint_every: 2        # a checkpoint of 30M parameters + AdamW state takes ~1 s to write
 eval:
+  # Session 5's Table II (results/paper/) was evaluated before the tool could touch the screw: the servo could
+  # push the tip into the head or the plate (results/paper/estimation_error.md). Pinned so that those results
+  # keep their key; the next GPU session should delete this line, train the three models again (checkpoints
+  # do not come back from the device) and evaluate them with contacts.
+  tool_contacts: false
   trials: 100                # paper
   workers: 15                # the GPU machine's 16 cores
   batch: 5                   # trials a worker steps at once; its finished rows are saved after each batch
