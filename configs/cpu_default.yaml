@@ -4,12 +4,13 @@
 #
 # Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-13 (session 4): 29.5 min from nothing (dataset of
 # 960 groups 4.7 min, trainings 6.3 / 6.3 / 4 min, 3 x 3 x 30 closed-loop trials ~2.7 min per model; at the
-# limit: keep any addition cheap). Result: results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/
-# servo-trajectory/engagement figures; a second run gave the same table. At this scale (160x120 images, a
+# limit: keep any addition cheap; session 5 re-ran only the evaluations, 15 min beside another job).
+# Result: results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures
+# and estimation_error.md; a second run gave the same table. At this scale (160x120 images, a
 # slim ResNet, 3 epochs) the close range is only partly learnt (DET-MPH's test error for |d| < 16 mm is 4.9 mm
 # against 6.4 mm for predicting zero, but still worse than zero below 8 mm: 3.3 against 2.9 mm) and the servo
-# succeeds in a quarter of the trials (SR 20-27% for DET-MPH, 13-20% DET-SPH, 7% ResNet+MLP, 30 trials per
-# screw); the paper-scale numbers come from configs/paper.yaml on the GPU.
+# succeeds in a fifth of the trials (session 5, with the tool touching the screw: SR 17-30% for DET-MPH, 7-23%
+# DET-SPH, 3-17% ResNet+MLP, 30 trials per screw); the paper-scale numbers come from configs/paper.yaml on the GPU.
 # Why many groups and few epochs: at equal steps, 960 groups instead of 240 halved the close-range
 # validation error of a probe (9.4 -> 4.9 mm); the networks overfit the scenes of a small dataset.
 name: cpu_default
