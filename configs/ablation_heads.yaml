@@ -3,8 +3,10 @@
 #
 #   python experiments/sweep.py configs/ablation_heads.yaml && python experiments/plot.py ablation configs/ablation_heads.yaml
 #
-# Machine: 2 CPU cores. Expected time: ~4 x 8 min. Expected result: runs/ablation_heads/sweep_summary.md
-# and results/ablations/ablation_heads.png (SR and CE vs head count).
+# Machine: 2 CPU cores. Expected time: ~4 x 8 min (heads4 adopts the CPU default's DET-MPH training).
+# Expected result (session 5): results/ablations/ablation_heads.png. Open-loop test error for |d| < 16 mm
+# 7.1 / 8.2 / 4.9 / 4.8 mm for 1 / 2 / 4 / 6 heads (predicting zero: 6.4); SR 7-10 / 0-3 / 17-30 / 3-17%
+# (30 trials per screw): one or two heads do not learn the close range at this scale, four and six do.
 base: cpu_ablation.yaml
 name: ablation_heads
 sweep:

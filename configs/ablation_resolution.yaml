@@ -5,7 +5,7 @@
 #
 # Machine: 2 CPU cores. Expected time: ~40 min (320x240 trains ~4x slower). Expected result:
 # results/ablations/ablation_resolution.png.
-base: cpu_ablation.yaml
+base: cpu_ablation_session2.yaml
 name: ablation_resolution
 sweep:
   scale0.125: [scene.image_scale=0.125]

@@ -1,23 +1,15 @@
-# Shared base of the CPU-scale ablations: the CPU default world, data and network, shorter training and
-# fewer trials so that a whole ablation finishes in under an hour on 2 cores. Not run by itself.
-# Each ablation config names this file under `base:` and adds a `sweep:`.
+# Shared base of the CPU-scale ablations (session 5): the CPU default exactly (world, 960 groups at 160x120,
+# the slim DET-MPH, 3 epochs, 30 trials per screw), so that every ablation shares the CPU default's dataset
+# and its unablated point is the CPU default's DET-MPH. Not run by itself: each ablation config names this
+# file under `base:` and adds a `sweep:`.
+#
+# Machine: 2 CPU cores. A trained point ~6.5 min, its 90 trials ~2.7 min; the dataset (cached by content) is
+# the CPU default's (4.7 min if absent).
+# Expected result: at this scale the network beats predicting zero at close range only modestly (CPU default:
+# 4.9 vs 6.4 mm) and 30 trials per screw give SR intervals of about +-15 points, so an ablation shows large
+# effects only; the open-loop panel (test-split error) is the sharper measure.
 base: cpu_default.yaml
-# The ablations ran (session 2) on the CPU default of that time: 240 groups, a base-width-16 DET with 2 + 2
-# Transformer layers, in a world whose fixture showed all three screws (scene.other_screws, default off since
-# session 4), with trial starts not required in view (eval.start_in_view, default on since session 4).
-# Pinned here so that their results stay reproducible (same stage keys).
-scene:
-  other_screws: true
-data:
-  groups: 240
 model:
   name: det_mph
-  base_width: 16
-  enc_layers: 2
-  dec_layers: 2
-train:
-  epochs: 6
 eval:
-  start_in_view: false
-  trials: 10
   gif_trials: 0
