@@ -16,14 +16,14 @@ from research.config import Config
 from research.control.estimators import Estimator
 from research.control.kinematics import Kinematics
 from research.evaluate.lockstep import run_lockstep
-from research.evaluate.plant import setup_trial
+from research.evaluate.plant import setup_trial, trial_world
 from research.evaluate.trial import TrialSpec
 from research.sim import world
 
 
 def record_gif(config: Config, estimator: Estimator, specs: Sequence[TrialSpec], path: str | pathlib.Path) -> pathlib.Path:
     """Run `specs` in lockstep while recording, then write one GIF with the trials one after another."""
-    scene = world.build(config.scene, tool_contacts=config.eval.tool_contacts)
+    scene = trial_world(config)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
     trials = [setup_trial(scene, config, spec, kin) for spec in specs]
     frames: list[list[np.ndarray]] = [[] for _ in trials]

@@ -14,7 +14,7 @@ direction at least `start_elevation` above the head plane, the tool axis along t
 by the group's misalignment (with `eval.start_in_view`, redrawn until the tip and the slot centre are in both
 network views, as in every data point); the actuators hold that pose and the arm settles for `SETTLE_S`.
 With `eval.tool_contacts` the bit and blade collide with the screw head, the fixture and the bench
-(`world.build(..., tool_contacts=True)`, which the runner builds): the tip rests on the head (or drops into the slot) instead of passing into it.
+(`trial_world`): the tip rests on the head (or drops into the slot) instead of passing into it.
 """
 
 from __future__ import annotations
@@ -119,6 +119,11 @@ class Trial:
     plant: SimPlant
     servo: Servo
     start_distance: float  # |tip - slot centre| when the servo starts, m
+
+
+def trial_world(config: Config) -> world.World:
+    """The nominal world the trials of `config` run in (with the tool's contacts if `eval.tool_contacts`)."""
+    return world.build(config.scene, tool_contacts=config.eval.tool_contacts)
 
 
 def place_start(scene: world.World, config: Config, spec: TrialSpec

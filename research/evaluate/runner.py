@@ -33,7 +33,7 @@ from research.env import configure
 from research.evaluate import stats
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
-from research.evaluate.plant import setup_trial
+from research.evaluate.plant import setup_trial, trial_world
 from research.evaluate.trial import TrialSpec, bit_for, judge, trial_specs
 from research.runs import provenance
 from research.seeding import stream
@@ -122,7 +122,7 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
     """One worker: build the estimator and the world once, run `specs` in lockstep batches (rows so far
     to `partial/trials_worker<worker>.csv` after each, if given)."""
     estimator = factory(worker)
-    scene = world.build(config.scene, tool_contacts=config.eval.tool_contacts)
+    scene = trial_world(config)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
     rows, traces = [], []
     period = 1.0 / config.control.control_hz
