@@ -38,3 +38,17 @@ def test_at_convergence_reads_the_last_estimate_of_converged_trials_only():
     assert final["trials"] == 1
     assert np.isclose(final["estimate_mm"], 0.3) and np.isclose(final["true_mm"], 2.0)
     assert np.isclose(final["error_mm"], 1.7)
+
+
+def test_below_plane_sorts_tips_into_head_plate_and_beside_and_counts_unconverged_trials_in_the_plate():
+    """M6: head radius 5 mm, head height k 3.9 mm below the slot centre."""
+    traces = [_trace(6, 1, 0.0, (0, 0, 0), (1, 0, -1)),      # over the head, below its top
+              _trace(6, 1, 0.1, (0, 0, 0), (8, 0, -2)),      # beside the head, above the plate
+              _trace(6, 1, 0.2, (0, 0, 0), (8, 0, -5)),      # inside the plate
+              _trace(6, 1, 0.3, (0, 0, 0), (0, 0, 3))]       # above the plane
+    trials = [{"screw": "6", "seed": "1", "reason": "timeout", "height_mm": "-5.0"},
+              {"screw": "6", "seed": "2", "reason": "timeout", "height_mm": "-1.0"},
+              {"screw": "6", "seed": "3", "reason": "converged", "height_mm": "-9.0"}]
+    where = ee.below_plane(traces, trials)
+    assert (where.over_head, where.beside_head, where.in_plate) == (0.25, 0.25, 0.25)
+    assert (where.unconverged, where.unconverged_in_plate) == (2, 1)

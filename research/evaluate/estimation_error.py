@@ -7,7 +7,9 @@ frame). Both are binned by the true distance; the test split's benchmarks (dista
 slot, as teleoperation left it) get a bin of their own, since closed loop never sits exactly there.
 The closed-loop estimates are also split by where the tip truly was: above the slot's plane (true z >= 0,
 torso frame: the upper hemisphere every data point is drawn from, `research.data.distances`) or below it
-(beside the screw head, or in the slot), where the network has seen no data.
+(beside the screw head, or in the slot), where the network has seen no data; `below_plane` says where such a
+tip was: over the head (in it, or in its slot), inside the fixture plate (below the head's foot, the head height
+k under the slot centre), or beside the head above the plate (the screw axis taken as torso z).
 
 At convergence: the last estimate of each trial that converged, i.e. what the servo believed when it stopped
 (|estimate|, below `control.converge_threshold` by construction) against where the tip really was.
@@ -20,6 +22,8 @@ from typing import Sequence
 
 import numpy as np
 
+from research.sim.world import ISO1207
+
 BIN_EDGES_MM = (0.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0, np.inf)  # true-distance bins, mm
 BENCHMARK = "benchmark"  # the bin label of test samples at distance exactly 0
 
@@ -29,6 +33,7 @@ class BinStats:
     """The estimation error of the samples whose true distance lies in [lo, hi) mm (or the benchmarks)."""
 
     label: str
+    lo_mm: float  # the bin's lower edge (-1 for the benchmarks): the order bins are shown in
     n: int
     median_mm: float
     q25_mm: float
@@ -43,15 +48,12 @@ def open_loop(rows: Sequence[dict]) -> tuple[np.ndarray, np.ndarray]:
 def closed_loop(rows: Sequence[dict], side: str = "all") -> tuple[np.ndarray, np.ndarray]:
     """(true distance, error) in mm of the closed-loop estimates: |true| and |estimate - true|; `side` "all",
     "above" (true z >= 0, the data's hemisphere) or "below" (true z < 0) the slot's plane."""
-    est = _vectors(rows, "est")
-    true = _vectors(rows, "true")
+    return _closed_loop(_vectors(rows, "est"), _vectors(rows, "true"), side)
+
+
+def _closed_loop(est: np.ndarray, true: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
     keep = {"all": np.ones(len(true), bool), "above": true[:, 2] >= 0, "below": true[:, 2] < 0}[side]
     return np.linalg.norm(true[keep], axis=1), np.linalg.norm(est[keep] - true[keep], axis=1)
-
-
-def below_plane_fraction(rows: Sequence[dict]) -> float:
-    """The share of closed-loop estimates made with the tip below the slot's plane (true z < 0)."""
-    return float(np.mean(_vectors(rows, "true")[:, 2] < 0)) if rows else 0.0
 
 
 def binned(distance_mm: np.ndarray, error_mm: np.ndarray, benchmark_bin: bool) -> list[BinStats]:
@@ -60,13 +62,13 @@ def binned(distance_mm: np.ndarray, error_mm: np.ndarray, benchmark_bin: bool) -
     out = []
     at_zero = distance_mm == 0.0
     if benchmark_bin and at_zero.any():
-        out.append(_stats(BENCHMARK, error_mm[at_zero]))
+        out.append(_stats(BENCHMARK, -1.0, error_mm[at_zero]))
     for lo, hi in zip(BIN_EDGES_MM[:-1], BIN_EDGES_MM[1:]):
         inside = (distance_mm >= lo) & (distance_mm < hi)
         if benchmark_bin:
             inside &= ~at_zero
         if inside.any():
-            out.append(_stats(_bin_label(lo, hi), error_mm[inside]))
+            out.append(_stats(_bin_label(lo, hi), lo, error_mm[inside]))
     return out
 
 
@@ -88,6 +90,33 @@ def at_convergence(trajectory_rows: Sequence[dict], trial_rows: Sequence[dict]) 
 
 
 @dataclass(frozen=True)
+class BelowPlane:
+    """Where the tip was when below the slot's plane, as shares of all closed-loop estimates, and how many of
+    the trials that did not converge ended inside the plate (tip height below -k)."""
+
+    over_head: float  # within the head's radius dk/2 and above its foot: in the head, or in its slot
+    in_plate: float  # below the head's foot
+    beside_head: float  # outside the head's radius, above the plate
+    unconverged: int
+    unconverged_in_plate: int
+
+
+def below_plane(trajectory_rows: Sequence[dict], trial_rows: Sequence[dict]) -> BelowPlane:
+    """Where the closed-loop tips below the slot's plane were, and where the unconverged trials ended."""
+    true = _vectors(trajectory_rows, "true")
+    screws = [int(r["screw"]) for r in trajectory_rows]
+    foot = -np.array([ISO1207[s].k for s in screws]) * 1e3  # mm below the slot centre
+    radius = np.array([ISO1207[s].dk / 2 for s in screws]) * 1e3
+    below, lateral = true[:, 2] < 0, np.linalg.norm(true[:, :2], axis=1)
+    in_plate = below & (true[:, 2] < foot)
+    share = (lambda mask: float(np.mean(mask))) if len(true) else (lambda mask: 0.0)
+    unconverged = [r for r in trial_rows if r["reason"] != "converged"]
+    return BelowPlane(share(below & ~in_plate & (lateral < radius)), share(in_plate),
+                      share(below & ~in_plate & (lateral >= radius)), len(unconverged),
+                      sum(float(r["height_mm"]) < -ISO1207[int(r["screw"])].k * 1e3 for r in unconverged))
+
+
+@dataclass(frozen=True)
 class ModelErrors:
     """One model's binned errors: open loop, closed loop (all, above and below the slot's plane), and the
     convergence medians."""
@@ -97,16 +126,17 @@ class ModelErrors:
     above: list[BinStats]
     below: list[BinStats]
     below_fraction: float
+    where_below: BelowPlane
     final: dict[str, float]
 
 
 def model_errors(predictions: Sequence[dict], trajectories: Sequence[dict], trials: Sequence[dict]) -> ModelErrors:
     """Everything this module measures for one model, from its eval files' rows."""
-    return ModelErrors(binned(*open_loop(predictions), benchmark_bin=True),
-                       binned(*closed_loop(trajectories), benchmark_bin=False),
-                       binned(*closed_loop(trajectories, "above"), benchmark_bin=False),
-                       binned(*closed_loop(trajectories, "below"), benchmark_bin=False),
-                       below_plane_fraction(trajectories), at_convergence(trajectories, trials))
+    est, true = _vectors(trajectories, "est"), _vectors(trajectories, "true")
+    closed = {side: binned(*_closed_loop(est, true, side), benchmark_bin=False) for side in ("all", "above", "below")}
+    return ModelErrors(binned(*open_loop(predictions), benchmark_bin=True), closed["all"], closed["above"],
+                       closed["below"], float(np.mean(true[:, 2] < 0)) if len(true) else 0.0,
+                       below_plane(trajectories, trials), at_convergence(trajectories, trials))
 
 
 def markdown(tables: dict[str, ModelErrors], command: str) -> str:
@@ -120,11 +150,14 @@ def markdown(tables: dict[str, ModelErrors], command: str) -> str:
                   "| closed, tip above the slot's plane: n | error (mm) | closed, below it: n | error (mm) |",
                   "|---|---|---|---|---|---|---|---|---|"]
         columns = [{b.label: b for b in bins} for bins in (m.open_loop, m.closed_loop, m.above, m.below)]
-        labels = list(dict.fromkeys(label for column in columns for label in column))
-        for label in sorted(labels, key=bin_order):
+        for label in ordered_labels([*m.open_loop, *m.closed_loop, *m.above, *m.below]):
             lines.append(f"| {label} | " + " | ".join(_cells(column.get(label)) for column in columns) + " |")
         lines += ["", f"{100 * m.below_fraction:.0f}% of the closed-loop estimates were made with the tip below the "
-                  "slot's plane (true z < 0, torso frame), where no data point lies (data directions: the upper hemisphere)."]
+                  "slot's plane (true z < 0, torso frame), where no data point lies (data directions: the upper hemisphere): "
+                  f"{100 * m.where_below.over_head:.0f}% over the head (in it or in its slot), "
+                  f"{100 * m.where_below.in_plate:.0f}% inside the plate, {100 * m.where_below.beside_head:.0f}% "
+                  f"beside the head above the plate. Of the {m.where_below.unconverged} trials that did not converge, "
+                  f"{m.where_below.unconverged_in_plate} ended inside the plate."]
         if m.final.get("trials"):
             lines += [f"At convergence ({m.final['trials']} converged trials, medians): the servo's last estimate "
                       f"{m.final['estimate_mm']:.2f} mm, the true offset {m.final['true_mm']:.2f} mm, their "
@@ -148,14 +181,14 @@ def _vectors(rows: Sequence[dict], prefix: str) -> np.ndarray:
     return np.array([[float(r[f"{prefix}_{axis}_mm"]) for axis in "xyz"] for r in rows]).reshape(-1, 3)
 
 
-def _stats(label: str, errors: np.ndarray) -> BinStats:
+def _stats(label: str, lo_mm: float, errors: np.ndarray) -> BinStats:
     q25, median, q75 = np.percentile(errors, [25, 50, 75])
-    return BinStats(label, int(errors.size), float(median), float(q25), float(q75))
+    return BinStats(label, lo_mm, int(errors.size), float(median), float(q25), float(q75))
 
 
-def bin_order(label: str) -> float:
-    """Benchmarks first, then the distance bins by their lower edge."""
-    return -1.0 if label == BENCHMARK else float(label.split("-")[0].rstrip("+"))
+def ordered_labels(bins: Sequence[BinStats]) -> list[str]:
+    """The distinct labels of `bins`: benchmarks first, then the distance bins by their lower edge."""
+    return [label for _, label in sorted({(b.lo_mm, b.label) for b in bins})]
 
 
 def _bin_label(lo: float, hi: float) -> str:

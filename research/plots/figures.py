@@ -192,10 +192,9 @@ def open_vs_closed_loop(tables: dict, path: pathlib.Path, source: str) -> pathli
     closed loop (dashed, every 10 Hz estimate of the trials); (b) the closed-loop estimates split by where the
     tip was: above the slot's plane (solid, where the data lies) or below it (dotted). `tables`: model name ->
     `research.evaluate.estimation_error.ModelErrors`."""
-    from research.evaluate.estimation_error import bin_order
+    from research.evaluate.estimation_error import ordered_labels
 
-    labels = sorted({b.label for m in tables.values() for b in [*m.open_loop, *m.closed_loop, *m.below]},
-                    key=bin_order)
+    labels = ordered_labels([b for m in tables.values() for b in [*m.open_loop, *m.closed_loop, *m.below]])
     x = {label: i for i, label in enumerate(labels)}
     fig, axes = figure(2.4, width=7.16, ncols=2)
     panels = ((axes[0], (("open_loop", "-", "open loop"), ("closed_loop", "--", "closed loop")), "(a) open vs closed loop"),
