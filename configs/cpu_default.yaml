@@ -4,7 +4,8 @@
 #
 # Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-13 (session 4): 29.5 min from nothing (dataset of
 # 960 groups 4.7 min, trainings 6.3 / 6.3 / 4 min, 3 x 3 x 30 closed-loop trials ~2.7 min per model; at the
-# limit: keep any addition cheap; session 5 re-ran only the evaluations, 15 min beside another job).
+# limit: keep any addition cheap; session 5 re-ran only the
+# evaluations: 15.0 min beside another job, results/cpu_default/README.md of commit 352dc1d).
 # Result: results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures
 # and estimation_error.md; a second run gave the same table. At this scale (160x120 images, a
 # slim ResNet, 3 epochs) the close range is only partly learnt (DET-MPH's test error for |d| < 16 mm is 4.9 mm
