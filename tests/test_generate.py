@@ -151,3 +151,20 @@ def test_two_worker_processes_write_the_one_process_file(dataset_pair, tmp_path)
     for name in ("label", "q_arm", "q_arm_bench", "head_angles", "true_offset", "group", "screw", "split",
                  "images/head", "images/torso"):
         assert np.array_equal(one.array(name), two.array(name)), name
+
+
+def test_beside_head_points_go_below_the_slot_plane_but_never_into_the_screw_or_plate(tmp_path):
+    from research.sim import world
+
+    config = load_config(overrides=TINY + ["data.points_min=15", "data.points_max=20", "data.beyond_fraction=0",
+                                           "data.band_edges=[0.0,0.016]", "data.beside_head=true"])
+    ds = Dataset.open(generate(config, tmp_path / "beside.h5", progress=False))
+    true = ds.array("true_offset")
+    head = [world.ISO1207[int(s)] for s in ds.array("screw")]
+    height, radius = np.array([h.k for h in head]), np.array([h.dk / 2 for h in head])
+    slot_depth = np.array([h.t for h in head])
+    below = true[:, 2] < 0
+    assert below.sum() >= 5  # ~14% of the 0-16 mm points lie in the zone beside the head
+    assert (true[:, 2] > -height).all()  # never into the plate the head stands on
+    beneath_slot = true[:, 2] < -slot_depth  # deeper than the slot: only beside the head, not inside it
+    assert (np.linalg.norm(true[beneath_slot, :2], axis=1) > radius[beneath_slot]).all()

@@ -20,6 +20,12 @@ class DataConfig:
     beyond_fraction: float = 0.04
     max_distance: float = 0.15
     min_height: float = 0.0015  # the tip stays at least this far above the screw head top, m
+    # False: points on the upper hemisphere around the slot centre (tip above the head's top). True: also
+    # below that plane, beside the head down to `beside_head_clearance` above the plate, where a closed loop
+    # whose tool touches the screw ends up; candidates whose bit or blade would be inside the screw or the
+    # fixture are rejected (a contact check on the group's world).
+    beside_head: bool = False
+    beside_head_clearance: float = 0.0005  # m, tip above the plate at the lowest
     alignment_noise: float = 0.0002  # benchmark tip-to-slot error left by "teleoperation", m (1 sigma)
     val_fraction: float = 0.1
     test_fraction: float = 0.1
@@ -39,6 +45,8 @@ class DataConfig:
         require(0 <= self.beyond_fraction < 1, "data.beyond_fraction", f"must be in [0, 1), got {self.beyond_fraction}")
         require(self.max_distance >= edges[-1], "data.max_distance", "must be >= the last band edge")
         require(self.alignment_noise >= 0, "data.alignment_noise", "must be >= 0")
+        require(0 <= self.beside_head_clearance < 0.0026, "data.beside_head_clearance",
+                f"must be in [0, 0.0026) m (the M4 head's height), got {self.beside_head_clearance}")
         require(0 <= self.val_fraction < 1 and 0 <= self.test_fraction < 1
                 and self.val_fraction + self.test_fraction < 1, "data.val_fraction",
                 "val_fraction + test_fraction must be in [0, 1)")

@@ -1,4 +1,5 @@
-"""Where the data points of a measurement group go: distances per head band, directions above the screw."""
+"""Where the data points of a measurement group go: distances per head band, directions above the screw
+(or, with `data.beside_head`, also beside its head down to the plate)."""
 
 from __future__ import annotations
 
@@ -29,6 +30,16 @@ def sample_directions(rng: np.random.Generator, n: int) -> np.ndarray:
     v = rng.normal(size=(n, 3))
     v[:, 2] = np.abs(v[:, 2])
     return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def sample_zone_directions(rng: np.random.Generator, min_z: np.ndarray) -> np.ndarray:
+    """One unit vector per entry of `min_z` (each in [-1, 1]), uniform on the part of the sphere with
+    z >= min_z (torso frame; by Archimedes, z uniform on [min_z, 1] and the azimuth uniform)."""
+    min_z = np.asarray(min_z, float)
+    z = min_z + (1 - min_z) * rng.random(len(min_z))
+    azimuth = 2 * np.pi * rng.random(len(min_z))
+    r = np.sqrt(np.clip(1 - z**2, 0, None))
+    return np.stack([r * np.cos(azimuth), r * np.sin(azimuth), z], axis=1)
 
 
 def assign_splits(cfg: DataConfig, rng: np.random.Generator, groups: int) -> np.ndarray:

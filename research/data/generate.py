@@ -4,7 +4,8 @@ For each group: randomise the scene (screw, fixture placement, grasp, tool-to-sc
 lighting, materials, head angles); put the true tool tip on the slot centre (what teleoperation leaves,
 up to `data.alignment_noise`) and record the benchmark; then move the end effector, at the benchmark's
 orientation *as the controller's model sees it*, by random offsets, and turn the head at random; keep a
-point only if tip and screw are in both views. Each point is recorded as the encoders read it.
+point only if tip and screw are in both views (and, with `data.beside_head`, the tool clear of the screw
+and the fixture). Each point is recorded as the encoders read it.
 
 Label of a point: `p_ee(q_enc) - p_ee(q_enc_bench)` with the controller's nominal model (the MuJoCo model
 without calibration offsets) at the encoder readings: never the simulator's truth. The truth
@@ -31,7 +32,8 @@ from tqdm import tqdm
 from research.config import Config, to_yaml
 from research.data.batched_ik import BatchedIK
 from research.data.dataset import DatasetWriter
-from research.data.distances import assign_splits, sample_bands, sample_directions, sample_in_bands
+from research.data.distances import (assign_splits, sample_bands, sample_directions, sample_in_bands,
+                                     sample_zone_directions)
 from research.runs import provenance
 from research.seeding import stream
 from research.sim import cameras, placement, randomize, render, robot, world
@@ -39,7 +41,7 @@ from research.sim import cameras, placement, randomize, render, robot, world
 IK_POSITION_TOL = 2e-5  # m; a point's label is computed from where it really went, so this is loose
 IK_ROTATION_TOL = 2e-4  # rad
 IK_ITERATIONS = 25  # damped least squares steps; >99% of points converge, rejects are replaced
-CANDIDATES = 8  # placements drawn per data point, in its band; the first reachable, visible one is kept
+CANDIDATES = 8  # placements drawn per data point, in its band; the first reachable, visible (clear) one is kept
 
 
 @dataclass
@@ -51,6 +53,7 @@ class Group:
     split: int
     params: randomize.GroupParams
     model: mujoco.MjModel  # the nominal model with this group's randomisation applied
+    collider: mujoco.MjModel | None  # the same with the tool's contacts on (data.beside_head), else None
     tip_in_ee: np.ndarray  # (3,) tool tip in the ee frame, m (true grasp)
     tool_in_ee: np.ndarray  # (3, 3) tip-site axes in the ee frame (true grasp)
     slot_pos: np.ndarray  # (3,) slot centre, torso frame, m
@@ -69,6 +72,8 @@ class Generator:
         self.world = world.build(self.scene)
         self.model = self.world.model
         self.offsets = randomize.sample_robot(self.scene, stream(config.seed, "scene")).joint_offsets
+        # Only to check that a point's tool is clear of the screw and fixture: IK and rendering use `model`.
+        self.contact_model = world.build(self.scene, tool_contacts=True).model if self.data_cfg.beside_head else None
         self.ik = BatchedIK(self.model, world.EE_SITE, world.ARM_JOINTS, iterations=IK_ITERATIONS)
         self.arm_adr = np.array([self.model.joint(j).qposadr[0] for j in world.ARM_JOINTS])
         self.head_adr = np.array([self.model.joint(j).qposadr[0] for j in world.HEAD_JOINTS])
@@ -108,14 +113,25 @@ class Generator:
         slot_pos = data.site(world.slot_site(screw)).xpos.copy()
         points = int(rng.integers(self.data_cfg.points_min, self.data_cfg.points_max + 1))
         bands = np.repeat(sample_bands(self.data_cfg, rng, points), CANDIDATES)
-        offsets = sample_in_bands(self.data_cfg, rng, bands)[:, None] * sample_directions(rng, len(bands))
+        distances = sample_in_bands(self.data_cfg, rng, bands)
+        offsets = distances[:, None] * self._directions(rng, screw, distances)
         offsets = np.concatenate([np.zeros((1, 3)), offsets])
         # Head angles are drawn independently of the tool's offset (as the group's own are): aiming the head
         # at the tool would let the network read the offset from its head-angle input.
         jitter = rng.uniform(-1, 1, (len(offsets) - 1, 2)) * [self.scene.head_yaw_range, self.scene.head_pitch_range]
         head_q = np.concatenate([params.head_angles[None], [self.scene.head_yaw, self.scene.head_pitch] + jitter])
-        return Group(index, screw, int(self.splits[index]), params, model, tip_in_ee, tool_in_ee,
+        collider = randomize.apply(self.contact_model, params) if self.contact_model is not None else None
+        return Group(index, screw, int(self.splits[index]), params, model, collider, tip_in_ee, tool_in_ee,
                      slot_pos, offsets, head_q, points)
+
+    def _directions(self, rng: np.random.Generator, screw: int, distances: np.ndarray) -> np.ndarray:
+        """Unit offset directions (torso frame), one per distance (m): the upper hemisphere, or with
+        `data.beside_head` the sphere down to the plate's clearance below the slot's plane (the head's
+        height), so that a point never lies deeper than the plate; `_tool_clear` rejects those in the head."""
+        if not self.data_cfg.beside_head:
+            return sample_directions(rng, len(distances))
+        depth = world.ISO1207[screw].k - self.data_cfg.beside_head_clearance
+        return sample_zone_directions(rng, -np.minimum(depth / np.maximum(distances, 1e-9), 1.0))
 
     def _bench_targets(self, groups: list[Group]) -> tuple[np.ndarray, np.ndarray]:
         """True ee poses that put each group's tip on its slot centre (plus alignment noise), the tool
@@ -209,7 +225,8 @@ class Generator:
             mujoco.mj_kinematics(g.model, data)
             mujoco.mj_camlight(g.model, data)
             tip, slot = data.site_xpos[tip_id].copy(), data.site_xpos[slot_id].copy()
-            if (ok[j] or j == 0) and placement.in_views(g.model, data, (tip, slot), self.scene.image_scale):
+            if (ok[j] or j == 0) and placement.in_views(g.model, data, (tip, slot), self.scene.image_scale) \
+                    and (j == 0 or self._tool_clear(g, q)):
                 keep.append(j)
                 true_offset.append(tip - slot)
         q_true = q_true[keep]
@@ -220,6 +237,18 @@ class Generator:
                 "q_arm": enc[:, self.arm_adr], "q_arm_bench": np.repeat(enc_bench[None, self.arm_adr], n, 0),
                 "label": label, "true_offset": np.array(true_offset), "group": np.full(n, g.index),
                 "screw": np.full(n, g.screw), "split": np.full(n, g.split), "q_true": q_true}
+
+    @staticmethod
+    def _tool_clear(g: Group, q: np.ndarray) -> bool:
+        """True unless the bit or blade would be inside the screw, the fixture or the bench at joints `q`
+        (checked only with `data.beside_head`: on the upper hemisphere the tool stays above the head)."""
+        if g.collider is None:
+            return True
+        data = mujoco.MjData(g.collider)
+        data.qpos[:] = q
+        mujoco.mj_kinematics(g.collider, data)
+        mujoco.mj_collision(g.collider, data)
+        return not np.any(data.contact.dist[:data.ncon] < 0)
 
     def _render(self, groups: list[Group], q_trues: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
         """Head and torso views (N, H, W, 3) of each group's world at its true joints (N, nq), with sensor
