@@ -4,7 +4,7 @@
 #   python experiments/sweep.py configs/ablation_gain.yaml && python experiments/plot.py ablation configs/ablation_gain.yaml
 #
 # Machine: 2 CPU cores. Expected time: ~5 x 8 min. Expected result: results/ablations/ablation_gain.png.
-base: cpu_ablation_session2.yaml
+base: cpu_ablation.yaml
 name: ablation_gain
 sweep:
   sph_gain10: [model.name=det_sph, model.single_head_gain=10]
