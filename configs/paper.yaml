@@ -29,7 +29,7 @@ data:
 model:                       # ResNet18 per camera, d_model 256, 4 + 4 Transformer layers
   compute_dtype: bfloat16
 train:
-  epochs: 50                 # paper: 125 (on a third of the groups); session 5's 25 left train error at 1.4 mm
+  epochs: 25                 # paper: 125 (on a third of the groups)
   batch_size: 32
   lr: 0.0001                 # paper: 1e-5 (their backbone was likely pretrained; ours trains from scratch)
   schedule: cosine
@@ -37,6 +37,11 @@ train:
   shift_pixels: 8            # random translation of each training image, pixels (4% of the width)
   checkpoint_every: 2        # a checkpoint of 30M parameters + AdamW state takes ~1 s to write
 eval:
+  # Session 5's Table II (results/paper/) was evaluated before the tool could touch the screw: the servo could
+  # push the tip into the head or the plate (results/paper/estimation_error.md). Pinned so that those results
+  # keep their key; the next GPU session should delete this line, train the three models again (checkpoints
+  # do not come back from the device) and evaluate them with contacts.
+  tool_contacts: false
   trials: 100                # paper
   workers: 15                # the GPU machine's 16 cores
   batch: 5                   # trials a worker steps at once; its finished rows are saved after each batch
@@ -45,3 +50,6 @@ sweep:
   det_mph: [model.name=det_mph]
   det_sph: [model.name=det_sph]
   resnet_mlp: [model.name=resnet_mlp]
+  # DET-MPH again, trained the same way, evaluated with the tool's contacts (session 6: the device time left
+  # after a lost machine fitted one model, not three).
+  det_mph_contacts: [model.name=det_mph, eval.tool_contacts=true]
