@@ -50,6 +50,3 @@ sweep:
   det_mph: [model.name=det_mph]
   det_sph: [model.name=det_sph]
   resnet_mlp: [model.name=resnet_mlp]
-  # DET-MPH again, trained the same way, evaluated with the tool's contacts (session 6: the device time left
-  # after a lost machine fitted one model, not three).
-  det_mph_contacts: [model.name=det_mph, eval.tool_contacts=true]

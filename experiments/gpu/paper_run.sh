@@ -35,11 +35,13 @@
 # Each call returns gpu.txt, logs-MODE.tar.gz and per point paper-<point>.tar.gz (the stage finished) or
 # partial-<point>.tar.gz (metrics, logs and finished trials, eval/partial/, so far). Back here: `python experiments/gpu/collect.py
 # /work/.device/<call>/*.tar.gz` then `python experiments/reproduce.py configs/paper.yaml`.
-# BUDGET_S (default 540) stops the work in time to pack; OVERRIDES="key=value ..." adds config overrides.
+# BUDGET_S (default 540) stops the work in time to pack; OVERRIDES="key=value ..." adds config overrides;
+# CONFIG (default configs/paper.yaml) runs the points of another config whose name is its file's stem.
 set -uo pipefail
 mode=${1:?usage: paper_run.sh train|eval|all POINT [POINT ...]}; shift
 [ $# -ge 1 ] || { echo "paper_run.sh: name at least one point of configs/paper.yaml" >&2; exit 2; }
 case "$mode" in train|eval|all) ;; *) echo "paper_run.sh: unknown mode $mode (train, eval or all)" >&2; exit 2;; esac
+config=${CONFIG:-configs/paper.yaml}; name=$(basename "$config" .yaml)
 source experiments/gpu/env.sh
 export XLA_PYTHON_CLIENT_PREALLOCATE=false   # several trainings or evaluation workers share the GPU
 read -r -a EXTRA <<< "${OVERRIDES:-}"
@@ -54,7 +56,7 @@ stage() {
   local point=$1 until=$2; shift 2
   local left=$(( deadline - $(date +%s) ))
   [ "$left" -gt 10 ] || { echo "[paper_run] no time left for $point/$until"; return 1; }
-  timeout "$left" python3 experiments/gpu/run_points.py configs/paper.yaml run_root=runs "${EXTRA[@]}" "$@" \
+  timeout "$left" python3 experiments/gpu/run_points.py "$config" run_root=runs "${EXTRA[@]}" "$@" \
     --only "$point" --until "$until" --out "$OUT" 2>&1 | tr '\r' '\n' \
     | grep --line-buffered -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" > "$logs/$point-$until.txt"
   local rc=$?
@@ -76,7 +78,7 @@ esac
 echo "[paper_run] $mode ${*}: $(( $(date +%s) - start )) s" | tee -a "$OUT/gpu.txt"
 # Whatever did not finish its stage still sends back its metrics and logs (no checkpoints, no datasets).
 for point in "$@"; do
-  if [ -f "$OUT/paper-$point.tar.gz" ]; then rm -f "$OUT/partial-$point.tar.gz"
-  elif [ -d "runs/paper-$point" ]; then tar czf "$OUT/partial-$point.tar.gz" -C runs --exclude=checkpoints "paper-$point"; fi
+  if [ -f "$OUT/$name-$point.tar.gz" ]; then rm -f "$OUT/partial-$point.tar.gz"
+  elif [ -d "runs/$name-$point" ]; then tar czf "$OUT/partial-$point.tar.gz" -C runs --exclude=checkpoints "$name-$point"; fi
 done
 tar czf "$OUT/logs-$mode.tar.gz" -C "$logs" .
