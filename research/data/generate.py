@@ -85,7 +85,6 @@ class Generator:
         self.renderer = render.ClassicRenderer(self.render_model) if self.data_cfg.renderer == "classic" else \
             render.WarpRenderer(self.render_model, self.data_cfg.render_batch)
         self.splits = assign_splits(self.data_cfg, stream(config.seed, "data"), self.data_cfg.groups)
-        self.ik_batch = self.data_cfg.batch_groups * (1 + self.data_cfg.points_max * CANDIDATES)
 
     # ---- planning (CPU, per group) ------------------------------------------------------------------
     def _home_pose(self) -> np.ndarray:
@@ -183,59 +182,97 @@ class Generator:
 
     def batch(self, groups: list[Group]) -> list[dict[str, np.ndarray]]:
         """IK, encoder readings, labels, visibility and images of a batch of groups."""
-        offsets = self.offsets
         # Benchmark: the true robot (teleoperated) puts the tip on the slot.
         bench_pos, bench_mat = self._bench_targets(groups)
         seeds = np.repeat(self.home[None], len(groups), 0)
         q_bench, bench_ok = self._solve(seeds, bench_pos, bench_mat, self.data_cfg.batch_groups)
         enc_bench = self._encoders(q_bench)
         nom_pos, nom_mat = self._ee_nominal(enc_bench)
-        # Points: the controller moves its model's ee by the offsets at fixed (model) orientation.
-        counts = [len(g.offsets) for g in groups]
-        target_pos = np.concatenate([nom_pos[i] + g.offsets for i, g in enumerate(groups)])
-        target_mat = np.concatenate([np.repeat(nom_mat[i][None], c, 0) for i, c in enumerate(counts)])
-        seeds = np.concatenate([np.repeat(enc_bench[i][None], c, 0) for i, c in enumerate(counts)])
-        q_cmd, cmd_ok = self._solve(seeds, target_pos, target_mat, self.ik_batch)
-        q_cmd[np.cumsum([0, *counts[:-1]])] = enc_bench  # row 0 of each group is the benchmark itself
-        out, start = [], 0
         for i, g in enumerate(groups):
-            rows = slice(start, start + counts[i])
-            start += counts[i]
             if not bench_ok[i]:
                 raise RuntimeError(f"group {g.index}: the benchmark IK failed; the target is out of reach "
                                    "(check scene.fixture_range and the work point)")
-            q_true = q_cmd[rows] + offsets  # what the true joints are at the commanded readings
-            q_true[:, self.head_adr] = g.head_q
-            out.append(self._record(g, q_true, enc_bench[i], cmd_ok[rows]))
+        kept = self._place_points(groups, enc_bench, nom_pos, nom_mat)
+        out = [self._record(g, rows, enc_bench[i]) for i, (g, rows) in enumerate(zip(groups, kept))]
         views = self._render(groups, [samples["q_true"] for samples in out])
         for samples, (head, torso) in zip(out, views):
             samples["images/head"], samples["images/torso"] = head, torso
         return out
 
+    # ---- choosing each point's placement (IK rounds over the candidates) -----------------------------
+    def _place_points(self, groups: list[Group], enc_bench: np.ndarray, nom_pos: np.ndarray,
+                      nom_mat: np.ndarray) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+        """Per group, the kept samples in row order as (q_true (nq,), true tip - slot (3,) m): the benchmark if
+        both views see tip and screw, then for each point its first candidate that the IK reaches and that
+        passes `_accept`. The controller moves its model's ee by the candidate's offset at fixed (model)
+        orientation. Candidate k of a point is solved only if candidates 0..k-1 failed (round k), so most
+        points cost one IK solve instead of CANDIDATES."""
+        datas = [mujoco.MjData(g.model) for g in groups]
+        kept: list[dict[int, tuple[np.ndarray, np.ndarray]]] = [{} for _ in groups]
+        for i, g in enumerate(groups):  # row 0, the benchmark, is where the encoders already are
+            q_true = self._true_joints(g, enc_bench[i], 0)
+            seen = self._accept(g, datas[i], q_true, row=0)
+            if seen is not None:
+                kept[i][0] = q_true, seen
+        pending = [(i, p) for i, g in enumerate(groups) for p in range(g.points)]
+        for k in range(CANDIDATES):
+            if not pending:
+                break
+            rows = [1 + p * CANDIDATES + k for _, p in pending]
+            index = np.array([i for i, _ in pending])
+            q_cmd, ok = self._solve_rounds(enc_bench[index], np.array(
+                [nom_pos[i] + groups[i].offsets[r] for (i, _), r in zip(pending, rows)]), nom_mat[index])
+            still = []
+            for (i, p), row, q, reached in zip(pending, rows, q_cmd, ok):
+                q_true = self._true_joints(groups[i], q, row)
+                seen = self._accept(groups[i], datas[i], q_true, row) if reached else None
+                if seen is None:
+                    still.append((i, p))
+                else:
+                    kept[i][row] = q_true, seen
+            pending = still
+        return [[group[row] for row in sorted(group)] for group in kept]
+
+    def _solve_rounds(self, seeds: np.ndarray, pos: np.ndarray, mat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Batched IK of any number of candidates, in chunks of two fixed sizes (each compiles once): one
+        candidate for every point of a batch (round 0), a quarter of that for the later rounds."""
+        full = self.data_cfg.batch_groups * self.data_cfg.points_max
+        size = full if len(seeds) > full // 4 else max(1, full // 4)
+        parts = [self._solve(seeds[a:a + size], pos[a:a + size], mat[a:a + size], size)
+                 for a in range(0, len(seeds), size)]
+        return np.concatenate([q for q, _ in parts]), np.concatenate([ok for _, ok in parts])
+
+    def _true_joints(self, g: Group, q_enc: np.ndarray, row: int) -> np.ndarray:
+        """The true joints (nq,) when the encoders read `q_enc` and the head is turned as row `row` wants."""
+        q_true = q_enc + self.offsets
+        q_true[self.head_adr] = g.head_q[row]
+        return q_true
+
+    def _accept(self, g: Group, data: mujoco.MjData, q_true: np.ndarray, row: int) -> np.ndarray | None:
+        """The true tip-to-slot offset (3,) m if both views see tip and slot at `q_true` (and, except for the
+        benchmark, the tool is clear of the screw and fixture), else None."""
+        data.qpos[:] = q_true
+        mujoco.mj_kinematics(g.model, data)
+        mujoco.mj_camlight(g.model, data)
+        tip = data.site(world.TIP_SITE).xpos.copy()
+        slot = data.site(world.slot_site(g.screw)).xpos.copy()
+        if not placement.in_views(g.model, data, (tip, slot), self.scene.image_scale):
+            return None
+        if row > 0 and not self._tool_clear(g, q_true):
+            return None
+        return tip - slot
+
     # ---- recording (CPU, per group) ----------------------------------------------------------------
-    def _record(self, g: Group, q_true: np.ndarray, enc_bench: np.ndarray, ok: np.ndarray) -> dict:
-        data = mujoco.MjData(g.model)
-        tip_id, slot_id = g.model.site(world.TIP_SITE).id, g.model.site(world.slot_site(g.screw)).id
-        keep, true_offset = [], []
-        for j, q in enumerate(q_true):
-            point = (j - 1) // CANDIDATES  # -1: the benchmark
-            if keep and point >= 0 and (keep[-1] - 1) // CANDIDATES == point:
-                continue  # this point already has its sample
-            data.qpos[:] = q
-            mujoco.mj_kinematics(g.model, data)
-            mujoco.mj_camlight(g.model, data)
-            tip, slot = data.site_xpos[tip_id].copy(), data.site_xpos[slot_id].copy()
-            if (ok[j] or j == 0) and placement.in_views(g.model, data, (tip, slot), self.scene.image_scale) \
-                    and (j == 0 or self._tool_clear(g, q)):
-                keep.append(j)
-                true_offset.append(tip - slot)
-        q_true = q_true[keep]
+    def _record(self, g: Group, rows: list[tuple[np.ndarray, np.ndarray]], enc_bench: np.ndarray) -> dict:
+        """One group's samples from its kept rows (q_true, true offset): encoder readings and labels."""
+        q_true = np.array([q for q, _ in rows]).reshape(-1, self.model.nq)
+        true_offset = np.array([t for _, t in rows]).reshape(-1, 3)
         enc = self._encoders(q_true)
         label = self._ee_nominal(enc)[0] - self._ee_nominal(enc_bench[None])[0]
-        n = len(keep)
+        n = len(rows)
         return {"head_angles": enc[:, self.head_adr],
                 "q_arm": enc[:, self.arm_adr], "q_arm_bench": np.repeat(enc_bench[None, self.arm_adr], n, 0),
-                "label": label, "true_offset": np.array(true_offset), "group": np.full(n, g.index),
+                "label": label, "true_offset": true_offset, "group": np.full(n, g.index),
                 "screw": np.full(n, g.screw), "split": np.full(n, g.split), "q_true": q_true}
 
     @staticmethod
