@@ -153,7 +153,7 @@ def markdown(tables: dict[str, ModelErrors], command: str) -> str:
         for label in ordered_labels([*m.open_loop, *m.closed_loop, *m.above, *m.below]):
             lines.append(f"| {label} | " + " | ".join(_cells(column.get(label)) for column in columns) + " |")
         lines += ["", f"{100 * m.below_fraction:.0f}% of the closed-loop estimates were made with the tip below the "
-                  "slot's plane (true z < 0, torso frame), where no data point lies (data directions: the upper hemisphere): "
+                  "slot's plane (true z < 0, torso frame), where the default data has no point (data.beside_head puts some there): "
                   f"{100 * m.where_below.over_head:.0f}% over the head (in it or in its slot), "
                   f"{100 * m.where_below.in_plate:.0f}% inside the plate, {100 * m.where_below.beside_head:.0f}% "
                   f"beside the head above the plate. Of the {m.where_below.unconverged} trials that did not converge, "
