@@ -144,6 +144,7 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
                        color=colour, marker="o", ls="none", capsize=2, label=str(screw))
     ax_sr.set(ylabel="success rate (%)", ylim=(0, 105), title=f"(a) SR: {title}")
     ax_ce.set(ylabel="convergence error (mm)", title=f"(b) CE: {title}")
+    ax_ce.set_ylim(bottom=0)  # a CE is a distance: the lower std bar of a skewed, runaway-heavy CE stops at 0
     ax_sr.legend()
     if offline:
         ax_off = axes[2]
