@@ -8,6 +8,12 @@
 #   python experiments/sweep.py configs/ablation_coverage.yaml && python experiments/plot.py ablation configs/ablation_coverage.yaml
 #
 # Machine: 2 CPU cores. Expected time: ~15 min (upper_hemisphere adopts the CPU default's DET-MPH).
+# Result (session 6; results/ablations/ablation_coverage.png, _summary.md, _estimation_error.md): no gain at
+# this scale. SR 17 / 20 / 30% (upper hemisphere) against 17 / 20 / 7% (beside_head) on M4 / M6 / M8, 30
+# trials each; the closed loop still spent 45% of its estimates below the plane, and its error there barely
+# moved (0-2 mm: 2.62 -> 2.53 mm, 2-4 mm: 3.42 -> 3.35 mm), while above the plane it grew (0-2 mm: 1.74 ->
+# 2.24 mm): the slim CPU network spreads the same training over a larger region. Whether the paper-scale
+# network gains from it is open (it needs a GPU run).
 base: cpu_ablation.yaml
 name: ablation_coverage
 sweep:
