@@ -8,15 +8,17 @@
 # batch-1 latency of the paper's DET-MPH at 240x320 and 480x640, batch 32 and 128) and
 # $OUT/bench_generate.md (samples/s of the generator at 320x240 and 640x480, classic and Warp); back here
 # `python experiments/gpu/collect.py --bench /work/.device/<call>/files/bench_*.md` files them under
-# results/bench/. BUDGET_S (default 540) bounds the whole call; each step gets what is left.
+# results/bench/. BUDGET_S (default 540) bounds the whole call; each step gets what is left. PARTS (default
+# "train generate") picks the benchmarks; BENCH_GROUPS (default 120) sizes the generator's.
 set -uo pipefail
 source experiments/gpu/env.sh
 deadline=$(( $(date +%s) + ${BUDGET_S:-540} ))
 left() { echo $(( deadline - $(date +%s) )); }
 gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -n 1)
 header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); command: $*"; echo; }
+parts=" ${PARTS:-train generate} "; groups=${BENCH_GROUPS:-120}
 
-{ header "python3 experiments/bench_train.py configs/paper.yaml --resolutions R --batch B (most wanted first)"
+[[ "$parts" == *" train "* ]] && { header "python3 experiments/bench_train.py configs/paper.yaml --resolutions R --batch B (most wanted first)"
   for run in "240x320 32 20" "240x320 128 10" "480x640 32 10"; do
     read -r res batch steps <<< "$run"
     [ "$(left)" -gt 20 ] || break
@@ -24,10 +26,10 @@ header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); command: $*"
     echo
   done
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_train.md"
-[ "$(left)" -gt 30 ] || exit 0
-{ header "python3 experiments/bench_generate.py configs/paper.yaml [data.renderer=warp data.render_batch=1024] --groups 120 --scales 0.5 1.0"
-  timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml --groups 120 --scales 0.5 1.0
+[ "$(left)" -gt 30 ] && [[ "$parts" == *" generate "* ]] || exit 0
+{ header "python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 [data.renderer=warp data.render_batch=1024] --groups $groups --scales 0.5 1.0"
+  timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 --groups "$groups" --scales 0.5 1.0
   echo
-  timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml data.renderer=warp data.render_batch=1024 \
-    --groups 120 --scales 0.5 1.0
+  timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp \
+    data.render_batch=1024 --groups "$groups" --scales 0.5 1.0
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_generate.md"
