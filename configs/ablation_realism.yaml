@@ -6,7 +6,7 @@
 #
 # Machine: 2 CPU cores. Expected time: ~5 x 10 min. Expected result: results/ablations/ablation_realism.png;
 # label error grows with encoder coarseness, hardly with calibration error (the paper's second-order claim).
-base: cpu_ablation.yaml
+base: cpu_ablation_session2.yaml
 name: ablation_realism
 sweep:
   calib0: [scene.calibration_std=0.0]
