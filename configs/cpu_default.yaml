@@ -2,16 +2,18 @@
 #
 #   python experiments/reproduce.py configs/cpu_default.yaml
 #
-# Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-13 (session 4): 29.5 min from nothing (dataset of
-# 960 groups 4.7 min, trainings 6.3 / 6.3 / 4 min, 3 x 3 x 30 closed-loop trials ~2.7 min per model; at the
-# limit: keep any addition cheap; session 5 re-ran only the
-# evaluations: 15.0 min beside another job, results/cpu_default/README.md of commit 352dc1d).
+# Machine: 2 CPU cores, no GPU (like CI). Measured 2026-12-14 (session 6, fresh clone, README's first command):
+# 32.6 min including the set-up, 31.7 min for this command (dataset of 960 groups 4.4 min, trainings 7.2 /
+# 6.6 / 4.5 min, 3 x 3 x 30 closed-loop trials with tool contacts ~2.7 min per model), over the 30-min target
+# (session 4, before tool contacts: 29.5 min); keep any addition cheap.
 # Result: results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures
-# and estimation_error.md; a second run gave the same table. At this scale (160x120 images, a
-# slim ResNet, 3 epochs) the close range is only partly learnt (DET-MPH's test error for |d| < 16 mm is 4.9 mm
-# against 6.4 mm for predicting zero, but still worse than zero below 8 mm: 3.3 against 2.9 mm) and the servo
-# succeeds in a fifth of the trials (session 5, with the tool touching the screw: SR 17-30% for DET-MPH, 7-23%
-# DET-SPH, 3-17% ResNet+MLP, 30 trials per screw); the paper-scale numbers come from configs/paper.yaml on the GPU.
+# and estimation_error.md. At this scale (160x120 images, a slim ResNet, 3 epochs) the close range is only
+# partly learnt (DET-MPH's test error for |d| < 16 mm is 5.1 mm against 6.4 mm for predicting zero) and the
+# servo succeeds in a fifth of the trials (session 6: SR 17-27% for DET-MPH, 10-17% DET-SPH, 3-7% ResNet+MLP,
+# 30 trials per screw); the paper-scale numbers come from configs/paper.yaml on the GPU. Run-to-run spread:
+# session 5's dataset differed from session 6's in 15 encoder readings (one step each) and some pixels by one
+# grey level (the generator's IK batches changed), and DET-MPH moved from 4.9 to 5.1 mm and from SR 17 / 20 /
+# 30% to 23 / 27 / 17% (M4 / M6 / M8): differences of 10 points at 30 trials are noise.
 # Why many groups and few epochs: at equal steps, 960 groups instead of 240 halved the close-range
 # validation error of a probe (9.4 -> 4.9 mm); the networks overfit the scenes of a small dataset.
 name: cpu_default
