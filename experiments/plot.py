@@ -22,6 +22,7 @@ import sys  # noqa: E402
 from research.config import load_config  # noqa: E402
 from research.evaluate import estimation_error  # noqa: E402
 from research.plots import figures  # noqa: E402
+from research.reproduce import point_errors  # noqa: E402
 from research.sweep import sweep_configs, write_table  # noqa: E402
 
 
@@ -65,10 +66,7 @@ def main() -> None:
                     "the error of always predicting zero).")
         write_table(rows, out.with_name(base.name + "_summary.csv"), preamble)
         print(figures.ablation(rows, [n for n, _ in points], base.name, out, source, offline))
-        errors = {name: estimation_error.model_errors(*(figures.read_csv(pathlib.Path(c.run_root) / c.name / "eval" /
-                                                                         f"{table}.csv")
-                                                        for table in ("predictions", "trajectories", "trials")))
-                  for name, c in points}
+        errors = {name: point_errors(config) for name, config in points}
         errors_md = out.with_name(base.name + "_estimation_error.md")
         errors_md.write_text(estimation_error.markdown(errors, source))
         print(errors_md)

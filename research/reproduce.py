@@ -81,14 +81,17 @@ def write_results(base: Config, points: list[tuple[str, Config]], out: pathlib.P
 
 def estimation_errors(points: list[tuple[str, Config]], out: pathlib.Path, command: str) -> None:
     """estimation_error.{md,csv} and fig_open_vs_closed_loop: each model's open- against closed-loop error."""
-    tables = {}
-    for _, config in points:
-        eval_dir = point_dir(config) / "eval"
-        tables[config.model.name] = estimation_error.model_errors(
-            *(figures.read_csv(eval_dir / f"{name}.csv") for name in ("predictions", "trajectories", "trials")))
+    tables = {config.model.name: point_errors(config) for _, config in points}
     (out / "estimation_error.md").write_text(estimation_error.markdown(tables, command))
     (out / "estimation_error.csv").write_text(stats.to_csv(estimation_error.csv_rows(tables)))
     figures.open_vs_closed_loop(tables, out / "fig_open_vs_closed_loop", command)
+
+
+def point_errors(config: Config) -> estimation_error.ModelErrors:
+    """`estimation_error.model_errors` of one evaluated point, from its eval directory's CSV files."""
+    eval_dir = point_dir(config) / "eval"
+    return estimation_error.model_errors(
+        *(figures.read_csv(eval_dir / f"{name}.csv") for name in ("predictions", "trajectories", "trials")))
 
 
 def with_paper(summary: list[dict]) -> list[dict]:

@@ -45,8 +45,11 @@ class DataConfig:
         require(0 <= self.beyond_fraction < 1, "data.beyond_fraction", f"must be in [0, 1), got {self.beyond_fraction}")
         require(self.max_distance >= edges[-1], "data.max_distance", "must be >= the last band edge")
         require(self.alignment_noise >= 0, "data.alignment_noise", "must be >= 0")
-        require(0 <= self.beside_head_clearance < 0.0026, "data.beside_head_clearance",
-                f"must be in [0, 0.0026) m (the M4 head's height), got {self.beside_head_clearance}")
+        from research.sim.world import ISO1207  # the screw heads' heights bound the clearance
+
+        lowest = min(head.k for head in ISO1207.values())
+        require(0 <= self.beside_head_clearance < lowest, "data.beside_head_clearance",
+                f"must be in [0, {lowest}) m (the lowest screw head's height), got {self.beside_head_clearance}")
         require(0 <= self.val_fraction < 1 and 0 <= self.test_fraction < 1
                 and self.val_fraction + self.test_fraction < 1, "data.val_fraction",
                 "val_fraction + test_fraction must be in [0, 1)")

@@ -208,10 +208,11 @@ class Generator:
         orientation. Candidate k of a point is solved only if candidates 0..k-1 failed (round k), so most
         points cost one IK solve instead of CANDIDATES."""
         datas = [mujoco.MjData(g.model) for g in groups]
+        contact_datas = [mujoco.MjData(g.collider) if g.collider is not None else None for g in groups]
         kept: list[dict[int, tuple[np.ndarray, np.ndarray]]] = [{} for _ in groups]
         for i, g in enumerate(groups):  # row 0, the benchmark, is where the encoders already are
             q_true = self._true_joints(g, enc_bench[i], 0)
-            seen = self._accept(g, datas[i], q_true, row=0)
+            seen = self._accept(g, datas[i], None, q_true)  # the benchmark needs no clearance check
             if seen is not None:
                 kept[i][0] = q_true, seen
         pending = [(i, p) for i, g in enumerate(groups) for p in range(g.points)]
@@ -225,7 +226,7 @@ class Generator:
             still = []
             for (i, p), row, q, reached in zip(pending, rows, q_cmd, ok):
                 q_true = self._true_joints(groups[i], q, row)
-                seen = self._accept(groups[i], datas[i], q_true, row) if reached else None
+                seen = self._accept(groups[i], datas[i], contact_datas[i], q_true) if reached else None
                 if seen is None:
                     still.append((i, p))
                 else:
@@ -248,9 +249,10 @@ class Generator:
         q_true[self.head_adr] = g.head_q[row]
         return q_true
 
-    def _accept(self, g: Group, data: mujoco.MjData, q_true: np.ndarray, row: int) -> np.ndarray | None:
-        """The true tip-to-slot offset (3,) m if both views see tip and slot at `q_true` (and, except for the
-        benchmark, the tool is clear of the screw and fixture), else None."""
+    def _accept(self, g: Group, data: mujoco.MjData, contact_data: mujoco.MjData | None,
+                q_true: np.ndarray) -> np.ndarray | None:
+        """The true tip-to-slot offset (3,) m if both views see tip and slot at `q_true` (and, given
+        `contact_data` of `g.collider`, the tool is clear of the screw and fixture), else None."""
         data.qpos[:] = q_true
         mujoco.mj_kinematics(g.model, data)
         mujoco.mj_camlight(g.model, data)
@@ -258,7 +260,7 @@ class Generator:
         slot = data.site(world.slot_site(g.screw)).xpos.copy()
         if not placement.in_views(g.model, data, (tip, slot), self.scene.image_scale):
             return None
-        if row > 0 and not self._tool_clear(g, q_true):
+        if contact_data is not None and not self._tool_clear(g.collider, contact_data, q_true):
             return None
         return tip - slot
 
@@ -276,15 +278,12 @@ class Generator:
                 "screw": np.full(n, g.screw), "split": np.full(n, g.split), "q_true": q_true}
 
     @staticmethod
-    def _tool_clear(g: Group, q: np.ndarray) -> bool:
+    def _tool_clear(collider: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray) -> bool:
         """True unless the bit or blade would be inside the screw, the fixture or the bench at joints `q`
         (checked only with `data.beside_head`: on the upper hemisphere the tool stays above the head)."""
-        if g.collider is None:
-            return True
-        data = mujoco.MjData(g.collider)
         data.qpos[:] = q
-        mujoco.mj_kinematics(g.collider, data)
-        mujoco.mj_collision(g.collider, data)
+        mujoco.mj_kinematics(collider, data)
+        mujoco.mj_collision(collider, data)
         return not np.any(data.contact.dist[:data.ncon] < 0)
 
     def _render(self, groups: list[Group], q_trues: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
