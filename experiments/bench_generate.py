@@ -21,30 +21,35 @@ import time  # noqa: E402
 from research import cli  # noqa: E402
 from research.config import Config, replace  # noqa: E402
 from research.data.dataset import Dataset, DatasetWriter  # noqa: E402
+from research.data.device import DeviceSamples  # noqa: E402
 from research.data.generate import Generator, generate  # noqa: E402
 from research.runs import machine  # noqa: E402
 from research.sim.cameras import crop_size  # noqa: E402
 
 
 def bench(config, groups: int) -> tuple[int, float, float]:
-    """(samples, s without writing, s with writing) for `groups` groups after one warm-up batch."""
+    """(samples, s without writing, s with writing) for `groups` groups after one warm-up batch. With
+    `data.pipeline=device` "without writing" ends with the samples in device memory (block_until_ready);
+    writing then includes the copy to the host."""
     gen = Generator(config)
+    make = (lambda a, b: gen.device.samples(a, b).block_until_ready()) if gen.device else gen.groups
     try:
         size = config.data.batch_groups
-        gen.groups(0, size)  # warm-up: compiles
+        make(0, size)  # warm-up: compiles
         start = time.perf_counter()
-        out = []
-        for first in range(size, size + groups, size):
-            out += gen.groups(first, min(first + size, size + groups))
+        batches = [make(first, min(first + size, size + groups)) for first in range(size, size + groups, size)]
         compute = time.perf_counter() - start
         with tempfile.TemporaryDirectory() as tmp:
             writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs())
             start = time.perf_counter()
-            for samples in out:
-                writer.append_group(samples)
+            samples = 0
+            for batch in batches:
+                for group in (batch.to_groups() if isinstance(batch, DeviceSamples) else batch):
+                    writer.append_group(group)
+                    samples += len(group["label"])
             writer.finish()
             write = time.perf_counter() - start
-        return sum(len(s["label"]) for s in out), compute, compute + write
+        return samples, compute, compute + write
     finally:
         gen.renderer.close()
 
@@ -75,13 +80,14 @@ def main() -> None:
 def _run(args: argparse.Namespace, config: Config) -> None:
     m = machine()
     print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}\n")
-    print("| resolution | renderer | groups | samples | samples/s (no write) | samples/s (with write) |")
-    print("|---|---|---|---|---|---|")
+    print("| resolution | renderer | pipeline | groups | samples | samples/s (no write) | samples/s (with write) |")
+    print("|---|---|---|---|---|---|---|")
     for scale in args.scales:
         cfg = replace(config, [f"scene.image_scale={scale}", f"data.batch_groups={min(args.groups, config.data.batch_groups)}"])
         n, compute, total = bench(cfg, args.groups)
         w, h = crop_size(scale)
-        print(f"| {w}x{h} | {cfg.data.renderer} | {args.groups} | {n} | {n / compute:.0f} | {n / total:.0f} |", flush=True)
+        print(f"| {w}x{h} | {cfg.data.renderer} | {cfg.data.pipeline} | {args.groups} | {n} | {n / compute:.0f} "
+              f"| {n / total:.0f} |", flush=True)
     if not args.workers:
         return
     print("\n| resolution | renderer | workers | groups | samples | samples/s, generate() start to finished file |")

@@ -32,8 +32,8 @@ def test_same_seed_gives_byte_identical_arrays(dataset_pair):
         assert a.array(name).tobytes() == b.array(name).tobytes(), name
 
 
-def test_label_recomputed_with_pinocchio_from_the_stored_model(dataset_pair):
-    ds, _ = dataset_pair
+def _labels_recomputed_with_pinocchio(ds: Dataset) -> np.ndarray:
+    """ee(q_arm) - ee(q_arm_bench) of every sample, from the file's own nominal MJCF with pinocchio."""
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp) / "nominal.xml"
         path.write_text(str(ds.attrs["nominal_mjcf"]))
@@ -49,9 +49,12 @@ def test_label_recomputed_with_pinocchio_from_the_stored_model(dataset_pair):
         pin.framesForwardKinematics(model, data, q)
         return data.oMf[frame].translation.copy()
 
-    q_arm, q_bench, label = ds.array("q_arm"), ds.array("q_arm_bench"), ds.array("label")
-    recomputed = np.array([ee(a) - ee(b) for a, b in zip(q_arm, q_bench)])
-    assert np.abs(recomputed - label).max() < 1e-6
+    return np.array([ee(a) - ee(b) for a, b in zip(ds.array("q_arm"), ds.array("q_arm_bench"))])
+
+
+def test_label_recomputed_with_pinocchio_from_the_stored_model(dataset_pair):
+    ds, _ = dataset_pair
+    assert np.abs(_labels_recomputed_with_pinocchio(ds) - ds.array("label")).max() < 1e-6
 
 
 def test_groups_never_cross_splits_and_points_per_group(dataset_pair):
@@ -168,3 +171,75 @@ def test_beside_head_points_go_below_the_slot_plane_but_never_into_the_screw_or_
     assert (true[:, 2] > -height).all()  # never into the plate the head stands on
     beneath_slot = true[:, 2] < -slot_depth  # deeper than the slot: only beside the head, not inside it
     assert (np.linalg.norm(true[beneath_slot, :2], axis=1) > radius[beneath_slot]).all()
+
+
+DEVICE = [*TINY, "data.renderer=warp", "data.pipeline=device", "data.render_batch=8"]
+
+
+@pytest.fixture(scope="module")
+def device_dataset(tmp_path_factory):
+    return Dataset.open(generate(load_config(overrides=DEVICE), tmp_path_factory.mktemp("dev") / "d.h5",
+                                 progress=False))
+
+
+def test_device_pipeline_keeps_the_host_pipelines_points(dataset_pair, device_dataset):
+    """The same draws and the same selection rule, in float32 JAX instead of float64 MuJoCo: the same samples
+    per group, joints and labels equal to well under a micrometre, images of the same scene (Warp shading)."""
+    host, dev = dataset_pair[0], device_dataset
+    for name in ("group", "screw", "split"):
+        assert np.array_equal(host.array(name), dev.array(name)), name
+    for name in ("label", "true_offset", "q_arm", "q_arm_bench", "head_angles"):
+        np.testing.assert_allclose(dev.array(name), host.array(name), rtol=0, atol=1e-6, err_msg=name)
+    for camera in ("head", "torso"):
+        a = host.array(f"images/{camera}").astype(float).mean(-1).reshape(len(dev), -1)
+        b = dev.array(f"images/{camera}").astype(float).mean(-1).reshape(len(dev), -1)
+        assert min(np.corrcoef(x, y)[0, 1] for x, y in zip(a, b)) > 0.5, camera
+
+
+def test_device_pipeline_labels_equal_the_stored_models_kinematics(device_dataset):
+    assert np.abs(_labels_recomputed_with_pinocchio(device_dataset) - device_dataset.array("label")).max() < 1e-6
+
+
+@pytest.fixture(scope="module")
+def device_generator():
+    from research.data.generate import Generator
+
+    return Generator(load_config(overrides=DEVICE))
+
+
+def test_device_pipeline_same_seed_same_bytes(device_dataset, device_generator):
+    """A second generator of the same config (compiled anew) makes the file's first batch byte for byte."""
+    batch = device_generator.groups(0, 3)
+    n = sum(len(samples["label"]) for samples in batch)
+    for name in ("images/head", "images/torso", "label", "q_arm", "true_offset", "head_angles"):
+        again = np.concatenate([samples[name] for samples in batch]).astype(device_dataset.array(name).dtype)
+        assert again.tobytes() == device_dataset.array(name)[:n].tobytes(), name
+
+
+def test_device_pipeline_images_show_tip_and_screw(device_generator):
+    """Segmentation re-renders (classic) of the device pipeline's kept joints: blade and target head in both views."""
+    from research.sim import render, world
+
+    gen = device_generator
+    for index, samples in enumerate(gen.groups(0, 2)):
+        model = gen.plan(index).model
+        blade = model.geom("blade").id
+        screw = int(samples["screw"][0])
+        head = {model.geom(n).id for n in (f"head_M{screw}", f"half_head_M{screw}_a")}
+        with render.ClassicRenderer(model) as renderer:
+            data = mujoco.MjData(model)
+            for q in samples["q_true"]:
+                data.qpos[:] = q
+                for cam in world.CAMERAS:
+                    seen = set(np.unique(renderer.segment(data, cam)))
+                    assert blade in seen and head & seen, (cam, index)
+
+
+@pytest.mark.parametrize("override, names", [("data.renderer=classic", "data.renderer"),
+                                             ("data.beside_head=true", "data.beside_head"),
+                                             ("data.workers=2", "data.workers")])
+def test_device_pipeline_refuses_what_it_cannot_do(override, names):
+    from research.config import ConfigError
+
+    with pytest.raises(ConfigError, match=names):
+        load_config(overrides=[*DEVICE, override])

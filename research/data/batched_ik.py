@@ -58,7 +58,7 @@ class BatchedIK:
         devices = jax.local_devices() if devices is None else list(devices)
         self.rows = NamedSharding(Mesh(np.asarray(devices), ("data",)), PartitionSpec("data"))
         self.multiple = len(devices)
-        self._solve = jax.jit(jax.vmap(self._solve_one))
+        self._solve = jax.jit(jax.vmap(self.solve_one))
 
     def _site_pose(self, qpos: jnp.ndarray) -> tuple[jnp.ndarray, jnp.ndarray]:
         data = mjx.make_data(self.mjx_model).replace(qpos=qpos)
@@ -70,7 +70,9 @@ class BatchedIK:
         rot = 0.5 * jnp.sum(jnp.cross(mat.T, target_mat.T), axis=0)  # small-angle rotation error, rad
         return jnp.concatenate([target_pos - pos, self.rotation_weight * rot])
 
-    def _solve_one(self, qpos, target_pos, target_mat):
+    def solve_one(self, qpos: jnp.ndarray, target_pos: jnp.ndarray, target_mat: jnp.ndarray):
+        """One target, traceable (vmap and jit it inside another function): seed (nq,), position (3,) m,
+        rotation (3, 3), world frame -> (qpos (nq,), position error m, rotation error rad)."""
         def step(_, q_arm):
             err = self._residual(q_arm, qpos, target_pos, target_mat)
             jac = -jax.jacfwd(self._residual)(q_arm, qpos, target_pos, target_mat)

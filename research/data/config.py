@@ -29,6 +29,9 @@ class DataConfig:
     val_fraction: float = 0.1
     test_fraction: float = 0.1
     renderer: str = "classic"  # 'classic' (CPU OpenGL) or 'warp' (MJX Warp batch renderer)
+    # 'host': each point's view check, labels and sensor noise on the CPU (MuJoCo, numpy); 'device': every
+    # per-point step as jitted JAX on the accelerator (research/data/device.py; needs renderer 'warp').
+    pipeline: str = "host"
     batch_groups: int = 64  # groups generated per batched call
     render_batch: int = 256  # worlds per Warp render call (speed only: the images do not depend on it)
     workers: int = 1  # processes generating batches of groups (speed only: the file does not depend on it)
@@ -54,6 +57,13 @@ class DataConfig:
                 "val_fraction + test_fraction must be in [0, 1)")
         require(self.renderer in ("classic", "warp"), "data.renderer",
                 f"must be 'classic' or 'warp', got {self.renderer!r}")
+        require(self.pipeline in ("host", "device"), "data.pipeline",
+                f"must be 'host' or 'device', got {self.pipeline!r}")
+        if self.pipeline == "device":
+            require(self.renderer == "warp", "data.renderer", "data.pipeline 'device' renders with Warp: set it to 'warp'")
+            require(not self.beside_head, "data.beside_head",
+                    "the device pipeline has no tool clearance check (a CPU collision query): use data.pipeline=host")
+            require(self.workers == 1, "data.workers", "the device pipeline runs in one process: set it to 1")
         require(self.batch_groups >= 1, "data.batch_groups", "must be >= 1")
         require(self.render_batch >= 1, "data.render_batch", "must be >= 1")
         require(self.workers >= 1, "data.workers", f"must be >= 1, got {self.workers}")

@@ -45,6 +45,20 @@ CANDIDATES = 8  # placements drawn per data point, in its band; the first reacha
 
 
 @dataclass
+class Draw:
+    """One measurement group's random draws, before any model: its world and where its points should go."""
+
+    index: int
+    screw: int
+    split: int
+    params: randomize.GroupParams
+    offsets: np.ndarray  # (1 + P*K, 3) ee displacements from the benchmark, m: row 0 the benchmark (zero),
+    #                      then K candidates for each of the P data points (same band), in point order
+    head_q: np.ndarray  # (1 + P*K, 2) true head yaw, pitch of each row, rad
+    points: int  # data points wanted (besides the benchmark)
+
+
+@dataclass
 class Group:
     """One planned measurement group before IK: its scene and where its points should go."""
 
@@ -57,10 +71,9 @@ class Group:
     tip_in_ee: np.ndarray  # (3,) tool tip in the ee frame, m (true grasp)
     tool_in_ee: np.ndarray  # (3, 3) tip-site axes in the ee frame (true grasp)
     slot_pos: np.ndarray  # (3,) slot centre, torso frame, m
-    offsets: np.ndarray  # (1 + P*K, 3) ee displacements from the benchmark, m: row 0 the benchmark (zero),
-    #                      then K candidates for each of the P data points (same band), in point order
-    head_q: np.ndarray  # (1 + P*K, 2) true head yaw, pitch of each row, rad
-    points: int  # data points wanted (besides the benchmark)
+    offsets: np.ndarray  # (1 + P*K, 3) as `Draw.offsets`
+    head_q: np.ndarray  # (1 + P*K, 2) as `Draw.head_q`
+    points: int
 
 
 class Generator:
@@ -85,6 +98,11 @@ class Generator:
         self.renderer = render.ClassicRenderer(self.render_model) if self.data_cfg.renderer == "classic" else \
             render.WarpRenderer(self.render_model, self.data_cfg.render_batch)
         self.splits = assign_splits(self.data_cfg, stream(config.seed, "data"), self.data_cfg.groups)
+        self.device = None  # the device pipeline (data.pipeline 'device') does the per-point work instead
+        if self.data_cfg.pipeline == "device":
+            from research.data.device import DevicePipeline
+
+            self.device = DevicePipeline(self)
 
     # ---- planning (CPU, per group) ------------------------------------------------------------------
     def _home_pose(self) -> np.ndarray:
@@ -97,19 +115,11 @@ class Generator:
             raise RuntimeError(f"cannot place the tool over the work point (IK error {result.position_error:.2e} m)")
         return data.qpos.copy()
 
-    def plan(self, index: int) -> Group:
+    def draw(self, index: int) -> Draw:
+        """Group `index`'s random draws (its world, its points' offsets and head angles): no model needed."""
         rng = stream(self.config.seed, "data", index)
         screw = self.scene.screws[index % len(self.scene.screws)]
         params = randomize.sample_group(self.scene, rng, screw)
-        model = randomize.apply(self.model, params)
-        data = mujoco.MjData(model)
-        data.qpos[:] = self.home
-        mujoco.mj_kinematics(model, data)
-        ee_pos, ee_mat = data.site_xpos[self.ee_id], data.site_xmat[self.ee_id].reshape(3, 3)
-        tip = data.site(world.TIP_SITE)
-        tip_in_ee = ee_mat.T @ (tip.xpos - ee_pos)
-        tool_in_ee = ee_mat.T @ tip.xmat.reshape(3, 3)
-        slot_pos = data.site(world.slot_site(screw)).xpos.copy()
         points = int(rng.integers(self.data_cfg.points_min, self.data_cfg.points_max + 1))
         bands = np.repeat(sample_bands(self.data_cfg, rng, points), CANDIDATES)
         distances = sample_in_bands(self.data_cfg, rng, bands)
@@ -119,9 +129,29 @@ class Generator:
         # at the tool would let the network read the offset from its head-angle input.
         jitter = rng.uniform(-1, 1, (len(offsets) - 1, 2)) * [self.scene.head_yaw_range, self.scene.head_pitch_range]
         head_q = np.concatenate([params.head_angles[None], [self.scene.head_yaw, self.scene.head_pitch] + jitter])
-        collider = randomize.apply(self.contact_model, params) if self.contact_model is not None else None
-        return Group(index, screw, int(self.splits[index]), params, model, collider, tip_in_ee, tool_in_ee,
-                     slot_pos, offsets, head_q, points)
+        return Draw(index, screw, int(self.splits[index]), params, offsets, head_q, points)
+
+    def alignment_noise(self, index: int) -> np.ndarray:
+        """Group `index`'s benchmark tip error left by teleoperation (3,) m, torso frame, never below the slot."""
+        noise = stream(self.config.seed, "noise", index).normal(0, self.data_cfg.alignment_noise, 3)
+        noise[2] = abs(noise[2])
+        return noise
+
+    def plan(self, index: int) -> Group:
+        """Group `index`'s draws with its world's model and the tool and slot poses that follow from them."""
+        d = self.draw(index)
+        model = randomize.apply(self.model, d.params)
+        data = mujoco.MjData(model)
+        data.qpos[:] = self.home
+        mujoco.mj_kinematics(model, data)
+        ee_pos, ee_mat = data.site_xpos[self.ee_id], data.site_xmat[self.ee_id].reshape(3, 3)
+        tip = data.site(world.TIP_SITE)
+        tip_in_ee = ee_mat.T @ (tip.xpos - ee_pos)
+        tool_in_ee = ee_mat.T @ tip.xmat.reshape(3, 3)
+        slot_pos = data.site(world.slot_site(d.screw)).xpos.copy()
+        collider = randomize.apply(self.contact_model, d.params) if self.contact_model is not None else None
+        return Group(d.index, d.screw, d.split, d.params, model, collider, tip_in_ee, tool_in_ee,
+                     slot_pos, d.offsets, d.head_q, d.points)
 
     def _directions(self, rng: np.random.Generator, screw: int, distances: np.ndarray) -> np.ndarray:
         """Unit offset directions (torso frame), one per distance (m): the upper hemisphere, or with
@@ -145,8 +175,7 @@ class Generator:
             tip_home = data.site(world.TIP_SITE).xmat.reshape(3, 3)
             axis = rotation_matrix(g.params.misalignment) @ slot.xmat.reshape(3, 3)[:, 2]
             tip_mat = minimal_rotation(tip_home[:, 2], axis) @ tip_home
-            noise = stream(self.config.seed, "noise", g.index).normal(0, self.data_cfg.alignment_noise, 3)
-            noise[2] = abs(noise[2])
+            noise = self.alignment_noise(g.index)
             ee_mat = tip_mat @ g.tool_in_ee.T
             pos.append(slot.xpos + noise - ee_mat @ g.tip_in_ee)
             mat.append(ee_mat)
@@ -178,6 +207,8 @@ class Generator:
 
     def groups(self, start: int, stop: int) -> list[dict[str, np.ndarray]]:
         """The samples of groups start..stop-1, planned and generated as one batch."""
+        if self.device is not None:
+            return self.device.groups(start, stop)
         return self.batch([self.plan(i) for i in range(start, stop)])
 
     def batch(self, groups: list[Group]) -> list[dict[str, np.ndarray]]:

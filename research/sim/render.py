@@ -105,13 +105,17 @@ class WarpRenderer:
 
     def render(self, qpos: np.ndarray, fields: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
         """Views {camera: uint8 (B, H, W, 3)} of the worlds at joint angles `qpos` (B, nq), rad."""
+        return {camera: np.asarray(view) for camera, view in self.pixels(qpos, fields).items()}
+
+    def pixels(self, qpos, fields: dict | None = None) -> dict:
+        """As `render`, but the views stay on the device: {camera: jax uint8 (B, H, W, 3)} (numpy or jax inputs)."""
         import jax.numpy as jnp
         from mujoco import mjx
 
         rgb, _ = self._run(qpos, fields)
         context = self._context.pytree()
-        return {camera: np.asarray(jnp.round(mjx.get_rgb(context, self.model.camera(camera).id, rgb) * 255))
-                .astype(np.uint8) for camera in world.CAMERAS}
+        return {camera: jnp.round(mjx.get_rgb(context, self.model.camera(camera).id, rgb) * 255).astype(jnp.uint8)
+                for camera in world.CAMERAS}
 
     def segment(self, qpos: np.ndarray, fields: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
         """Geom id seen at each pixel {camera: int (B, H, W)} (-1: background); needs segmentation=True."""
@@ -124,7 +128,7 @@ class WarpRenderer:
         return {camera: np.asarray(mjx.get_segmentation(context, self.model.camera(camera).id, seg))
                 for camera in world.CAMERAS}
 
-    def _run(self, qpos: np.ndarray, fields: dict[str, np.ndarray] | None):
+    def _run(self, qpos, fields: dict | None):
         """Packed (rgb, segmentation) buffers of the batch (segmentation None unless enabled)."""
         import jax.numpy as jnp
 
