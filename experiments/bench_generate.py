@@ -83,7 +83,9 @@ def _run(args: argparse.Namespace, config: Config) -> None:
     print("| resolution | renderer | pipeline | groups | samples | samples/s (no write) | samples/s (with write) |")
     print("|---|---|---|---|---|---|---|")
     for scale in args.scales:
-        cfg = replace(config, [f"scene.image_scale={scale}", f"data.batch_groups={min(args.groups, config.data.batch_groups)}"])
+        size = min(args.groups, config.data.batch_groups)  # the warm-up batch comes first: groups + size in all
+        cfg = replace(config, [f"scene.image_scale={scale}", f"data.batch_groups={size}",
+                               f"data.groups={max(config.data.groups, args.groups + size)}"])
         n, compute, total = bench(cfg, args.groups)
         w, h = crop_size(scale)
         print(f"| {w}x{h} | {cfg.data.renderer} | {cfg.data.pipeline} | {args.groups} | {n} | {n / compute:.0f} "

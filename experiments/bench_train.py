@@ -23,10 +23,11 @@ from flax import nnx  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.config import Config  # noqa: E402
-from research.loss import decode, head_spec  # noqa: E402
+from research.loss import head_spec  # noqa: E402
 from research.model import registry  # noqa: E402
 from research.seeding import jax_key  # noqa: E402
 from research.train.optimizer import make_optimizer  # noqa: E402
+from research.train.predictor import jit_forward  # noqa: E402
 from research.train.step import Steps, data_mesh  # noqa: E402
 
 
@@ -66,11 +67,11 @@ def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, f
         jax.block_until_ready(sums)
 
     compile_train, step_s = timed(train_step, steps) if steps > 0 else (float("nan"), float("nan"))
-    forward = jax.jit(lambda p, h, t, a: decode(nnx.merge(graphdef, p)(h, t, a), spec))
     one = random_batch(1, shape, np.random.default_rng(1))
     infer_params = jax.device_put(state["params"], jax.local_devices()[0])  # `params` were donated
-    compile_infer, infer_s = timed(lambda: np.asarray(forward(infer_params, one["head"], one["torso"],
-                                                               one["head_angles"])), 20)
+    forward = jit_forward(graphdef, infer_params, spec)  # the deployed Predictor's forward pass
+    compile_infer, infer_s = timed(lambda: np.asarray(forward(one["head"], one["torso"], one["head_angles"])["offset"]),
+                                   20)
     return {"samples_per_s": batch / step_s, "step_s": step_s, "infer_ms": 1000 * infer_s,
             "compile_train_s": compile_train, "compile_infer_s": compile_infer}
 

@@ -23,20 +23,31 @@ from research.model import registry
 from research.train.checkpoints import restore_params
 
 
+def jit_forward(graphdef: nnx.GraphDef, params: nnx.State, spec):
+    """The network's jitted forward pass with `params` bound: (head, torso, head_angles) -> dict of offset
+    (B, 3) m, offset_heads (B, n_h, 3) m, confidence (B, n_h) and head (B,), on the device.
+
+    The parameters go in as a flat tuple of arrays, not as the nnx State: jax flattens a State in Python at
+    every call, a tuple in C++ (for DET-MPH's 295 arrays 0.32 against 0.06 ms a call on the 2-core CPU,
+    `experiments/bench_dispatch.py` -> results/bench/cpu_dispatch.md; a batch-1 call takes ~3 ms on an H100)."""
+    leaves, treedef = jax.tree_util.tree_flatten(params)
+
+    def forward(leaves, head, torso, head_angles):
+        out = nnx.merge(graphdef, jax.tree_util.tree_unflatten(treedef, leaves))(head, torso, head_angles)
+        return {"offset": decode(out, spec), "offset_heads": decode_heads(out, spec),
+                "confidence": jax.nn.softmax(out["logits"], axis=-1), "head": jax.numpy.argmax(out["logits"], -1)}
+
+    jitted, leaves = jax.jit(forward), tuple(leaves)
+    return lambda head, torso, head_angles: jitted(leaves, head, torso, head_angles)
+
+
 class Predictor:
     """A trained network, its heads and its jitted forward pass."""
 
     def __init__(self, run_dir: pathlib.Path, which: str, graphdef: nnx.GraphDef, params: nnx.State, spec, meta: dict):
         self.run_dir, self.which, self.meta, self.spec = run_dir, which, meta, spec
         self.image_shape = tuple(meta["image_shape"])
-        self._params = params
-
-        def forward(params, head, torso, head_angles):
-            out = nnx.merge(graphdef, params)(head, torso, head_angles)
-            return {"offset": decode(out, spec), "offset_heads": decode_heads(out, spec),
-                    "confidence": jax.nn.softmax(out["logits"], axis=-1), "head": jax.numpy.argmax(out["logits"], -1)}
-
-        self._forward = jax.jit(forward)
+        self._forward = jit_forward(graphdef, params, spec)
 
     @classmethod
     def load(cls, run_dir: str | pathlib.Path, which: str = "best") -> "Predictor":
@@ -64,7 +75,7 @@ class Predictor:
         """uint8 (B, H, W, 3) images and (B, 2) rad -> offset (B, 3) m, offset_heads (B, n_h, 3) m,
         confidence (B, n_h) (softmax over heads), head (B,) index of the most confident head."""
         self._check(np.asarray(head), np.asarray(torso))
-        out = self._forward(self._params, np.asarray(head), np.asarray(torso), np.asarray(head_angles, np.float32))
+        out = self._forward(np.asarray(head), np.asarray(torso), np.asarray(head_angles, np.float32))
         return {key: np.asarray(value) for key, value in jax.device_get(out).items()}  # one transfer
 
     def __call__(self, head: np.ndarray, torso: np.ndarray, head_angles: np.ndarray) -> np.ndarray:
