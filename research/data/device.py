@@ -38,9 +38,11 @@ BODY_FIELDS = ("body_pos", "body_quat")  # the group fields that move frames (gr
 
 @dataclass
 class DeviceSamples:
-    """A batch's kept samples, group-major and in row order within a group, on the device (N = samples)."""
+    """A batch's kept samples, group-major and in row order within a group, on the device. Every array has
+    the batch's fixed capacity of rows (so that nothing recompiles between batches); the first
+    `sum(group_sizes)` are the samples."""
 
-    arrays: dict[str, jax.Array]  # the dataset's arrays (schema names) plus 'split' and 'q_true' (N, nq)
+    arrays: dict[str, jax.Array]  # the dataset's arrays (schema names) plus 'split' and 'q_true' (., nq)
     group_sizes: np.ndarray  # (groups,) samples kept per group, in batch order
 
     def block_until_ready(self) -> "DeviceSamples":
@@ -49,7 +51,8 @@ class DeviceSamples:
 
     def to_groups(self) -> list[dict[str, np.ndarray]]:
         """Per group, its samples as host arrays (what `DatasetWriter.append_group` takes)."""
-        host = {name: np.asarray(value) for name, value in self.arrays.items()}
+        n = int(np.sum(self.group_sizes))
+        host = {name: np.asarray(value)[:n] for name, value in self.arrays.items()}
         bounds = np.cumsum([0, *self.group_sizes])
         return [{name: value[a:b] for name, value in host.items()} for a, b in zip(bounds, bounds[1:])]
 
@@ -77,6 +80,9 @@ class DevicePipeline:
         self._bench = jax.jit(self._bench_fn)
         self._candidates = jax.jit(self._candidates_fn)
         self._chunk = jax.jit(self._chunk_fn)
+        self._put = jax.jit(lambda buffer, rows, at: jax.lax.dynamic_update_slice_in_dim(buffer, rows, at, 0),
+                            donate_argnums=0)  # rows into a fixed-size buffer at a traced row: compiles once
+        self.capacity = self.size * (1 + gen.data_cfg.points_max)  # samples a batch can keep
 
     # ---- kinematics (traceable, one problem) -------------------------------------------------------------
     def _frames(self, body_pos, body_quat, qpos):
@@ -189,71 +195,69 @@ class DevicePipeline:
         if failed:
             raise RuntimeError(f"groups {failed}: the benchmark IK failed; the target is out of reach "
                                "(check scene.fixture_range and the work point)")
-        chosen, q_points, true_points = self._place(draws, body, slot_pos, enc_bench, nom_pos, nom_mat, offsets,
-                                                    head_q)
-        # Kept samples, group-major: the benchmark (if seen), then each placed point in point order. `table`
-        # indexes the points' results followed by the benchmarks'.
-        bench_rows = len(q_points) + np.arange(n)
-        table = np.concatenate([np.where(np.asarray(seen)[:n], bench_rows, -1)[:, None], chosen], axis=1)
+        q_buffer, t_buffer, chosen = self._place(draws, body, slot_pos, enc_bench, nom_pos, nom_mat, offsets, head_q)
+        # The benchmarks go after the candidates' rows; `table` indexes the buffers.
+        at = len(q_buffer) - self.size
+        q_buffer, t_buffer = self._put(q_buffer, q_bench, at), self._put(t_buffer, true_bench, at)
+        # Kept samples, group-major: the benchmark (if seen), then each placed point in point order.
+        table = np.concatenate([np.where(np.asarray(seen)[:n], at + np.arange(n), -1)[:, None], chosen], axis=1)
         keep = table >= 0
+        if not keep.any():
+            raise RuntimeError(f"groups {start}..{stop - 1}: no benchmark or point is seen by both cameras")
         owner, slot = np.nonzero(keep)
-        source = table[keep]
-        q_true = jnp.concatenate([q_points, q_bench[:n]])[source]
-        true_offset = jnp.concatenate([true_points, true_bench[:n]])[source]
-        return self._assemble(draws, q_true, true_offset, owner, slot, enc_bench, nom_pos, fields)
+        source = _pad_rows(table[keep], self.capacity)
+        return self._assemble(draws, q_buffer[source], t_buffer[source], owner, slot, enc_bench, nom_pos, fields)
 
     def _place(self, draws: list, body: tuple, slot_pos, enc_bench, nom_pos, nom_mat, offsets, head_q):
         """Candidate rounds, as `Generator._place_points`: round k solves candidate k of every point that has
-        no placement yet, in chunks of two fixed sizes (one candidate per point of a full batch, a quarter of
-        that). Returns (chosen (groups, points_max) index of each point's kept result or -1, the results'
-        true joints (M, nq) and true offsets (M, 3))."""
+        no placement yet, in one chunk of one of two fixed sizes (one candidate per point of a full batch, or
+        a quarter of that when few are left). Returns buffers of true joints (R, nq) and true offsets (R, 3)
+        holding every round's results and, in their last `data.batch_groups` rows, room for the benchmarks;
+        and `chosen` (groups, points_max), each point's kept row in them or -1."""
         points_max = self.gen.data_cfg.points_max
         pending = np.argwhere([[p < d.points for p in range(points_max)] for d in draws])  # (group, point)
         chosen = -np.ones((len(draws), points_max), int)
-        q_parts, t_parts, done = [], [], 0
-        full = self.size * points_max
+        full = self.size * points_max  # >= the pending points of any round: one chunk per round
+        rows = generate.CANDIDATES * full + self.size
+        q_buffer, t_buffer, done = jnp.zeros((rows, self.model.nq)), jnp.zeros((rows, 3)), 0
         for k in range(generate.CANDIDATES):
             if not len(pending):
                 break
             size = full if len(pending) > full // 4 else max(1, full // 4)
-            still = []
-            for a in range(0, len(pending), size):
-                part = pending[a:a + size]
-                g, p = _pad_rows(part, size).T
-                row = 1 + p * generate.CANDIDATES + k
-                q_true, kept, true_offset = self._candidates(
-                    (body[0][g], body[1][g]), slot_pos[g], enc_bench[g], nom_pos[g], nom_mat[g], offsets[g, row],
-                    head_q[g, row])
-                kept = np.asarray(kept)[:len(part)]
-                chosen[part[kept, 0], part[kept, 1]] = done + np.flatnonzero(kept)
-                still.append(part[~kept])
-                q_parts.append(q_true[:len(part)])
-                t_parts.append(true_offset[:len(part)])
-                done += len(part)
-            pending = np.concatenate(still)
-        empty = lambda width: [jnp.zeros((0, width))]  # noqa: E731
-        return chosen, jnp.concatenate(q_parts or empty(self.model.nq)), jnp.concatenate(t_parts or empty(3))
+            g, p = _pad_rows(pending, size).T
+            row = 1 + p * generate.CANDIDATES + k
+            q_true, kept, true_offset = self._candidates(
+                (body[0][g], body[1][g]), slot_pos[g], enc_bench[g], nom_pos[g], nom_mat[g], offsets[g, row],
+                head_q[g, row])
+            q_buffer, t_buffer = self._put(q_buffer, q_true, done), self._put(t_buffer, true_offset, done)
+            kept = np.asarray(kept)[:len(pending)]
+            chosen[pending[kept, 0], pending[kept, 1]] = done + np.flatnonzero(kept)
+            pending, done = pending[~kept], done + size
+        return q_buffer, t_buffer, chosen
 
     def _assemble(self, draws: list, q_true: jax.Array, true_offset: jax.Array, owner: np.ndarray,
                   slot: np.ndarray, enc_bench: jax.Array, nom_pos: jax.Array, fields: dict) -> DeviceSamples:
-        """Labels, renders and sensor effects of the kept samples (true joints (N, nq); `owner` their group in
-        the batch, `slot` 0 for a benchmark and 1 + point index for a point), in chunks of
-        `data.render_batch` samples (the last padded), so that every step compiles once."""
+        """Labels, renders and sensor effects of the kept samples (true joints and offsets padded to the
+        capacity; `owner` the group in the batch and `slot` 0 for a benchmark, 1 + point index for a point, of
+        each of the N kept), in chunks of `data.render_batch` samples written into capacity-sized arrays."""
         seed = jnp.asarray([stream(self.gen.config.seed, "noise", d.index, 1).integers(2**31) for d in draws])
         exposure = jnp.asarray([d.params.exposure for d in draws], jnp.float32)
         n, size = len(owner), self.gen.renderer.batch_size
-        chunks = []
+        owner, slot = _pad_rows(owner, self.capacity), _pad_rows(slot, self.capacity)
+        arrays = {}
         for a in range(0, n, size):
-            index = _pad_rows(np.arange(a, min(a + size, n)), size)
+            index = np.minimum(np.arange(a, a + size), self.capacity - 1)
             g = jnp.asarray(owner[index])
             chunk = self._chunk(q_true[index], enc_bench[g], nom_pos[g], {k: v[g] for k, v in fields.items()},
                                 seed[g], jnp.asarray(slot[index]), exposure[g])
-            chunks.append({k: v[:min(size, n - a)] for k, v in chunk.items()})
-        arrays = {k: jnp.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+            if not arrays:
+                arrays = {k: jnp.zeros((self.capacity + size, *v.shape[1:]), v.dtype) for k, v in chunk.items()}
+            arrays = {k: self._put(arrays[k], v, a) for k, v in chunk.items()}
+        arrays = {k: v[:self.capacity] for k, v in arrays.items()}
         per_group = lambda values: jnp.asarray(np.array(values)[owner])  # noqa: E731
         arrays.update({"true_offset": true_offset, "q_true": q_true, "group": per_group([d.index for d in draws]),
                        "screw": per_group([d.screw for d in draws]), "split": per_group([d.split for d in draws])})
-        return DeviceSamples(arrays, np.bincount(owner, minlength=len(draws)))
+        return DeviceSamples(arrays, np.bincount(owner[:n], minlength=len(draws)))
 
     def groups(self, start: int, stop: int) -> list[dict[str, np.ndarray]]:
         """`Generator.groups` of this pipeline: the samples of groups start..stop-1 on the host."""
