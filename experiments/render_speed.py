@@ -1,9 +1,11 @@
 """Measure renderer throughput (views per second, both cameras counted) at 160x120 and 640x480.
 
-    python experiments/render_speed.py [--batch 16] [--repeats 3]
+    python experiments/render_speed.py [--batch 16] [--repeats 3] [--tessellation]
 
 Classic: one model, frames rendered one after another. Warp: a batch of randomised worlds per call
-(compile and first call excluded).
+(compile and first call excluded). With --tessellation, also the classic renderer at 160x120 with coarser
+meshes for MuJoCo's primitives (`vis.quality` numslices, numstacks, numquads; the world uses MuJoCo's
+defaults 28, 16, 4): ms per view and the share of pixels that differ from the default's view.
 """
 
 from research.env import configure
@@ -45,16 +47,41 @@ def warp_rate(cfg: SceneConfig, batch: int, repeats: int) -> float:
     return 2 * batch * repeats / (time.perf_counter() - start)
 
 
+def tessellation_table(frames: int) -> None:
+    """Classic ms per view at 160x120 and pixels changed, for coarser primitive meshes."""
+    model = world.build(SceneConfig(image_scale=0.25)).model
+    data = mujoco.MjData(model)
+    data.qpos[:] = world.READY_POSE
+    print("\n| numslices, numstacks, numquads | ms per view | pixels changed | mean change (grey levels) |")
+    print("|---|---|---|---|")
+    reference = None
+    for slices, stacks, quads in ((28, 16, 4), (16, 8, 4), (12, 6, 2)):
+        model.vis.quality.numslices, model.vis.quality.numstacks, model.vis.quality.numquads = slices, stacks, quads
+        with render.ClassicRenderer(model) as renderer:  # the meshes are made with the GL context
+            views = renderer.views(data)
+            start = time.perf_counter()
+            for _ in range(frames):
+                renderer.views(data)
+            ms = (time.perf_counter() - start) / (2 * frames) * 1e3
+        image = np.concatenate([views[c] for c in world.CAMERAS]).astype(int)
+        reference = image if reference is None else reference
+        print(f"| {slices}, {stacks}, {quads} | {ms:.2f} | {np.mean(image != reference):.2%} "
+              f"| {np.abs(image - reference).mean():.3f} |", flush=True)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--batch", type=int, default=16)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--tessellation", action="store_true", help="also time coarser primitive meshes (classic)")
     args = p.parse_args()
     for scale in (0.25, 1.0):
         cfg = SceneConfig(image_scale=scale)
         size = f"{round(640 * scale)}x{round(480 * scale)}"
         print(f"{size}: classic {classic_rate(cfg, 100):.0f} views/s, "
               f"warp {warp_rate(cfg, args.batch, args.repeats):.1f} views/s (batch {args.batch})", flush=True)
+    if args.tessellation:
+        tessellation_table(100)
 
 
 if __name__ == "__main__":
