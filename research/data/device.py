@@ -114,8 +114,10 @@ class DevicePipeline:
 
     # ---- the batch's steps (jitted) -----------------------------------------------------------------------
     def _bench_fn(self, fields, slot_id, misalignment, noise, head_q0):
-        """Per group: the true benchmark IK and what the controller reads there. Returns (q_bench, reached,
-        encoder readings, nominal ee pos, rot, benchmark seen, its true offset, slot pos)."""
+        """Per group: the true benchmark IK and what the controller reads there. Returns the benchmark's true
+        joints (with the group's head angles `head_q0`), whether the IK reached it, the encoder readings, the
+        nominal ee position and rotation there, whether both cameras see tip and slot, the true tip-to-slot
+        offset (m) and the slot centre (m, torso frame)."""
         home = jnp.asarray(self.gen.home, jnp.float32)
 
         def one(body_pos, body_quat, slot_id, rotvec, noise, head):
