@@ -4,9 +4,11 @@
                                       [--batch 32] [--steps 10]
 
 Random images and labels; the train step is the trainer's own (data-parallel over all local devices,
-AdamW, the MPH loss). Prints a Markdown table: samples/s of the train step (median step time over
-`--steps` steps after one compiling step; `--steps 0` times inference only), batch-1 inference latency (median of 20 calls, ms) and compile
-times. On this 2-core CPU use few steps and small batches; the GPU target is >= 4,000 samples/s at
+AdamW, the MPH loss). Prints a Markdown table: samples/s of the train step (mean step time of `--steps`
+steps dispatched back to back, as the trainer runs them, after one compiling step; `--steps 0` times
+inference only), batch-1 inference latency of the deployed Predictor's forward pass (median of 20 calls,
+numpy images in, numpy offsets out, ms) and compile times. GPU tables before session 8's end waited for
+every step (median of blocking steps). On this 2-core CPU use few steps and small batches; the GPU target is >= 4,000 samples/s at
 240x320 and < 3 ms batch-1 (H100, model.compute_dtype=bfloat16).
 """
 
@@ -62,11 +64,20 @@ def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, f
     state = {"params": trainer.replicate(params), "opt": trainer.replicate(tx.init(params))}
     data = trainer.shard_batch(random_batch(batch, shape, np.random.default_rng(0)))
 
-    def train_step() -> None:
-        state["params"], state["opt"], sums = trainer.train(state["params"], state["opt"], data, np.int32(0))
+    def train_steps(count: int) -> None:
+        """`count` steps dispatched back to back, as the trainer runs them, then one wait for the last."""
+        for _ in range(count):
+            state["params"], state["opt"], sums = trainer.train(state["params"], state["opt"], data, np.int32(0))
         jax.block_until_ready(sums)
 
-    compile_train, step_s = timed(train_step, steps) if steps > 0 else (float("nan"), float("nan"))
+    compile_train, step_s = float("nan"), float("nan")
+    if steps > 0:
+        start = time.perf_counter()
+        train_steps(1)
+        compile_train = time.perf_counter() - start
+        start = time.perf_counter()
+        train_steps(steps)
+        step_s = (time.perf_counter() - start) / steps
     one = random_batch(1, shape, np.random.default_rng(1))
     infer_params = jax.device_put(state["params"], jax.local_devices()[0])  # `params` were donated
     forward = jit_forward(graphdef, infer_params, spec)  # the deployed Predictor's forward pass
