@@ -27,10 +27,11 @@ from research.runs import machine  # noqa: E402
 from research.sim.cameras import crop_size  # noqa: E402
 
 
-def bench(config, groups: int) -> tuple[int, float, float]:
+def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, float, float]:
     """(samples, s without writing, s with writing) for `groups` groups after one warm-up batch. With
     `data.pipeline=device` "without writing" ends with the samples in device memory (block_until_ready);
-    writing then includes the copy to the host."""
+    writing then includes the copy to the host; and one more batch, timed stage by stage, fills
+    `stage_seconds`."""
     gen = Generator(config)
     make = (lambda a, b: gen.device.samples(a, b).block_until_ready()) if gen.device else gen.groups
     try:
@@ -39,6 +40,8 @@ def bench(config, groups: int) -> tuple[int, float, float]:
         start = time.perf_counter()
         batches = [make(first, min(first + size, size + groups)) for first in range(size, size + groups, size)]
         compute = time.perf_counter() - start
+        if gen.device:  # once more, each stage waiting for the device: where the time goes
+            gen.device.samples(size, min(2 * size, size + groups), stage_seconds)
         with tempfile.TemporaryDirectory() as tmp:
             writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs())
             start = time.perf_counter()
@@ -82,14 +85,20 @@ def _run(args: argparse.Namespace, config: Config) -> None:
     print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}\n")
     print("| resolution | renderer | pipeline | groups | samples | samples/s (no write) | samples/s (with write) |")
     print("|---|---|---|---|---|---|---|")
+    stages = {}
     for scale in args.scales:
         size = min(args.groups, config.data.batch_groups)  # the warm-up batch comes first: groups + size in all
         cfg = replace(config, [f"scene.image_scale={scale}", f"data.batch_groups={size}",
                                f"data.groups={max(config.data.groups, args.groups + size)}"])
-        n, compute, total = bench(cfg, args.groups)
+        stages[scale] = {}
+        n, compute, total = bench(cfg, args.groups, stages[scale])
         w, h = crop_size(scale)
         print(f"| {w}x{h} | {cfg.data.renderer} | {cfg.data.pipeline} | {args.groups} | {n} | {n / compute:.0f} "
               f"| {n / total:.0f} |", flush=True)
+    for scale, seconds in stages.items():
+        if seconds:
+            print(f"\n{'x'.join(map(str, crop_size(scale)))}, one batch of the device pipeline stage by stage (each "
+                  "waiting for the device): " + ", ".join(f"{stage} {s:.2f} s" for stage, s in seconds.items()))
     if not args.workers:
         return
     print("\n| resolution | renderer | workers | groups | samples | samples/s, generate() start to finished file |")

@@ -21,6 +21,7 @@ its own (its own key), drawn from the same distribution. Runs on one device (the
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import jax
@@ -176,8 +177,10 @@ class DevicePipeline:
         return out
 
     # ---- one batch of groups ------------------------------------------------------------------------------
-    def samples(self, start: int, stop: int) -> DeviceSamples:
-        """The kept samples of groups start..stop-1, left on the device."""
+    def samples(self, start: int, stop: int, timings: dict[str, float] | None = None) -> DeviceSamples:
+        """The kept samples of groups start..stop-1, left on the device. Given `timings`, each stage waits for
+        the device and adds its seconds there (draws, benchmark, candidates, samples): slower, for profiling."""
+        clock = _Clock(timings)
         draws = [self.gen.draw(i) for i in range(start, stop)]
         if len(draws) > self.size:
             raise ValueError(f"batch of {len(draws)} groups exceeds data.batch_groups = {self.size}")
@@ -193,11 +196,14 @@ class DevicePipeline:
             body, jnp.array([self.slot_ids[d.screw] for d in padded]),
             jnp.asarray(np.stack([d.params.misalignment for d in padded]), jnp.float32),
             jnp.asarray(np.stack([self.gen.alignment_noise(d.index) for d in padded]), jnp.float32), head_q[:, 0])
+        clock.lap("draws", offsets)
+        clock.lap("benchmark", q_bench)
         failed = [d.index for d, ok in zip(draws, np.asarray(reached)[:n]) if not ok]
         if failed:
             raise RuntimeError(f"groups {failed}: the benchmark IK failed; the target is out of reach "
                                "(check scene.fixture_range and the work point)")
         q_buffer, t_buffer, chosen = self._place(draws, body, slot_pos, enc_bench, nom_pos, nom_mat, offsets, head_q)
+        clock.lap("candidates", q_buffer)
         # The benchmarks go after the candidates' rows; `table` indexes the buffers.
         at = len(q_buffer) - self.size
         q_buffer, t_buffer = self._put(q_buffer, q_bench, at), self._put(t_buffer, true_bench, at)
@@ -208,7 +214,9 @@ class DevicePipeline:
             raise RuntimeError(f"groups {start}..{stop - 1}: no benchmark or point is seen by both cameras")
         owner, slot = np.nonzero(keep)
         source = _pad_rows(table[keep], self.capacity)
-        return self._assemble(draws, q_buffer[source], t_buffer[source], owner, slot, enc_bench, nom_pos, fields)
+        out = self._assemble(draws, q_buffer[source], t_buffer[source], owner, slot, enc_bench, nom_pos, fields)
+        clock.lap("samples", out.arrays)
+        return out
 
     def _place(self, draws: list, body: tuple, slot_pos, enc_bench, nom_pos, nom_mat, offsets, head_q):
         """Candidate rounds, as `Generator._place_points`: round k solves candidate k of every point that has
@@ -276,6 +284,21 @@ def in_views(cam_pos, cam_mat, points, intrinsics, margin: float = placement.VIE
     inside = ((u >= margin * width) & (u <= (1 - margin) * width)
               & (v >= margin * height) & (v <= (1 - margin) * height))
     return jnp.all((depth > 0) & inside)
+
+
+class _Clock:
+    """Adds the seconds since the last lap to `timings[stage]` once `wait_for` is ready (no-op without timings)."""
+
+    def __init__(self, timings: dict[str, float] | None):
+        self.timings, self.last = timings, time.perf_counter()
+
+    def lap(self, stage: str, wait_for) -> None:
+        if self.timings is None:
+            return
+        jax.block_until_ready(wait_for)
+        now = time.perf_counter()
+        self.timings[stage] = self.timings.get(stage, 0.0) + now - self.last
+        self.last = now
 
 
 def _pad_rows(a: np.ndarray, rows: int) -> np.ndarray:
