@@ -235,6 +235,22 @@ def test_device_pipeline_images_show_tip_and_screw(device_generator):
                     assert blade in seen and head & seen, (cam, index)
 
 
+def test_device_pipeline_compiles_only_in_its_first_batch(device_generator):
+    """Every shape of a batch is fixed (buffers, padding to the batch's capacity), so the next batch, with other
+    sample counts, runs without compiling anything: on a GPU a compile per batch would cost more than the batch."""
+    import jax.monitoring
+
+    device_generator.device.samples(0, 3)  # compiles, unless an earlier test did
+    compiles, listening = [], [True]
+    jax.monitoring.register_event_duration_secs_listener(
+        lambda event, seconds, **_: listening[0] and "backend_compile" in event and compiles.append(event))
+    try:
+        batch = device_generator.device.samples(3, 6)
+    finally:
+        listening[0] = False  # jax keeps listeners for the process
+    assert sum(batch.group_sizes) > 0 and compiles == []
+
+
 @pytest.mark.parametrize("override, names", [("data.renderer=classic", "data.renderer"),
                                              ("data.beside_head=true", "data.beside_head"),
                                              ("data.workers=2", "data.workers")])
