@@ -32,7 +32,7 @@ from mujoco import mjx
 from research.data import generate
 from research.data.batched_ik import kinematics_only
 from research.seeding import stream
-from research.sim import cameras, placement, randomize, world
+from research.sim import cameras, placement, randomize, robot, world
 
 BODY_FIELDS = ("body_pos", "body_quat")  # the group fields that move frames (grasp, fixture, screws)
 
@@ -74,7 +74,7 @@ class DevicePipeline:
         k = [cameras.crop_intrinsics(c, gen.scene.image_scale) for c in world.CAMERAS]
         self.intrinsics = jnp.array([[i.fx, i.fy, i.cx, i.cy, i.width, i.height] for i in k])
         self.offsets = jnp.asarray(gen.offsets, jnp.float32)
-        self.step = generate.robot.encoder_step(gen.scene.encoder_bits)
+        self.bits = gen.scene.encoder_bits
         self.head_adr, self.arm_adr = jnp.asarray(gen.head_adr), jnp.asarray(gen.arm_adr)
         self.noise_std = gen.scene.camera_noise_std
         self.size = gen.data_cfg.batch_groups
@@ -102,7 +102,7 @@ class DevicePipeline:
         return d.site_xpos[self.ee_id], d.site_xmat[self.ee_id].reshape(3, 3)
 
     def _encoders(self, q_true):
-        return jnp.round((q_true - self.offsets) / self.step) * self.step
+        return robot.read_encoders(q_true, self.offsets, self.bits)
 
     def _seen(self, fields, slot_pos, q_true):
         """(both cameras see tip and slot, true tip minus slot centre (3,) m) at true joints `q_true`."""
