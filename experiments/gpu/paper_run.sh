@@ -36,7 +36,9 @@
 # Each call returns gpu.txt, logs-MODE.tar.gz and per point paper-<point>.tar.gz (the stage finished) or
 # partial-<point>.tar.gz (metrics, logs and finished trials, eval/partial/, so far). Back here: `python experiments/gpu/collect.py
 # /work/.device/<call>/*.tar.gz` then `python experiments/reproduce.py configs/paper.yaml`.
-# BUDGET_S (default 540) stops the work in time to pack; OVERRIDES="key=value ..." adds config overrides;
+# BUDGET_S (default 540) stops the work in time to pack; OVERRIDES="key=value ..." adds config overrides
+# (e.g. "data.pipeline=device data.renderer=warp data.workers=1 data.render_batch=1024": the data made on the GPU
+# by research/data/device.py, ~16x faster at 320x240, a different dataset under another key);
 # CONFIG (default configs/paper.yaml) runs the points of another config whose name is its file's stem.
 set -uo pipefail
 mode=${1:?usage: paper_run.sh train|eval|all POINT [POINT ...]}; shift
