@@ -1,5 +1,7 @@
-"""What writing a dataset costs: `DatasetWriter.append_group` per group with the images LZF-compressed (as
-the writer does) and uncompressed, and how much LZF saves on the images of an existing dataset file.
+"""What writing a dataset costs: appending a group with the images LZF-compressed (as `DatasetWriter` does)
+and uncompressed, and how much LZF saves on the images of an existing dataset file; given one, also its
+first images written again with each of h5py's built-in filters (LZF, gzip levels 1 and 4, with and without
+the byte shuffle): seconds and size.
 
     python experiments/bench_write.py [--dataset runs/datasets/<key>.h5] [--groups 30] [--points 20]
 
@@ -38,6 +40,17 @@ def ms_per_group(height: int, width: int, compression: str | None, groups: int, 
         return (time.perf_counter() - start) / groups * 1e3
 
 
+def rewrite(views: np.ndarray, compression: str | None, level: int | None, shuffle: bool) -> tuple[float, float]:
+    """(ms per view, stored size / raw size) of writing uint8 views (N, H, W, 3) in one-view chunks."""
+    with tempfile.TemporaryDirectory() as tmp, h5py.File(pathlib.Path(tmp) / "bench.h5", "w") as file:
+        start = time.perf_counter()
+        ds = file.create_dataset("views", data=views, chunks=(1, *views.shape[1:]), compression=compression,
+                                 compression_opts=level, shuffle=shuffle)
+        file.flush()
+        ms = (time.perf_counter() - start) / len(views) * 1e3
+        return ms, ds.id.get_storage_size() / views.nbytes
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--dataset", default=None, help="a dataset file whose image compression to report")
@@ -54,6 +67,16 @@ def main() -> None:
             ms = ms_per_group(height, width, compression, args.groups, args.points)
             print(f"| {width}x{height} | {compression or 'uncompressed'} | {ms:.1f} |", flush=True)
     if args.dataset:
+        with h5py.File(args.dataset, "r") as file:
+            views = file["images/head"][:args.groups * args.points]
+        print(f"\n{len(views)} head views of {args.dataset}, written again:\n")
+        print("| filter | ms per view | size / raw |")
+        print("|---|---|---|")
+        for compression, level, shuffle in (("lzf", None, False), ("gzip", 1, False), ("gzip", 1, True),
+                                             ("gzip", 4, True), (None, None, False)):
+            ms, ratio = rewrite(views, compression, level, shuffle)
+            name = f"{compression or 'none'}{'' if level is None else f' {level}'}{' + shuffle' if shuffle else ''}"
+            print(f"| {name} | {ms:.2f} | {ratio:.1%} |", flush=True)
         with h5py.File(args.dataset, "r") as file:
             for name in ("images/head", "images/torso"):
                 ds = file[name]
