@@ -13,6 +13,10 @@ without calibration offsets) at the encoder readings: never the simulator's trut
 
 The true robot is the nominal kinematics at `q_true = q_enc + offsets` (joint zero-point errors), so
 one batched IK (`research.data.batched_ik`) serves both the true benchmark and the commanded points.
+
+This module's own pipeline (`data.pipeline: host`) checks, labels and renders each point on the CPU; with
+`data.pipeline: device`, `research.data.device` does all of that as jitted JAX on the accelerator, from the
+same draws (`Generator.draw`).
 """
 
 from __future__ import annotations
