@@ -6,7 +6,9 @@
 # data.workers 2): 28.6 min including the set-up, 27.7 min for this command (dataset of 960 groups 2.5 min,
 # three trainings, 3 x 3 x 30 closed-loop trials with tool contacts ~2.7 min per model). With one generating
 # process the same job took 31.7 min (dataset 4.4 min, trainings 7.2 / 6.6 / 4.5 min); at the 30-min limit:
-# keep any addition cheap. A second run gave the same table.
+# keep any addition cheap. A second run gave the same table. Session 8 (fresh clone of 9ae6537, README's first
+# command): 24.0 min including the set-up, dataset 2.0 min (153 samples/s), and table2.md and every training
+# metric byte-identical to the committed ones.
 # Result: results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures
 # and estimation_error.md. At this scale (160x120 images, a slim ResNet, 3 epochs) the close range is only
 # partly learnt (DET-MPH's test error for |d| < 16 mm is 5.1 mm against 6.4 mm for predicting zero) and the
