@@ -5,10 +5,10 @@
 
 For each of the config's first `--groups` measurement groups (its randomised fixture, screw and head angles),
 the slot's depth in each camera with the head at the group's benchmark angles (the arm does not move the
-cameras), and from it the footprint of one pixel there: depth / f, for the horizontal and the vertical focal length of the preprocessed view. A
-network that reads the tip's offset from the images resolves it to a fraction of this; the paper's 0.8-1.3
-mm at 640x480 is the yardstick. Prints a Markdown table (median and range over groups) and writes it to
---out. Machine: any (a few seconds; no rendering).
+cameras), and from it the footprint of one pixel there: depth / f, for the horizontal and the vertical focal
+length of the preprocessed view. A network that reads the tip's offset from the images resolves it to a
+fraction of this; the paper's 0.8-1.3 mm at 640x480 is the yardstick. Prints a Markdown table (median and
+range over groups) and writes it to --out. Machine: any (a few seconds; no rendering).
 """
 
 from research.env import configure

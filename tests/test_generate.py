@@ -77,24 +77,31 @@ def test_every_image_shows_tip_and_screw():
     """Re-render the kept points with segmentation: the blade and the target screw's head are seen by both
     cameras in every sample (the generator keeps only points whose tip and slot project into both views)."""
     from research.data.generate import Generator
-    from research.sim import render, world
 
     gen = Generator(load_config(overrides=TINY))
     try:
         groups = [gen.plan(i) for i in range(2)]
         for group, samples in zip(groups, gen.batch(groups)):
-            model = group.model
-            blade = model.geom("blade").id
-            head = {model.geom(n).id for n in (f"head_M{group.screw}", f"half_head_M{group.screw}_a")}
-            with render.ClassicRenderer(model) as renderer:
-                data = mujoco.MjData(model)
-                for q in samples["q_true"]:
-                    data.qpos[:] = q
-                    for cam in world.CAMERAS:
-                        seen = set(np.unique(renderer.segment(data, cam)))
-                        assert blade in seen and head & seen, (cam, group.index)
+            _assert_blade_and_head_seen(group, samples["q_true"])
     finally:
         gen.renderer.close()
+
+
+def _assert_blade_and_head_seen(group, q_trues: np.ndarray) -> None:
+    """Both cameras' segmentation (classic renderer, the group's world) shows the blade and the target screw's
+    head at every true joint vector of `q_trues` (N, nq)."""
+    from research.sim import render, world
+
+    model = group.model
+    blade = model.geom("blade").id
+    head = {model.geom(n).id for n in (f"head_M{group.screw}", f"half_head_M{group.screw}_a")}
+    with render.ClassicRenderer(model) as renderer:
+        data = mujoco.MjData(model)
+        for q in q_trues:
+            data.qpos[:] = q
+            for cam in world.CAMERAS:
+                seen = set(np.unique(renderer.segment(data, cam)))
+                assert blade in seen and head & seen, (cam, group.index)
 
 
 def test_warp_renderer_sees_the_same_samples(dataset_pair, tmp_path):
@@ -218,21 +225,9 @@ def test_device_pipeline_same_seed_same_bytes(device_dataset, device_generator):
 
 def test_device_pipeline_images_show_tip_and_screw(device_generator):
     """Segmentation re-renders (classic) of the device pipeline's kept joints: blade and target head in both views."""
-    from research.sim import render, world
-
     gen = device_generator
     for index, samples in enumerate(gen.groups(0, 2)):
-        model = gen.plan(index).model
-        blade = model.geom("blade").id
-        screw = int(samples["screw"][0])
-        head = {model.geom(n).id for n in (f"head_M{screw}", f"half_head_M{screw}_a")}
-        with render.ClassicRenderer(model) as renderer:
-            data = mujoco.MjData(model)
-            for q in samples["q_true"]:
-                data.qpos[:] = q
-                for cam in world.CAMERAS:
-                    seen = set(np.unique(renderer.segment(data, cam)))
-                    assert blade in seen and head & seen, (cam, index)
+        _assert_blade_and_head_seen(gen.plan(index), samples["q_true"])
 
 
 def test_device_pipeline_compiles_only_in_its_first_batch(device_generator):

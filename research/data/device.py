@@ -28,6 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from mujoco import mjx
+from mujoco.mjx._src import math as mjx_math
 
 from research.data import generate
 from research.data.batched_ik import kinematics_only
@@ -62,15 +63,13 @@ class DevicePipeline:
     """The per-point work of one `Generator` (its nominal world, robot instance, IK and Warp renderer)."""
 
     def __init__(self, gen: generate.Generator):
-        if not hasattr(gen.renderer, "pixels"):
-            raise ValueError("data.pipeline 'device' renders with Warp: set data.renderer=warp")
         self.gen, self.model = gen, gen.model
         self.mx = mjx.put_model(kinematics_only(self.model))
         self.blank = mjx.make_data(self.mx)
         site = lambda name: self.model.site(name).id  # noqa: E731
         self.ee_id, self.tip_id = site(world.EE_SITE), site(world.TIP_SITE)
         self.slot_ids = {s: site(world.slot_site(s)) for s in gen.scene.screws}
-        self.cam_ids = [self.model.camera(c).id for c in world.CAMERAS]
+        self.cam_ids = np.array([self.model.camera(c).id for c in world.CAMERAS])
         k = [cameras.crop_intrinsics(c, gen.scene.image_scale) for c in world.CAMERAS]
         self.intrinsics = jnp.array([[i.fx, i.fy, i.cx, i.cy, i.width, i.height] for i in k])
         self.offsets = jnp.asarray(gen.offsets, jnp.float32)
@@ -93,7 +92,7 @@ class DevicePipeline:
         d = mjx.kinematics(mx, self.blank.replace(qpos=qpos))
         rot = d.xmat[mx.cam_bodyid]
         cam_pos = d.xpos[mx.cam_bodyid] + jnp.einsum("nij,nj->ni", rot, mx.cam_pos)
-        cam_mat = jnp.einsum("nij,njk->nik", rot, jax.vmap(_quat_to_mat)(mx.cam_quat))
+        cam_mat = jnp.einsum("nij,njk->nik", rot, jax.vmap(mjx_math.quat_to_mat)(mx.cam_quat))
         return d.site_xpos, d.site_xmat.reshape(-1, 3, 3), cam_pos, cam_mat
 
     def _ee_nominal(self, qpos):
@@ -109,9 +108,9 @@ class DevicePipeline:
         site_pos, _, cam_pos, cam_mat = self._frames(*fields, q_true)
         tip = site_pos[self.tip_id]
         points = jnp.stack([tip, slot_pos])
-        return jnp.all(jax.vmap(in_views, (0, 0, None, 0))(cam_pos[jnp.array(self.cam_ids)],
-                                                           cam_mat[jnp.array(self.cam_ids)], points,
-                                                           self.intrinsics)), tip - slot_pos
+        seen = jax.vmap(in_views, (0, 0, None, 0))(cam_pos[self.cam_ids], cam_mat[self.cam_ids], points,
+                                                   self.intrinsics)
+        return jnp.all(seen), tip - slot_pos
 
     # ---- the batch's steps (jitted) -----------------------------------------------------------------------
     def _bench_fn(self, fields, slot_id, misalignment, noise, head_q0):
@@ -192,11 +191,11 @@ class DevicePipeline:
         rows = 1 + self.gen.data_cfg.points_max * generate.CANDIDATES
         offsets = jnp.asarray(np.stack([_pad_rows(d.offsets, rows) for d in padded]), jnp.float32)
         head_q = jnp.asarray(np.stack([_pad_rows(d.head_q, rows) for d in padded]), jnp.float32)
+        clock.lap("draws", head_q)
         q_bench, reached, enc_bench, nom_pos, nom_mat, seen, true_bench, slot_pos = self._bench(
             body, jnp.array([self.slot_ids[d.screw] for d in padded]),
             jnp.asarray(np.stack([d.params.misalignment for d in padded]), jnp.float32),
             jnp.asarray(np.stack([self.gen.alignment_noise(d.index) for d in padded]), jnp.float32), head_q[:, 0])
-        clock.lap("draws", offsets)
         clock.lap("benchmark", q_bench)
         failed = [d.index for d, ok in zip(draws, np.asarray(reached)[:n]) if not ok]
         if failed:
@@ -304,13 +303,6 @@ class _Clock:
 def _pad_rows(a: np.ndarray, rows: int) -> np.ndarray:
     """`a` with copies of its last row appended up to `rows` rows."""
     return np.concatenate([a, np.repeat(a[-1:], rows - len(a), 0)])
-
-
-def _quat_to_mat(q):
-    w, x, y, z = q
-    return jnp.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def _rotation_matrix(rotvec):

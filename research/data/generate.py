@@ -63,21 +63,14 @@ class Draw:
 
 
 @dataclass
-class Group:
-    """One planned measurement group before IK: its scene and where its points should go."""
+class Group(Draw):
+    """One planned measurement group before IK: its draws, its world's model and the poses that follow."""
 
-    index: int
-    screw: int
-    split: int
-    params: randomize.GroupParams
     model: mujoco.MjModel  # the nominal model with this group's randomisation applied
     collider: mujoco.MjModel | None  # the same with the tool's contacts on (data.beside_head), else None
     tip_in_ee: np.ndarray  # (3,) tool tip in the ee frame, m (true grasp)
     tool_in_ee: np.ndarray  # (3, 3) tip-site axes in the ee frame (true grasp)
     slot_pos: np.ndarray  # (3,) slot centre, torso frame, m
-    offsets: np.ndarray  # (1 + P*K, 3) as `Draw.offsets`
-    head_q: np.ndarray  # (1 + P*K, 2) as `Draw.head_q`
-    points: int
 
 
 class Generator:
@@ -154,8 +147,8 @@ class Generator:
         tool_in_ee = ee_mat.T @ tip.xmat.reshape(3, 3)
         slot_pos = data.site(world.slot_site(d.screw)).xpos.copy()
         collider = randomize.apply(self.contact_model, d.params) if self.contact_model is not None else None
-        return Group(d.index, d.screw, d.split, d.params, model, collider, tip_in_ee, tool_in_ee,
-                     slot_pos, d.offsets, d.head_q, d.points)
+        return Group(**vars(d), model=model, collider=collider, tip_in_ee=tip_in_ee, tool_in_ee=tool_in_ee,
+                     slot_pos=slot_pos)
 
     def _directions(self, rng: np.random.Generator, screw: int, distances: np.ndarray) -> np.ndarray:
         """Unit offset directions (torso frame), one per distance (m): the upper hemisphere, or with
