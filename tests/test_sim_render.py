@@ -70,3 +70,33 @@ def test_tool_tip_on_the_same_pixel_in_classic_and_warp():
             assert warp_rgb[camera][i].shape == classic_rgb[camera].shape
             assert np.abs(warp_rgb[camera][i].astype(float) - classic_rgb[camera]).mean() < 40  # same scene
     print(f"tool tip (bit + blade pixels) classic vs Warp: max {worst:.3f} px")
+
+
+def test_frustum_culling_changes_no_pixel():
+    """Views drawn with only the geoms `in_frustum` equal MuJoCo's own render of every geom, over randomised
+    worlds and joint angles; the culling keeps every geom the camera sees, and does leave geoms out."""
+    cfg = SceneConfig()
+    nominal = world.build(cfg).model
+    rng = np.random.default_rng(3)
+    head = [world.ROBOT_JOINTS.index(j) for j in world.HEAD_JOINTS]
+    culled = 0
+    for size in (4, 6, 8):
+        model = randomize.apply(nominal, randomize.sample_group(cfg, rng, size))
+        data = mujoco.MjData(model)
+        plain = mujoco.Renderer(model, 120, 160)
+        plain.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        plain.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        with render.ClassicRenderer(model) as renderer:
+            for _ in range(3):
+                data.qpos[:] = world.READY_POSE + rng.normal(0, 0.1, model.nq)
+                data.qpos[head] = rng.uniform(model.jnt_range[head, 0], model.jnt_range[head, 1]) / 2
+                for camera in world.CAMERAS:
+                    view = renderer.render(data, camera)
+                    plain.update_scene(data, camera)
+                    np.testing.assert_array_equal(view, plain.render())
+                    keep = render.in_frustum(model, data, model.camera(camera).id)
+                    seen = np.unique(renderer.segment(data, camera))
+                    assert keep[seen[seen >= 0]].all()
+                    culled += int((~keep).sum())
+        plain.close()
+    assert culled > 0

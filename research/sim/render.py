@@ -4,7 +4,9 @@ The model's cameras carry the intrinsics of the preprocessed (cropped) view (`wo
 so rendering a camera directly gives the paper's network input geometry without the raw frame.
 
 - `ClassicRenderer`: MuJoCo's OpenGL renderer (EGL headless on CPU), shadows and reflections off,
-  no multisampling (fast, see FACTS.md).
+  no multisampling (fast, see FACTS.md); geoms whose bounding sphere lies outside a camera's view frustum
+  are left out of that camera's scene (`in_frustum`), which changes no pixel and, in software GL where
+  transforming vertices dominates, roughly halves the time of a view.
 - `WarpRenderer`: MJX Warp batch ray tracing of many worlds at once (CPU or GPU).
 
 Camera noise and exposure (`sensor_effects`) are applied by the caller with its own rng, so the same
@@ -27,6 +29,28 @@ def sensor_effects(image: np.ndarray, rng: np.random.Generator, noise_std: float
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
+def in_frustum(model: mujoco.MjModel, data: mujoco.MjData, camera: int, margin: float = 0.05) -> np.ndarray:
+    """bool (ngeom,): True for geoms whose bounding sphere (`geom_rbound` about `geom_xpos`, at `data`'s
+    kinematics) may reach into the view frustum of camera id `camera`, and for geoms without a finite
+    bound (planes). Conservative: the frustum's half-angle tangents are widened by `margin` (relative), and
+    only the four side planes and the camera's own plane are tested (no near or far clipping)."""
+    width, height = (float(v) for v in model.cam_resolution[camera])
+    if np.all(model.cam_sensorsize[camera] > 0):  # intrinsics in pixels (cameras.set_intrinsics)
+        fx, fy, px, py = model.cam_intrinsic[camera]
+        sensor_w, sensor_h = model.cam_sensorsize[camera]
+        tan_x, tan_y = (sensor_w / 2 + abs(px)) / fx, (sensor_h / 2 + abs(py)) / fy
+    else:
+        tan_y = np.tan(np.radians(model.cam_fovy[camera]) / 2)
+        tan_x = tan_y * width / height
+    tan_x, tan_y = tan_x * (1 + margin), tan_y * (1 + margin)
+    rot = data.cam_xmat[camera].reshape(3, 3)  # camera axes as columns; it looks along -z
+    local = (data.geom_xpos - data.cam_xpos[camera]) @ rot
+    x, y, depth, radius = local[:, 0], local[:, 1], -local[:, 2], model.geom_rbound
+    outside = ((np.abs(x) - tan_x * depth) / np.hypot(1, tan_x) > radius) \
+        | ((np.abs(y) - tan_y * depth) / np.hypot(1, tan_y) > radius) | (depth < -radius)
+    return ~outside | (radius <= 0)
+
+
 def view_size(model: mujoco.MjModel) -> tuple[int, int]:
     """(width, height) of the views in pixels (all cameras share the preprocessed size)."""
     sizes = {tuple(int(v) for v in model.cam_resolution[i]) for i in range(model.ncam)}
@@ -36,7 +60,12 @@ def view_size(model: mujoco.MjModel) -> tuple[int, int]:
 
 
 class ClassicRenderer:
-    """MuJoCo OpenGL renderer of one model's cameras; use as a context manager or call `close()`."""
+    """MuJoCo OpenGL renderer of one model's cameras; use as a context manager or call `close()`.
+
+    Each view draws only the geoms `in_frustum` of its camera: the others are moved, for the time of the
+    scene update, to geom group `HIDDEN_GROUP`, which the scene option leaves out."""
+
+    HIDDEN_GROUP = mujoco.mjNGROUP - 1
 
     def __init__(self, model: mujoco.MjModel):
         self.model = model
@@ -45,25 +74,34 @@ class ClassicRenderer:
         flags = self._renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        self._option = mujoco.MjvOption()
+        self._option.geomgroup[self.HIDDEN_GROUP] = 0
 
     def render(self, data: mujoco.MjData, camera: str) -> np.ndarray:
         """uint8 (H, W, 3) view of `camera` at `data`'s joint angles (kinematics recomputed here)."""
-        mujoco.mj_kinematics(self.model, data)
-        mujoco.mj_camlight(self.model, data)
-        self._renderer.update_scene(data, camera)
+        self._update_scene(data, camera)
         return self._renderer.render().copy()
 
     def segment(self, data: mujoco.MjData, camera: str) -> np.ndarray:
         """int (H, W) geom id seen at each pixel (-1: background)."""
-        mujoco.mj_kinematics(self.model, data)
-        mujoco.mj_camlight(self.model, data)
         self._renderer.enable_segmentation_rendering()
         try:
-            self._renderer.update_scene(data, camera)
+            self._update_scene(data, camera)
             seg = self._renderer.render()
         finally:
             self._renderer.disable_segmentation_rendering()
         return np.where(seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM, seg[..., 0], -1)
+
+    def _update_scene(self, data: mujoco.MjData, camera: str) -> None:
+        """Kinematics and camera poses at `data`'s joints, then the scene of `camera`'s visible geoms."""
+        mujoco.mj_kinematics(self.model, data)
+        mujoco.mj_camlight(self.model, data)
+        groups = self.model.geom_group.copy()
+        self.model.geom_group[~in_frustum(self.model, data, self.model.camera(camera).id)] = self.HIDDEN_GROUP
+        try:
+            self._renderer.update_scene(data, camera, self._option)
+        finally:
+            self.model.geom_group[:] = groups
 
     def views(self, data: mujoco.MjData) -> dict[str, np.ndarray]:
         """Views of both cameras, {'head': ..., 'torso': ...}."""
