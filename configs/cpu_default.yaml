@@ -23,9 +23,11 @@ name: cpu_default
 seed: 0
 scene:
   image_scale: 0.25          # 160x120 network input (paper: 640x480)
+  camera_noise_sampler: quantile  # the same Gaussian noise, drawn ~3x faster (render.sensor_effects)
 data:
   groups: 960                # 320 per screw size, ~20 points each (paper: 40 groups per screw)
   batch_groups: 48
+  ik_batch: 48               # one IK program (the first layout traced and compiled three): 141 -> 158 samples/s
   workers: 2                 # generating processes (speed only, the file is the same): 4.4 -> 2.5 min
 model:                       # a slim DET: a three-stage ResNet with one block per stage, base width 8
   stage_sizes: [1, 1, 1]     # three stages: stride-16 feature maps (10x8 tokens per camera at 160x120)

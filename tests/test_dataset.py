@@ -86,3 +86,28 @@ def test_read_rows_equals_point_selection(tmp_path):
             rows = np.array(rows, dtype=int)
             expected = data[rows] if len(rows) else np.zeros((0, 3), data.dtype)
             assert np.array_equal(read_rows(data, rows), expected)
+
+
+@pytest.mark.parametrize("compression, filter_name", [("lzf", "lzf"), ("gzip", "gzip"), ("none", None)])
+def test_image_compression_changes_the_filter_not_the_arrays(tmp_path, compression, filter_name):
+    rng = np.random.default_rng(0)
+    attrs = {"config_yaml": "", "seed": 0, "provenance_json": "{}", "nominal_mjcf": "", "ee_frame": "ee",
+             "preprocessing": "", "groups_total": 1}
+    group = {"images/head": rng.integers(0, 256, (3, 4, 5, 3)), "images/torso": rng.integers(0, 256, (3, 4, 5, 3)),
+             "head_angles": np.zeros((3, 2)), "q_arm": np.zeros((3, 7)), "q_arm_bench": np.zeros((3, 7)),
+             "label": rng.normal(size=(3, 3)), "true_offset": np.zeros((3, 3)), "screw": np.full(3, 4),
+             "split": np.zeros(3), "group": np.zeros(3)}
+    writer = DatasetWriter(tmp_path / "c.h5", 4, 5, attrs, image_compression=compression)
+    writer.append_group(group)
+    path = writer.finish()
+    with h5py.File(path) as file:
+        assert file["images/head"].compression == filter_name
+    ds = Dataset.open(path)
+    np.testing.assert_array_equal(ds.array("images/head"), group["images/head"])
+    np.testing.assert_array_equal(ds.array("label"), group["label"].astype(np.float32))
+
+
+def test_unknown_image_compression_is_refused_before_a_file_is_made(tmp_path):
+    with pytest.raises(ValueError, match="image_compression"):
+        DatasetWriter(tmp_path / "x.h5", 4, 5, {}, image_compression="zstd")
+    assert not any(tmp_path.iterdir())

@@ -163,6 +163,28 @@ def test_two_worker_processes_write_the_one_process_file(dataset_pair, tmp_path)
         assert np.array_equal(one.array(name), two.array(name)), name
 
 
+def test_ik_batch_compiles_one_ik_program_and_moves_only_float_rounding(dataset_pair):
+    """`data.ik_batch` solves every IK target in calls of one size (one compiled program, where the first
+    layout has two or three). The float32 solutions differ from the first layout's only in rounding: the same
+    groups keep the same points, encoders read at most one step apart and the true offsets agree to 1e-6 m."""
+    from research.data.generate import Generator
+
+    sizes = {}
+    for ik_batch in (0, 2):
+        gen = Generator(load_config(overrides=[*TINY, f"data.ik_batch={ik_batch}"]))
+        groups = gen.groups(0, 3) + gen.groups(3, 6)
+        sizes[ik_batch] = gen.ik._solve._cache_size()
+        gen.renderer.close()
+    assert sizes[2] == 1 < sizes[0]
+    one = dataset_pair[0]
+    assert np.array_equal(np.concatenate([g["group"] for g in groups]), one.array("group"))
+    step = 2 * np.pi / 2 ** load_config(overrides=TINY).scene.encoder_bits
+    q_arm = np.concatenate([g["q_arm"] for g in groups])
+    assert np.abs(q_arm - one.array("q_arm")).max() <= 1.01 * step
+    true_offset = np.concatenate([g["true_offset"] for g in groups])
+    np.testing.assert_allclose(true_offset, one.array("true_offset"), rtol=0, atol=1e-6)
+
+
 def test_beside_head_points_go_below_the_slot_plane_but_never_into_the_screw_or_plate(tmp_path):
     from research.sim import world
 
@@ -248,7 +270,9 @@ def test_device_pipeline_compiles_only_in_its_first_batch(device_generator):
 
 @pytest.mark.parametrize("override, names", [("data.renderer=classic", "data.renderer"),
                                              ("data.beside_head=true", "data.beside_head"),
-                                             ("data.workers=2", "data.workers")])
+                                             ("data.workers=2", "data.workers"),
+                                             ("data.ik_batch=4", "data.ik_batch"),
+                                             ("scene.camera_noise_sampler=quantile", "scene.camera_noise_sampler")])
 def test_device_pipeline_refuses_what_it_cannot_do(override, names):
     from research.config import ConfigError
 

@@ -45,6 +45,20 @@ def test_sensor_effects_are_deterministic_per_rng():
     assert abs(a.mean() - 110) < 2 and a.std() > 1
 
 
+def test_quantile_noise_has_the_normal_distribution():
+    """The 'quantile' sampler draws the same distribution as 'normal' (mean, std, tails to 4 sigma), and the
+    same rng gives the same noise; an unknown sampler is an error naming it."""
+    image = np.full((200, 300, 3), 100, np.uint8)
+    noise = render.sensor_effects(image, np.random.default_rng(1), 10.0, 1.0, "quantile").astype(float) - 100
+    assert abs(noise.mean()) < 0.1 and abs(noise.std() - 10.0) < 0.1
+    assert 0.0015 < np.mean(np.abs(noise) > 30.5) < 0.0035  # P(|z| > 3.05) = 0.0023
+    assert np.abs(noise).max() <= 44
+    again = render.sensor_effects(image, np.random.default_rng(1), 10.0, 1.0, "quantile").astype(float) - 100
+    np.testing.assert_array_equal(noise, again)
+    with pytest.raises(ValueError, match="uniform"):
+        render.sensor_effects(image, np.random.default_rng(1), 10.0, 1.0, "uniform")
+
+
 def test_tool_tip_on_the_same_pixel_in_classic_and_warp():
     cfg = SceneConfig()
     model = world.build(cfg).model

@@ -33,8 +33,16 @@ class DataConfig:
     # per-point step as jitted JAX on the accelerator (research/data/device.py; needs renderer 'warp').
     pipeline: str = "host"
     batch_groups: int = 64  # groups generated per batched call
+    # Targets per batched IK call (every call has this size: one compiled program, little padding). The
+    # IK's float32 results differ in their last bits with the call's size, and so do the pixels they move,
+    # so it is part of the dataset. 0: the first layout (batch_groups for the benchmarks; batch_groups x
+    # points_max, or a quarter of that, for the candidates), kept for the datasets made with it.
+    ik_batch: int = 0
     render_batch: int = 256  # worlds per Warp render call (speed only: the images do not depend on it)
     workers: int = 1  # processes generating batches of groups (speed only: the file does not depend on it)
+    # HDF5 filter of the images in the file: 'lzf', 'gzip' (level 1, readable by every HDF5 tool) or 'none'
+    # (speed and size only: the arrays read back are the same).
+    image_compression: str = "lzf"
     path: str = ""  # dataset file; empty: runs/datasets/<content hash>.h5
 
     def __post_init__(self) -> None:
@@ -64,6 +72,10 @@ class DataConfig:
             require(not self.beside_head, "data.beside_head",
                     "the device pipeline has no tool clearance check (a CPU collision query): use data.pipeline=host")
             require(self.workers == 1, "data.workers", "the device pipeline runs in one process: set it to 1")
+            require(self.ik_batch == 0, "data.ik_batch", "the device pipeline sizes its own IK calls: leave it 0")
         require(self.batch_groups >= 1, "data.batch_groups", "must be >= 1")
+        require(self.ik_batch >= 0, "data.ik_batch", f"must be >= 0 (0: the first layout), got {self.ik_batch}")
         require(self.render_batch >= 1, "data.render_batch", "must be >= 1")
         require(self.workers >= 1, "data.workers", f"must be >= 1, got {self.workers}")
+        require(self.image_compression in ("lzf", "gzip", "none"), "data.image_compression",
+                f"must be 'lzf', 'gzip' or 'none', got {self.image_compression!r}")

@@ -29,10 +29,25 @@ def partial_path(path: str | os.PathLike) -> pathlib.Path:
     return path.with_name(path.name + ".partial")
 
 
-class DatasetWriter:
-    """Appends whole measurement groups to `<path>.partial`; `finish()` renames it to `path`."""
+# HDF5 filters the images may be stored with (`data.image_compression`), as h5py's create_dataset arguments.
+# The other arrays are small and stored plain.
+IMAGE_COMPRESSION = {"lzf": {"compression": "lzf"}, "gzip": {"compression": "gzip", "compression_opts": 1},
+                     "none": {}}
 
-    def __init__(self, path: str | os.PathLike, height: int, width: int, attrs: dict, resume: bool = False):
+
+class DatasetWriter:
+    """Appends whole measurement groups to `<path>.partial`; `finish()` renames it to `path`.
+
+    `image_compression` (a key of `IMAGE_COMPRESSION`) picks the images' filter for a new file: LZF (h5py's
+    own filter), gzip level 1 (read by every HDF5 tool) or none. Sensor noise defeats them: on 160x120
+    views LZF saves 7.5% of the images' size and gzip-1 27.5% (results/bench/cpu_write.md). A resumed file
+    keeps the filter it was created with."""
+
+    def __init__(self, path: str | os.PathLike, height: int, width: int, attrs: dict, resume: bool = False,
+                 image_compression: str = "lzf"):
+        if image_compression not in IMAGE_COMPRESSION:
+            raise ValueError(f"image_compression must be one of {sorted(IMAGE_COMPRESSION)}, got {image_compression!r}")
+        self.image_compression = image_compression
         self.path = pathlib.Path(path)
         self.tmp = partial_path(self.path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -53,7 +68,8 @@ class DatasetWriter:
             shape = trailing_shape(name, height, width)
             image = name.startswith("images/")
             self.file.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
-                                     chunks=(1 if image else 1024, *shape), compression="lzf" if image else None)
+                                     chunks=(1 if image else 1024, *shape),
+                                     **(IMAGE_COMPRESSION[self.image_compression] if image else {}))
         base = {"schema_version": SCHEMA_VERSION, "image_height": height, "image_width": width,
                 "groups_done": 0, "complete": False}
         for key, value in {**attrs, **base}.items():

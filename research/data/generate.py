@@ -213,7 +213,7 @@ class Generator:
         # Benchmark: the true robot (teleoperated) puts the tip on the slot.
         bench_pos, bench_mat = self._bench_targets(groups)
         seeds = np.repeat(self.home[None], len(groups), 0)
-        q_bench, bench_ok = self._solve(seeds, bench_pos, bench_mat, self.data_cfg.batch_groups)
+        q_bench, bench_ok = self._solve_rounds(seeds, bench_pos, bench_mat, bench=True)
         enc_bench = self._encoders(q_bench)
         nom_pos, nom_mat = self._ee_nominal(enc_bench)
         for i, g in enumerate(groups):
@@ -262,11 +262,19 @@ class Generator:
             pending = still
         return [[group[row] for row in sorted(group)] for group in kept]
 
-    def _solve_rounds(self, seeds: np.ndarray, pos: np.ndarray, mat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Batched IK of any number of candidates, in chunks of two fixed sizes (each compiles once): one
-        candidate for every point of a batch (round 0), a quarter of that for the later rounds."""
+    def _solve_rounds(self, seeds: np.ndarray, pos: np.ndarray, mat: np.ndarray,
+                      bench: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Batched IK of any number of targets (a batch's benchmarks, or a round of candidates) in chunks of
+        fixed sizes, each compiled once: `data.ik_batch` rows, or, where that is 0 (the first layout, kept
+        for the datasets made with it), `data.batch_groups` for the benchmarks and, for the candidates, one
+        for every point of a batch (round 0) or a quarter of that (later rounds)."""
         full = self.data_cfg.batch_groups * self.data_cfg.points_max
-        size = full if len(seeds) > full // 4 else max(1, full // 4)
+        if self.data_cfg.ik_batch:
+            size = self.data_cfg.ik_batch
+        elif bench:
+            size = self.data_cfg.batch_groups
+        else:
+            size = full if len(seeds) > full // 4 else max(1, full // 4)
         parts = [self._solve(seeds[a:a + size], pos[a:a + size], mat[a:a + size], size)
                  for a in range(0, len(seeds), size)]
         return np.concatenate([q for q, _ in parts]), np.concatenate([ok for _, ok in parts])
@@ -326,7 +334,7 @@ class Generator:
             for row in range(len(group_views["head"])):
                 for cam in world.CAMERAS:
                     noisy[cam].append(render.sensor_effects(group_views[cam][row], rng, self.scene.camera_noise_std,
-                                                            g.params.exposure))
+                                                            g.params.exposure, self.scene.camera_noise_sampler))
             views.append((np.array(noisy["head"]), np.array(noisy["torso"])))
         return views
 
@@ -396,7 +404,8 @@ def generate(config: Config, path: str | pathlib.Path, resume: bool = False, pro
     each batch is a pure function of the seed and its group indices, so the file does not depend on the
     number of workers."""
     gen = Generator(config)
-    writer = DatasetWriter(path, gen.height, gen.width, gen.attrs(), resume=resume)
+    writer = DatasetWriter(path, gen.height, gen.width, gen.attrs(), resume=resume,
+                           image_compression=config.data.image_compression)
     total, size = config.data.groups, config.data.batch_groups
     spans = [(a, min(total, a + size)) for a in range(writer.groups_done, total, size)]
     try:

@@ -15,18 +15,40 @@ clean render can be reused.
 
 from __future__ import annotations
 
+import functools
+import statistics
+
 import mujoco
 import numpy as np
 
 from research.sim import world
 
 
-def sensor_effects(image: np.ndarray, rng: np.random.Generator, noise_std: float, gain: float) -> np.ndarray:
-    """Exposure `gain` (brightness factor) and additive Gaussian noise of `noise_std` (0-255 units)."""
+NOISE_SAMPLERS = ("normal", "quantile")  # scene.camera_noise_sampler
+
+
+def sensor_effects(image: np.ndarray, rng: np.random.Generator, noise_std: float, gain: float,
+                   sampler: str = "normal") -> np.ndarray:
+    """Exposure `gain` (brightness factor) and additive Gaussian noise of `noise_std` (0-255 units), drawn
+    by `sampler` (one of `NOISE_SAMPLERS`): 'normal', numpy's normal sampler; 'quantile', one of 2^16 equally
+    likely quantiles of the normal distribution per pixel (`gaussian_quantiles`), the same distribution up
+    to its tails beyond 4.3 sigma at about a third of the cost."""
     out = image.astype(np.float32) * gain
     if noise_std > 0:
-        out += rng.normal(0.0, noise_std, size=image.shape).astype(np.float32)
+        if sampler == "normal":
+            out += rng.normal(0.0, noise_std, size=image.shape).astype(np.float32)
+        elif sampler == "quantile":
+            out += gaussian_quantiles()[rng.integers(0, 1 << 16, size=image.shape, dtype=np.uint16)] * np.float32(noise_std)
+        else:
+            raise ValueError(f"unknown noise sampler {sampler!r}; known: {NOISE_SAMPLERS}")
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+@functools.cache
+def gaussian_quantiles() -> np.ndarray:
+    """float32 (65536,): quantiles of the standard normal distribution at (k + 1/2) / 65536, k = 0..65535."""
+    normal = statistics.NormalDist()
+    return np.array([normal.inv_cdf((k + 0.5) / (1 << 16)) for k in range(1 << 16)], np.float32)
 
 
 def in_frustum(model: mujoco.MjModel, data: mujoco.MjData, camera: int, margin: float = 0.05) -> np.ndarray:
