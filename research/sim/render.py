@@ -5,8 +5,8 @@ so rendering a camera directly gives the paper's network input geometry without 
 
 - `ClassicRenderer`: MuJoCo's OpenGL renderer (EGL headless on CPU), shadows and reflections off,
   no multisampling (fast, see FACTS.md); geoms whose bounding sphere lies outside a camera's view frustum
-  are left out of that camera's scene (`in_frustum`), which changes no pixel and, in software GL where
-  transforming vertices dominates, roughly halves the time of a view.
+  are left out of that camera's scene (`in_frustum`): no pixel changes, and Mesa's software GL has fewer
+  vertices to transform (the data generator at 160x120 on 2 CPU cores: 127 -> 141 samples/s end to end).
 - `WarpRenderer`: MJX Warp batch ray tracing of many worlds at once (CPU or GPU).
 
 Camera noise and exposure (`sensor_effects`) are applied by the caller with its own rng, so the same
