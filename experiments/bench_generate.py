@@ -1,13 +1,14 @@
 """Benchmark data generation: samples/s end to end (IK + render + preprocess + write) and without the write.
 
     python experiments/bench_generate.py [CONFIG] [key=value ...] [--groups 48] [--scales 0.25 0.5 1.0]
-                                         [--workers 1 2]
+                                         [--workers 1 2] [--variants "key=value ..." ...] [--end-to-end-only]
 
 Prints a Markdown table (machine, resolution, renderer, samples/s with and without writing). The first
 batch of each resolution is a warm-up (it compiles the batched IK) and is not timed. With --workers, a
 second table times `generate()` itself, start to finished file, with that many worker processes
 (`data.workers`), start-up included (compiled programs come from the persistent cache the first table
-filled).
+filled, or compiles them: `--end-to-end-only` skips the first table); `--variants` repeats it for each
+string of extra overrides ("" is the config as given), to compare the generator's speed knobs.
 """
 
 from research.env import configure
@@ -15,6 +16,7 @@ from research.env import configure
 configure()
 
 import argparse  # noqa: E402
+import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
@@ -43,7 +45,8 @@ def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, fl
         if gen.device:  # once more, each stage waiting for the device: where the time goes
             gen.device.samples(size, min(2 * size, size + groups), stage_seconds)
         with tempfile.TemporaryDirectory() as tmp:
-            writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs())
+            writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs(),
+                                   image_compression=config.data.image_compression)
             start = time.perf_counter()
             samples = 0
             for batch in batches:
@@ -74,6 +77,9 @@ def main() -> None:
     p.add_argument("--groups", type=int, default=48)
     p.add_argument("--scales", type=float, nargs="+", default=[0.25])
     p.add_argument("--workers", type=int, nargs="*", default=[], help="also time generate() with these workers")
+    p.add_argument("--variants", nargs="+", default=[""],
+                   help="override strings for the generate() table, one row each ('' = none)")
+    p.add_argument("--end-to-end-only", action="store_true", help="only the generate() table (needs --workers)")
     p.add_argument("--out", default=None, help="also write the table to this file (e.g. results/bench/...md)")
     args, config = cli.parse(p)
     with cli.tee(args.out):
@@ -82,33 +88,47 @@ def main() -> None:
 
 def _run(args: argparse.Namespace, config: Config) -> None:
     m = machine()
-    print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}\n")
-    print("| resolution | renderer | pipeline | groups | samples | samples/s (no write) | samples/s (with write) |")
-    print("|---|---|---|---|---|---|---|")
-    stages = {}
+    print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}")
+    if not args.end_to_end_only:
+        _batches_table(args, config)
+    if args.workers:
+        _end_to_end_table(args, config)
+
+
+def _batches_table(args: argparse.Namespace, config: Config) -> None:
+    print("\n| resolution | renderer | pipeline | images | groups | samples | samples/s (no write) "
+          "| samples/s (with write) |")
+    print("|---|---|---|---|---|---|---|---|")
+    stages = []  # the device pipeline's stage timings, printed under the table (and to stderr at once)
     for scale in args.scales:
         size = min(args.groups, config.data.batch_groups)  # the warm-up batch comes first: groups + size in all
         cfg = replace(config, [f"scene.image_scale={scale}", f"data.batch_groups={size}",
                                f"data.groups={max(config.data.groups, args.groups + size)}"])
-        stages[scale] = {}
-        n, compute, total = bench(cfg, args.groups, stages[scale])
+        seconds = {}
+        n, compute, total = bench(cfg, args.groups, seconds)
         w, h = crop_size(scale)
-        print(f"| {w}x{h} | {cfg.data.renderer} | {cfg.data.pipeline} | {args.groups} | {n} | {n / compute:.0f} "
-              f"| {n / total:.0f} |", flush=True)
-    for scale, seconds in stages.items():
+        print(f"| {w}x{h} | {cfg.data.renderer} | {cfg.data.pipeline} | {cfg.data.image_compression} | {args.groups} "
+              f"| {n} | {n / compute:.0f} | {n / total:.0f} |", flush=True)
         if seconds:
-            print(f"\n{'x'.join(map(str, crop_size(scale)))}, one batch of the device pipeline stage by stage (each "
-                  "waiting for the device): " + ", ".join(f"{stage} {s:.2f} s" for stage, s in seconds.items()))
-    if not args.workers:
-        return
-    print("\n| resolution | renderer | workers | groups | samples | samples/s, generate() start to finished file |")
-    print("|---|---|---|---|---|---|")
+            stages.append(f"{w}x{h}, one batch of the device pipeline stage by stage (each waiting for the device): "
+                          + ", ".join(f"{stage} {s:.2f} s" for stage, s in seconds.items()))
+            print(stages[-1], file=sys.stderr, flush=True)  # a call cut off later still shows it
+    for line in stages:
+        print(f"\n{line}")
+
+
+def _end_to_end_table(args: argparse.Namespace, config: Config) -> None:
+    print("\n| resolution | renderer | overrides | workers | groups | samples "
+          "| samples/s, generate() start to finished file |")
+    print("|---|---|---|---|---|---|---|")
     for scale in args.scales:
-        for workers in args.workers:
-            cfg = replace(config, [f"scene.image_scale={scale}"])
-            n, seconds = bench_end_to_end(cfg, args.groups, workers)
-            w, h = crop_size(scale)
-            print(f"| {w}x{h} | {cfg.data.renderer} | {workers} | {args.groups} | {n} | {n / seconds:.0f} |", flush=True)
+        for variant in args.variants:
+            for workers in args.workers:
+                cfg = replace(config, [f"scene.image_scale={scale}", *variant.split()])
+                n, seconds = bench_end_to_end(cfg, args.groups, workers)
+                w, h = crop_size(scale)
+                print(f"| {w}x{h} | {cfg.data.renderer} | {variant or '-'} | {workers} | {args.groups} | {n} "
+                      f"| {n / seconds:.0f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """Unpack what GPU calls brought back (`<config name>.tar.gz` from run_points.py) into the run root.
 
     python experiments/gpu/collect.py FILE.tar.gz [...] [--run-root runs]
-    python experiments/gpu/collect.py --bench bench_train.md bench_generate.md   (tables of bench_run.sh)
+    python experiments/gpu/collect.py --bench bench_train.md bench_generate.md [--tag h200]   (tables of bench_run.sh)
 
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
 results/paper/ from these files (it trains and evaluates nothing again).
@@ -22,12 +22,14 @@ def main() -> None:
     p.add_argument("archives", nargs="+")
     p.add_argument("--run-root", default="runs")
     p.add_argument("--bench", action="store_true", help="the files are benchmark tables: copy them to results/bench/")
+    p.add_argument("--tag", default="", help="with --bench: gpu_<name>_<tag>.md, beside the tables of other cards")
     args = p.parse_args()
     if args.bench:
         out = pathlib.Path("results/bench")
         out.mkdir(parents=True, exist_ok=True)
         for table in args.archives:
-            target = out / f"gpu_{pathlib.Path(table).name}"
+            name = pathlib.Path(table)
+            target = out / f"gpu_{name.stem}{'_' + args.tag if args.tag else ''}{name.suffix}"
             lines = pathlib.Path(table).read_text().splitlines(keepends=True)
             target.write_text("".join(line for line in lines if not LOG_LINE.match(line)))
             print(f"{table} -> {target}")
