@@ -8,12 +8,15 @@
 # process the same job took 31.7 min (dataset 4.4 min, trainings 7.2 / 6.6 / 4.5 min); at the 30-min limit:
 # keep any addition cheap. A second run gave the same table. Session 8 (fresh clone of 9ae6537, README's first
 # command): 24.0 min including the set-up, dataset 2.0 min (153 samples/s), and table2.md and every training
-# metric byte-identical to the committed ones.
+# metric byte-identical to the committed ones. Session 9 (commit d1b4802, this command in the working
+# checkout) with the generator's speed knobs below (a new dataset, key 839a8e6bf3d5): 27.1 min, dataset 1.8 min
+# (175 samples/s).
 # Result: results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures
 # and estimation_error.md. At this scale (160x120 images, a slim ResNet, 3 epochs) the close range is only
-# partly learnt (DET-MPH's test error for |d| < 16 mm is 5.1 mm against 6.4 mm for predicting zero) and the
-# servo succeeds in a fifth of the trials (session 6: SR 17-27% for DET-MPH, 10-17% DET-SPH, 3-7% ResNet+MLP,
-# 30 trials per screw); the paper-scale numbers come from configs/paper.yaml on the GPU. Run-to-run spread:
+# partly learnt (DET-MPH's test error for |d| < 16 mm is 5.2 mm against 6.4 mm for predicting zero) and the
+# servo succeeds in a fifth of the trials (session 9: SR 17-23% for DET-MPH, 3-23% DET-SPH, 0-10% ResNet+MLP,
+# 30 trials per screw; session 6: 17-27%, 10-17%, 3-7%); the paper-scale numbers come from configs/paper.yaml
+# on the GPU. Run-to-run spread:
 # session 5's dataset differed from session 6's in 15 encoder readings (one step each) and some pixels by one
 # grey level (the generator's IK batches changed), and DET-MPH moved from 4.9 to 5.1 mm and from SR 17 / 20 /
 # 30% to 23 / 27 / 17% (M4 / M6 / M8): differences of 10 points at 30 trials are noise.
