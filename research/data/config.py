@@ -77,5 +77,7 @@ class DataConfig:
         require(self.ik_batch >= 0, "data.ik_batch", f"must be >= 0 (0: the first layout), got {self.ik_batch}")
         require(self.render_batch >= 1, "data.render_batch", "must be >= 1")
         require(self.workers >= 1, "data.workers", f"must be >= 1, got {self.workers}")
-        require(self.image_compression in ("lzf", "gzip", "none"), "data.image_compression",
-                f"must be 'lzf', 'gzip' or 'none', got {self.image_compression!r}")
+        from research.data.dataset import IMAGE_COMPRESSION
+
+        require(self.image_compression in IMAGE_COMPRESSION, "data.image_compression",
+                f"must be one of {sorted(IMAGE_COMPRESSION)}, got {self.image_compression!r}")

@@ -69,6 +69,8 @@ class SceneConfig:
                     "head_pitch_range", "camera_noise_std", "exposure_range"):
             require(getattr(self, key) >= 0, f"scene.{key}", f"must be >= 0, got {getattr(self, key)}")
         require(self.exposure_range < 1, "scene.exposure_range", f"must be < 1, got {self.exposure_range}")
-        require(self.camera_noise_sampler in ("normal", "quantile"), "scene.camera_noise_sampler",
-                f"must be 'normal' or 'quantile', got {self.camera_noise_sampler!r}")
+        from research.sim.render import NOISE_SAMPLERS  # here: render imports world, which imports this module
+
+        require(self.camera_noise_sampler in NOISE_SAMPLERS, "scene.camera_noise_sampler",
+                f"must be one of {NOISE_SAMPLERS}, got {self.camera_noise_sampler!r}")
         require(self.clutter_objects >= 0, "scene.clutter_objects", "must be >= 0")
