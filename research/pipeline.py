@@ -21,7 +21,8 @@ NOT_HASHED = {"data": ("render_batch", "workers", "image_compression"), "train":
 # Config entries added after results were made, with the value that gives the behaviour from before they
 # existed: at that value they are left out of the hash, so that those results keep their keys.
 ADDED_LATER = {"scene": {"other_screws": True, "camera_noise_sampler": "normal"},
-               "data": {"beside_head": False, "beside_head_clearance": 0.0005, "pipeline": "host", "ik_batch": 0},
+               "data": {"beside_head": False, "beside_head_clearance": 0.0005, "pipeline": "host", "ik_batch": 0,
+                        "ik_jacobian": "autodiff"},
                "eval": {"start_in_view": False, "tool_contacts": False}}
 # Config entries removed after results were made, which never changed what a stage produced: their one value
 # goes back into the hash at their old place (after the named entry), so that those results keep their keys.

@@ -30,6 +30,8 @@ def test_every_committed_config_and_sweep_point_loads(path):
     ("model.name=vit", "model.name"),
     ("scene.encoder_bits=2", "scene.encoder_bits"),
     ("data.renderer=vulkan", "data.renderer"),
+    ("data.ik_jacobian=numeric", "data.ik_jacobian"),
+    ("data.image_compression=zstd", "data.image_compression"),
     ("eval.trials=0", "eval.trials"),
 ])
 def test_bad_override_names_the_key(override, key):

@@ -84,7 +84,8 @@ class Generator:
         self.offsets = randomize.sample_robot(self.scene, stream(config.seed, "scene")).joint_offsets
         # Only to check that a point's tool is clear of the screw and fixture: IK and rendering use `model`.
         self.contact_model = world.build(self.scene, tool_contacts=True).model if self.data_cfg.beside_head else None
-        self.ik = BatchedIK(self.model, world.EE_SITE, world.ARM_JOINTS, iterations=IK_ITERATIONS)
+        self.ik = BatchedIK(self.model, world.EE_SITE, world.ARM_JOINTS, iterations=IK_ITERATIONS,
+                            jacobian=self.data_cfg.ik_jacobian)
         self.arm_adr = np.array([self.model.joint(j).qposadr[0] for j in world.ARM_JOINTS])
         self.head_adr = np.array([self.model.joint(j).qposadr[0] for j in world.HEAD_JOINTS])
         self.ee_id = self.model.site(world.EE_SITE).id
