@@ -45,6 +45,20 @@ def test_sensor_effects_are_deterministic_per_rng():
     assert abs(a.mean() - 110) < 2 and a.std() > 1
 
 
+@pytest.mark.parametrize("sampler", render.NOISE_SAMPLERS)
+def test_sensor_effects_equal_the_plain_formula(sampler):
+    """clip(rint(image * gain + noise)), computed in float32 with the noise drawn from the same rng as
+    `sensor_effects` draws it: the in-place arithmetic must not move a grey level."""
+    image = np.random.default_rng(0).integers(0, 256, (60, 80, 3), dtype=np.uint8)
+    rng = np.random.default_rng(5)
+    if sampler == "normal":
+        noise = rng.normal(0.0, 3.0, size=image.shape).astype(np.float32)
+    else:
+        noise = render.gaussian_quantiles()[rng.integers(0, 1 << 16, size=image.shape, dtype=np.uint16)] * np.float32(3.0)
+    plain = np.clip(np.rint(image.astype(np.float32) * 1.13 + noise), 0, 255).astype(np.uint8)
+    np.testing.assert_array_equal(render.sensor_effects(image, np.random.default_rng(5), 3.0, 1.13, sampler), plain)
+
+
 def test_quantile_noise_has_the_normal_distribution():
     """The 'quantile' sampler draws the same distribution as 'normal' (mean, std, tails to 4 sigma), and the
     same rng gives the same noise; an unknown sampler is an error naming it."""

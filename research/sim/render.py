@@ -38,10 +38,11 @@ def sensor_effects(image: np.ndarray, rng: np.random.Generator, noise_std: float
         if sampler == "normal":
             out += rng.normal(0.0, noise_std, size=image.shape).astype(np.float32)
         elif sampler == "quantile":
-            out += gaussian_quantiles()[rng.integers(0, 1 << 16, size=image.shape, dtype=np.uint16)] * np.float32(noise_std)
+            out += _scaled_quantiles(float(noise_std))[rng.integers(0, 1 << 16, size=image.shape, dtype=np.uint16)]
         else:
             raise ValueError(f"unknown noise sampler {sampler!r}; known: {NOISE_SAMPLERS}")
-    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+    np.rint(out, out=out)
+    return np.clip(out, 0, 255, out=out).astype(np.uint8)
 
 
 @functools.cache
@@ -49,6 +50,12 @@ def gaussian_quantiles() -> np.ndarray:
     """float32 (65536,): quantiles of the standard normal distribution at (k + 1/2) / 65536, k = 0..65535."""
     normal = statistics.NormalDist()
     return np.array([normal.inv_cdf((k + 0.5) / (1 << 16)) for k in range(1 << 16)], np.float32)
+
+
+@functools.cache
+def _scaled_quantiles(noise_std: float) -> np.ndarray:
+    """`gaussian_quantiles()` times `noise_std` in float32 (the same products as scaling each draw)."""
+    return gaussian_quantiles() * np.float32(noise_std)
 
 
 def in_frustum(model: mujoco.MjModel, data: mujoco.MjData, camera: int, margin: float = 0.05) -> np.ndarray:
