@@ -4,7 +4,8 @@ import h5py
 import numpy as np
 import pytest
 
-from research.data.dataset import Dataset, DatasetError, DatasetWriter, partial_path, read_rows, write_synthetic
+from research.data.dataset import (Dataset, DatasetError, DatasetWriter, filter_ids, partial_path, read_rows,
+                                   write_synthetic)
 
 
 def test_synthetic_round_trip_and_splits(tmp_path):
@@ -88,8 +89,8 @@ def test_read_rows_equals_point_selection(tmp_path):
             assert np.array_equal(read_rows(data, rows), expected)
 
 
-@pytest.mark.parametrize("compression, filter_name", [("lzf", "lzf"), ("gzip", "gzip"), ("none", None)])
-def test_image_compression_changes_the_filter_not_the_arrays(tmp_path, compression, filter_name):
+@pytest.mark.parametrize("compression, filters", [("lzf", [32000]), ("gzip", [1]), ("bitshuffle", [32008]), ("none", [])])
+def test_image_compression_changes_the_filter_not_the_arrays(tmp_path, compression, filters):
     rng = np.random.default_rng(0)
     attrs = {"config_yaml": "", "seed": 0, "provenance_json": "{}", "nominal_mjcf": "", "ee_frame": "ee",
              "preprocessing": "", "groups_total": 1}
@@ -101,10 +102,27 @@ def test_image_compression_changes_the_filter_not_the_arrays(tmp_path, compressi
     writer.append_group(group)
     path = writer.finish()
     with h5py.File(path) as file:
-        assert file["images/head"].compression == filter_name
+        assert filter_ids(file["images/head"]) == filters and filter_ids(file["label"]) == []
     ds = Dataset.open(path)
     np.testing.assert_array_equal(ds.array("images/head"), group["images/head"])
     np.testing.assert_array_equal(ds.array("label"), group["label"].astype(np.float32))
+
+
+def test_bitshuffle_without_hdf5plugin_says_what_to_install(tmp_path, monkeypatch):
+    """Where hdf5plugin is missing (the GPU machine's staged packages), a Bitshuffle file is neither begun nor
+    read: both name the package, and nothing is written."""
+    from research.data import dataset
+
+    attrs = {"config_yaml": "", "seed": 0, "provenance_json": "{}", "nominal_mjcf": "", "ee_frame": "ee",
+             "preprocessing": "", "groups_total": 1}
+    made = DatasetWriter(tmp_path / "b.h5", 4, 5, attrs, image_compression="bitshuffle")
+    made.close()
+    monkeypatch.setattr(dataset, "hdf5plugin", None)
+    with pytest.raises(ValueError, match="hdf5plugin"):
+        DatasetWriter(tmp_path / "x.h5", 4, 5, {}, image_compression="bitshuffle")
+    assert not (tmp_path / "x.h5.partial").exists()
+    with pytest.raises(DatasetError, match="install hdf5plugin"):
+        dataset._check_schema(h5py.File(partial_path(tmp_path / "b.h5")), tmp_path / "b.h5", require_complete=False)
 
 
 def test_unknown_image_compression_is_refused_before_a_file_is_made(tmp_path):

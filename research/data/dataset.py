@@ -16,6 +16,11 @@ from typing import Iterator
 import h5py
 import numpy as np
 
+try:  # registers HDF5's Bitshuffle filter (`data.image_compression: bitshuffle`) with h5py
+    import hdf5plugin
+except ImportError:  # e.g. the GPU machine's staged packages: 'bitshuffle' files can then not be made or read
+    hdf5plugin = None
+
 from research.data.schema import ATTRS, DATASETS, SCHEMA_VERSION, SPLITS, trailing_shape
 
 
@@ -30,23 +35,28 @@ def partial_path(path: str | os.PathLike) -> pathlib.Path:
 
 
 # HDF5 filters the images may be stored with (`data.image_compression`), as h5py's create_dataset arguments.
-# The other arrays are small and stored plain.
+# The other arrays are small and stored plain. 'bitshuffle' is the Bitshuffle filter (HDF5 filter 32008, block
+# size automatic, LZ4; registered by `import hdf5plugin`, as most HDF5 tools that read detector data do).
 IMAGE_COMPRESSION = {"lzf": {"compression": "lzf"}, "gzip": {"compression": "gzip", "compression_opts": 1},
-                     "none": {}}
+                     "bitshuffle": {"compression": 32008, "compression_opts": (0, 2)}, "none": {}}
+BITSHUFFLE_FILTER = 32008
 
 
 class DatasetWriter:
     """Appends whole measurement groups to `<path>.partial`; `finish()` renames it to `path`.
 
     `image_compression` (a key of `IMAGE_COMPRESSION`) picks the images' filter for a new file: LZF (h5py's
-    own filter), gzip level 1 (read by every HDF5 tool) or none. Sensor noise defeats them: on 160x120
-    views LZF saves 7.5% of the images' size and gzip-1 27.5% (results/bench/cpu_write.md). A resumed file
-    keeps the filter it was created with."""
+    own filter), gzip level 1 (read by every HDF5 tool), Bitshuffle + LZ4 (needs hdf5plugin) or none. Sensor
+    noise defeats byte-wise compressors: on 160x120 views LZF saves 7.5% of the images' size and gzip-1 27.5%
+    at 1.7x LZF's time; Bitshuffle, which compresses the bit planes apart, saves 17% at a quarter of LZF's
+    time (results/bench/cpu_write.md). A resumed file keeps the filter it was created with."""
 
     def __init__(self, path: str | os.PathLike, height: int, width: int, attrs: dict, resume: bool = False,
                  image_compression: str = "lzf"):
         if image_compression not in IMAGE_COMPRESSION:
             raise ValueError(f"image_compression must be one of {sorted(IMAGE_COMPRESSION)}, got {image_compression!r}")
+        if image_compression == "bitshuffle" and hdf5plugin is None:
+            raise ValueError("image_compression 'bitshuffle' needs the hdf5plugin package (pip install hdf5plugin)")
         self.image_compression = image_compression
         self.path = pathlib.Path(path)
         self.tmp = partial_path(self.path)
@@ -109,6 +119,12 @@ class DatasetWriter:
             self.file.close()
 
 
+def filter_ids(ds: h5py.Dataset) -> list[int]:
+    """The HDF5 filter ids of a dataset's pipeline, in order (e.g. 32000 LZF, 1 deflate, 32008 Bitshuffle)."""
+    plist = ds.id.get_create_plist()
+    return [plist.get_filter(i)[0] for i in range(plist.get_nfilters())]
+
+
 def _check_schema(file: h5py.File, path: pathlib.Path, require_complete: bool = True) -> None:
     missing = [a for a in ATTRS if a not in file.attrs]
     if missing:
@@ -118,6 +134,9 @@ def _check_schema(file: h5py.File, path: pathlib.Path, require_complete: bool = 
     if require_complete and not bool(file.attrs["complete"]):
         raise DatasetError(f"{path} is incomplete ({file.attrs['groups_done']}/{file.attrs['groups_total']} "
                            "groups): the writer stopped; re-run generation with --resume")
+    if hdf5plugin is None and "images/head" in file and BITSHUFFLE_FILTER in filter_ids(file["images/head"]):
+        raise DatasetError(f"{path} stores its images with the Bitshuffle filter: install hdf5plugin to read it "
+                           "(pip install hdf5plugin)")
     h, w = int(file.attrs["image_height"]), int(file.attrs["image_width"])
     n = None
     for name, (dtype, _) in DATASETS.items():
