@@ -8,7 +8,9 @@
 # batch-1 latency of the paper's DET-MPH at 240x320 and 480x640; TRAIN_RUNS, default "240x320:32:20
 # 240x320:128:10 480x640:32:10", gives resolution:batch:steps), $OUT/bench_generate.md (samples/s of the
 # host pipeline at 320x240 and 640x480, classic and Warp) and $OUT/bench_generate_device.md (the device
-# pipeline, data.pipeline=device, DEVICE_GROUPS (default 256) groups per batch); back here
+# pipeline, data.pipeline=device, DEVICE_GROUPS (default 256) groups per batch, at DEVICE_SCALES (default
+# "0.5 1.0", image scales: 320x240 and 640x480), with DEVICE_OVERRIDES (default none, e.g.
+# "data.ik_jacobian=analytic") added to its config); back here
 # `python experiments/gpu/collect.py --bench /work/.device/<call>/files/bench_*.md` files them under
 # results/bench/. BUDGET_S (default 540) bounds the whole call; each step gets what is left. PARTS (default
 # "train generate") picks the benchmarks, of "train generate device"; BENCH_GROUPS (default 120) sizes the
@@ -30,10 +32,12 @@ parts=" ${PARTS:-train generate} "; groups=${BENCH_GROUPS:-120}
   done
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_train.md"
 if [ "$(left)" -gt 30 ] && [[ "$parts" == *" device "* ]]; then
-  dgroups=${DEVICE_GROUPS:-256}
-  { header "python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp data.pipeline=device data.batch_groups=$dgroups data.render_batch=1024 --groups $((2 * dgroups)) --scales 0.5 1.0"
+  dgroups=${DEVICE_GROUPS:-256}; dscales=${DEVICE_SCALES:-0.5 1.0}; dextra=${DEVICE_OVERRIDES:-}
+  { header "python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp data.pipeline=device data.batch_groups=$dgroups data.render_batch=1024 $dextra --groups $((2 * dgroups)) --scales $dscales"
+    # shellcheck disable=SC2086  # the overrides and scales are lists
     timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp \
-      data.pipeline=device "data.batch_groups=$dgroups" data.render_batch=1024 --groups $((2 * dgroups)) --scales 0.5 1.0
+      data.pipeline=device "data.batch_groups=$dgroups" data.render_batch=1024 $dextra --groups $((2 * dgroups)) \
+      --scales $dscales
   } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_generate_device.md"
 fi
 [ "$(left)" -gt 30 ] && [[ "$parts" == *" generate "* ]] || exit 0

@@ -2,6 +2,7 @@
 
     python experiments/gpu/collect.py FILE.tar.gz [...] [--run-root runs]
     python experiments/gpu/collect.py --bench bench_train.md bench_generate.md [--tag h200]   (tables of bench_run.sh)
+    python experiments/gpu/collect.py --bench A.md B.md --combine bench_generate_device --tag h200   (one file, A then B)
 
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
 results/paper/ from these files (it trains and evaluates nothing again).
@@ -23,16 +24,20 @@ def main() -> None:
     p.add_argument("--run-root", default="runs")
     p.add_argument("--bench", action="store_true", help="the files are benchmark tables: copy them to results/bench/")
     p.add_argument("--tag", default="", help="with --bench: gpu_<name>_<tag>.md, beside the tables of other cards")
+    p.add_argument("--combine", default="", help="with --bench: write all the tables, in order, to gpu_<this>_<tag>.md")
     args = p.parse_args()
     if args.bench:
         out = pathlib.Path("results/bench")
         out.mkdir(parents=True, exist_ok=True)
-        for table in args.archives:
-            name = pathlib.Path(table)
-            target = out / f"gpu_{name.stem}{'_' + args.tag if args.tag else ''}{name.suffix}"
+        suffix = f"{'_' + args.tag if args.tag else ''}.md"
+        tables = {table: out / f"gpu_{args.combine or pathlib.Path(table).stem}{suffix}" for table in args.archives}
+        texts: dict[pathlib.Path, list[str]] = {}
+        for table, target in tables.items():
             lines = pathlib.Path(table).read_text().splitlines(keepends=True)
-            target.write_text("".join(line for line in lines if not LOG_LINE.match(line)))
+            texts.setdefault(target, []).append("".join(line for line in lines if not LOG_LINE.match(line)))
             print(f"{table} -> {target}")
+        for target, parts in texts.items():
+            target.write_text("\n".join(parts))
         return
     root = pathlib.Path(args.run_root)
     root.mkdir(parents=True, exist_ok=True)
