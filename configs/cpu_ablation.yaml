@@ -10,14 +10,15 @@
 # effects only; the open-loop panel (test-split error) is the sharper measure.
 #
 # Session 9 made the CPU default draw its camera noise by quantiles and solve its IK in calls of one size (a
-# new dataset); the two entries below keep the generator the ablations' results were made with, so that
-# their keys, cached datasets and results stay valid. Their unablated point is therefore the CPU default's
+# new dataset), session 10 gave its IK the analytic Jacobian (another); the three entries below keep the
+# generator the ablations' results were made with, so that their keys, cached datasets and results stay valid. Their unablated point is therefore the CPU default's
 # DET-MPH of sessions 6-8 (data key c87ad382eadf), not session 9's.
 base: cpu_default.yaml
 scene:
   camera_noise_sampler: normal
 data:
   ik_batch: 0
+  ik_jacobian: autodiff
 model:
   name: det_mph
 eval:

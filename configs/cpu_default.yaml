@@ -10,12 +10,13 @@
 # command): 24.0 min including the set-up, dataset 2.0 min (153 samples/s), and table2.md and every training
 # metric byte-identical to the committed ones. Session 9 (commit d1b4802, this command in the working
 # checkout) with the generator's speed knobs below (a new dataset, key 839a8e6bf3d5): 27.1 min, dataset 1.8 min
-# (175 samples/s).
+# (175 samples/s). Session 10 (commits a61b8ba-e3e31c8, the same code; this command in the working checkout) with
+# the IK's analytic Jacobian and Bitshuffle images (a new dataset, key 9cc5b8534495): 26.2 min, dataset 1.2 min (260 samples/s).
 # Result: results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures
 # and estimation_error.md. At this scale (160x120 images, a slim ResNet, 3 epochs) the close range is only
-# partly learnt (DET-MPH's test error for |d| < 16 mm is 5.2 mm against 6.4 mm for predicting zero) and the
-# servo succeeds in a fifth of the trials (session 9: SR 17-23% for DET-MPH, 3-23% DET-SPH, 0-10% ResNet+MLP,
-# 30 trials per screw; session 6: 17-27%, 10-17%, 3-7%); the paper-scale numbers come from configs/paper.yaml
+# partly learnt (DET-MPH's test error for |d| < 16 mm is 5.6 mm against 6.4 mm for predicting zero; session 9:
+# 5.2) and the servo succeeds in one trial of six (session 10: SR 10-23% for DET-MPH, 10-30% DET-SPH, 0-17%
+# ResNet+MLP, 30 trials per screw; session 9: 17-23%, 3-23%, 0-10%); the paper-scale numbers come from configs/paper.yaml
 # on the GPU. Run-to-run spread:
 # session 5's dataset differed from session 6's in 15 encoder readings (one step each) and some pixels by one
 # grey level (the generator's IK batches changed), and DET-MPH moved from 4.9 to 5.1 mm and from SR 17 / 20 /
@@ -31,6 +32,8 @@ data:
   groups: 960                # 320 per screw size, ~20 points each (paper: 40 groups per screw)
   batch_groups: 48
   ik_batch: 48               # one IK program (the first layout traced and compiled three): 141 -> 158 samples/s
+  ik_jacobian: analytic      # the IK's geometric Jacobian, 3x faster than autodiff's: 177 -> 220 samples/s
+  image_compression: bitshuffle  # Bitshuffle + LZ4 (hdf5plugin): 14% smaller than LZF, 7x faster to write: 220 -> 254
   workers: 2                 # generating processes (speed only, the file is the same): 4.4 -> 2.5 min
 model:                       # a slim DET: a three-stage ResNet with one block per stage, base width 8
   stage_sizes: [1, 1, 1]     # three stages: stride-16 feature maps (10x8 tokens per camera at 160x120)

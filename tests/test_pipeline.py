@@ -134,7 +134,7 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tmp_path, monkey
 
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
-    ("configs/cpu_default.yaml", "det_mph", "839a8e6bf3d5", "eec30c79f652"),  # results/cpu_default (session 9)
+    ("configs/cpu_default.yaml", "det_mph", "9cc5b8534495", "9d2ee72bac42"),  # results/cpu_default (session 10)
     ("configs/paper.yaml", "det_mph", "9a48475233ec", "11a386e23990"),  # results/paper (session 7)
     ("configs/ablation_heads.yaml", "heads4", "c87ad382eadf", "5b65f92be7e8"),  # results/ablations (sessions 5-7)
 ])

@@ -48,8 +48,8 @@ class DatasetWriter:
     `image_compression` (a key of `IMAGE_COMPRESSION`) picks the images' filter for a new file: LZF (h5py's
     own filter), gzip level 1 (read by every HDF5 tool), Bitshuffle + LZ4 (needs hdf5plugin) or none. Sensor
     noise defeats byte-wise compressors: on 160x120 views LZF saves 7.5% of the images' size and gzip-1 27.5%
-    at 1.7x LZF's time; Bitshuffle, which compresses the bit planes apart, saves 17% at a quarter of LZF's
-    time (results/bench/cpu_write.md). A resumed file keeps the filter it was created with."""
+    at 1.5x LZF's time; Bitshuffle, which compresses the bit planes apart, saves 15-23% at a seventh of LZF's
+    time and reads 4x faster (results/bench/cpu_write.md). A resumed file keeps the filter it was created with."""
 
     def __init__(self, path: str | os.PathLike, height: int, width: int, attrs: dict, resume: bool = False,
                  image_compression: str = "lzf"):
