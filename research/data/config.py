@@ -43,8 +43,9 @@ class DataConfig:
     ik_jacobian: str = "autodiff"
     render_batch: int = 256  # worlds per Warp render call (speed only: the images do not depend on it)
     workers: int = 1  # processes generating batches of groups (speed only: the file does not depend on it)
-    # HDF5 filter of the images in the file: 'lzf', 'gzip' (level 1, readable by every HDF5 tool) or 'none'
-    # (speed and size only: the arrays read back are the same).
+    # HDF5 filter of the images in the file: 'lzf', 'gzip' (level 1, readable by every HDF5 tool),
+    # 'bitshuffle' (Bitshuffle + LZ4 via hdf5plugin: smaller and faster than LZF) or 'none' (speed and size
+    # only: the arrays read back are the same).
     image_compression: str = "lzf"
     path: str = ""  # dataset file; empty: runs/datasets/<content hash>.h5
 

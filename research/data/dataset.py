@@ -37,9 +37,9 @@ def partial_path(path: str | os.PathLike) -> pathlib.Path:
 # HDF5 filters the images may be stored with (`data.image_compression`), as h5py's create_dataset arguments.
 # The other arrays are small and stored plain. 'bitshuffle' is the Bitshuffle filter (HDF5 filter 32008, block
 # size automatic, LZ4; registered by `import hdf5plugin`, as most HDF5 tools that read detector data do).
-IMAGE_COMPRESSION = {"lzf": {"compression": "lzf"}, "gzip": {"compression": "gzip", "compression_opts": 1},
-                     "bitshuffle": {"compression": 32008, "compression_opts": (0, 2)}, "none": {}}
 BITSHUFFLE_FILTER = 32008
+IMAGE_COMPRESSION = {"lzf": {"compression": "lzf"}, "gzip": {"compression": "gzip", "compression_opts": 1},
+                     "bitshuffle": {"compression": BITSHUFFLE_FILTER, "compression_opts": (0, 2)}, "none": {}}
 
 
 class DatasetWriter:
