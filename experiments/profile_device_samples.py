@@ -1,0 +1,101 @@
+"""Where the device pipeline's 'samples' stage spends its time (issue #4: it takes 0.55 of 0.82 s per batch
+of 256 groups at 320x240 on an H200, while the renderer alone would need ~0.15 s).
+
+    python experiments/profile_device_samples.py [CONFIG] [key=value ...] [--repeats 5]
+
+Builds the device pipeline of the config (give `data.pipeline=device data.renderer=warp data.workers=1`),
+makes one batch (compiling), then times, on one render chunk of `data.render_batch` samples of a second batch,
+each waiting for the device: the whole jitted chunk as the pipeline runs it (labels, renders, noise), the
+Warp render alone (`WarpRenderer.pixels`: kinematics, BVH refit, ray casting, unpacking), the labels alone and
+the sensor noise alone; and the whole stage (`DevicePipeline.samples` with timings). Prints a Markdown table
+of median milliseconds per chunk. On the GPU, from the repository root after staging:
+
+    run(command="bash .device/stage5/stage.sh && source experiments/gpu/env.sh && python3
+        experiments/profile_device_samples.py configs/paper.yaml data.pipeline=device data.renderer=warp
+        data.workers=1 data.batch_groups=256 data.render_batch=1024", carry=[".device/stage5", ".gl"])
+"""
+
+from research.env import configure
+
+configure()
+
+import statistics  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+from research import cli  # noqa: E402
+from research.data.generate import Generator  # noqa: E402
+from research.runs import machine  # noqa: E402
+
+
+def median_ms(fn: Callable[[], object], repeats: int) -> float:
+    """Median wall milliseconds of `fn()` waited for on the device, after one untimed call (compiling)."""
+    jax.block_until_ready(fn())
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        jax.block_until_ready(fn())
+        times.append((time.perf_counter() - start) * 1e3)
+    return statistics.median(times)
+
+
+def main() -> None:
+    p = cli.parser(__doc__)
+    p.add_argument("--repeats", type=int, default=5)
+    args, config = cli.parse(p)
+    if config.data.pipeline != "device":
+        raise SystemExit("error: give data.pipeline=device data.renderer=warp data.workers=1")
+    gen = Generator(config)
+    pipe, size = gen.device, config.data.batch_groups
+    pipe.samples(0, size).block_until_ready()  # compiles every step
+    stages: dict[str, float] = {}
+    batch = pipe.samples(size, 2 * size, stages)
+    chunk = config.data.render_batch
+    rows = np.arange(min(chunk, int(np.sum(batch.group_sizes))))
+    rows = np.concatenate([rows, np.full(chunk - len(rows), rows[-1])])  # one full chunk of kept samples
+    a = batch.arrays
+    q_true = a["q_true"][rows]
+    owner = jnp.asarray(np.repeat(np.arange(len(batch.group_sizes)), batch.group_sizes)[rows])
+    draws = [gen.draw(i) for i in range(size, 2 * size)]
+    from research.sim import randomize
+
+    fields = {k: jnp.asarray(v)[owner] for k, v in
+              randomize.batch_fields(gen.render_model, [d.params for d in draws]).items()}
+    enc_bench = jnp.zeros((chunk, gen.model.nq), jnp.float32)
+    nom_bench = jnp.zeros((chunk, 3), jnp.float32)
+    seed = jnp.arange(chunk, dtype=jnp.int32)
+    exposure = jnp.ones(chunk, jnp.float32)
+    labels = jax.jit(lambda q: jax.vmap(lambda e: pipe._ee_nominal(e)[0])(pipe._encoders(q)))
+    views = gen.renderer.pixels(q_true, fields)["head"]
+
+    def noise(view_batch):
+        keys = jax.vmap(lambda s: jax.random.key(s))(seed)
+        noisy = jax.vmap(lambda v, k: v.astype(jnp.float32) + pipe.noise_std * jax.random.normal(k, v.shape))
+        return jnp.clip(jnp.rint(noisy(view_batch, keys)), 0, 255).astype(jnp.uint8)
+
+    noise = jax.jit(noise)
+    parts = {
+        "whole chunk (labels, both cameras' renders, noise)":
+            lambda: pipe._chunk(q_true, enc_bench, nom_bench, fields, seed, jnp.asarray(rows), exposure),
+        "Warp render of both cameras (WarpRenderer.pixels)": lambda: gen.renderer.pixels(q_true, fields),
+        "labels (encoders, nominal kinematics)": lambda: labels(q_true),
+        "noise and rounding, one camera": lambda: noise(views),
+    }
+    m = machine()
+    w, h = gen.width, gen.height
+    print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}; {w}x{h}, "
+          f"{chunk} samples per render chunk, {args.repeats} timed repeats\n")
+    print("| part | ms per chunk (median) |")
+    print("|---|---|")
+    for name, fn in parts.items():
+        print(f"| {name} | {median_ms(fn, args.repeats):.1f} |", flush=True)
+    print(f"\nOne batch of {size} groups ({int(np.sum(batch.group_sizes))} samples), stage by stage: "
+          + ", ".join(f"{stage} {s:.3f} s" for stage, s in stages.items()))
+
+
+if __name__ == "__main__":
+    main()
