@@ -30,6 +30,7 @@ import numpy as np  # noqa: E402
 from research import cli  # noqa: E402
 from research.data.generate import Generator  # noqa: E402
 from research.runs import machine  # noqa: E402
+from research.sim import randomize  # noqa: E402
 
 
 def median_ms(fn: Callable[[], object], repeats: int) -> float:
@@ -57,33 +58,25 @@ def main() -> None:
     chunk = config.data.render_batch
     rows = np.arange(min(chunk, int(np.sum(batch.group_sizes))))
     rows = np.concatenate([rows, np.full(chunk - len(rows), rows[-1])])  # one full chunk of kept samples
-    a = batch.arrays
-    q_true = a["q_true"][rows]
+    q_true = batch.arrays["q_true"][rows]
     owner = jnp.asarray(np.repeat(np.arange(len(batch.group_sizes)), batch.group_sizes)[rows])
     draws = [gen.draw(i) for i in range(size, 2 * size)]
-    from research.sim import randomize
-
     fields = {k: jnp.asarray(v)[owner] for k, v in
               randomize.batch_fields(gen.render_model, [d.params for d in draws]).items()}
     enc_bench = jnp.zeros((chunk, gen.model.nq), jnp.float32)
     nom_bench = jnp.zeros((chunk, 3), jnp.float32)
     seed = jnp.arange(chunk, dtype=jnp.int32)
     exposure = jnp.ones(chunk, jnp.float32)
-    labels = jax.jit(lambda q: jax.vmap(lambda e: pipe._ee_nominal(e)[0])(pipe._encoders(q)))
     views = gen.renderer.pixels(q_true, fields)["head"]
-
-    def noise(view_batch):
-        keys = jax.vmap(lambda s: jax.random.key(s))(seed)
-        noisy = jax.vmap(lambda v, k: v.astype(jnp.float32) + pipe.noise_std * jax.random.normal(k, v.shape))
-        return jnp.clip(jnp.rint(noisy(view_batch, keys)), 0, 255).astype(jnp.uint8)
-
-    noise = jax.jit(noise)
+    keys = jax.vmap(jax.random.key)(seed)
+    labels = jax.jit(lambda q: pipe._labels(pipe._encoders(q), nom_bench))
+    sensor = jax.jit(jax.vmap(pipe._sensor))
     parts = {
         "whole chunk (labels, both cameras' renders, noise)":
             lambda: pipe._chunk(q_true, enc_bench, nom_bench, fields, seed, jnp.asarray(rows), exposure),
         "Warp render of both cameras (WarpRenderer.pixels)": lambda: gen.renderer.pixels(q_true, fields),
         "labels (encoders, nominal kinematics)": lambda: labels(q_true),
-        "noise and rounding, one camera": lambda: noise(views),
+        "exposure, noise and rounding, one camera": lambda: sensor(views, keys, exposure),
     }
     m = machine()
     w, h = gen.width, gen.height

@@ -22,6 +22,8 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from mujoco import mjx
 
+from research.data.config import JACOBIANS
+
 
 def kinematics_only(model: mujoco.MjModel) -> mujoco.MjModel:
     """A copy of `model` without contacts (MJX's JAX backend lacks some collision pairs; IK needs none)."""
@@ -36,9 +38,6 @@ class IKResult:
     qpos: np.ndarray  # (B, nq) full joint vector, rad
     position_error: np.ndarray  # (B,) |site position - target|, m
     rotation_error: np.ndarray  # (B,) angle between site frame and target frame, rad
-
-
-JACOBIANS = ("autodiff", "analytic")  # how the residual's Jacobian is computed (`BatchedIK(jacobian=...)`)
 
 
 class BatchedIK:

@@ -6,6 +6,10 @@ from dataclasses import dataclass, field
 
 from research._validate import require
 
+# How the batched IK computes its residual's Jacobian (`data.ik_jacobian`, research.data.batched_ik): here, not
+# there, so that checking a config does not import JAX.
+JACOBIANS = ("autodiff", "analytic")
+
 
 @dataclass
 class DataConfig:
@@ -38,7 +42,7 @@ class DataConfig:
     # so it is part of the dataset. 0: the first layout (batch_groups for the benchmarks; batch_groups x
     # points_max, or a quarter of that, for the candidates), kept for the datasets made with it.
     ik_batch: int = 0
-    # The IK's Jacobian (research.data.batched_ik.JACOBIANS): 'autodiff' (the first version) or 'analytic'
+    # The IK's Jacobian (JACOBIANS): 'autodiff' (the first version) or 'analytic'
     # (the geometric one, ~3x faster); their solutions differ in the float32 rounding, so it is hashed.
     ik_jacobian: str = "autodiff"
     render_batch: int = 256  # worlds per Warp render call (speed only: the images do not depend on it)
@@ -79,8 +83,6 @@ class DataConfig:
             require(self.ik_batch == 0, "data.ik_batch", "the device pipeline sizes its own IK calls: leave it 0")
         require(self.batch_groups >= 1, "data.batch_groups", "must be >= 1")
         require(self.ik_batch >= 0, "data.ik_batch", f"must be >= 0 (0: the first layout), got {self.ik_batch}")
-        from research.data.batched_ik import JACOBIANS
-
         require(self.ik_jacobian in JACOBIANS, "data.ik_jacobian", f"must be one of {JACOBIANS}, got {self.ik_jacobian!r}")
         require(self.render_batch >= 1, "data.render_batch", "must be >= 1")
         require(self.workers >= 1, "data.workers", f"must be >= 1, got {self.workers}")

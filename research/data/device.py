@@ -160,20 +160,23 @@ class DevicePipeline:
         m; their views in their groups' worlds (`fields`, per sample) with exposure gain `exposure` (B,) and
         Gaussian noise (0-255 units) from key (group `seed`, `slot`)."""
         enc = self._encoders(q_true)
-        label = jax.vmap(lambda q: self._ee_nominal(q)[0])(enc) - nom_bench
         out = {"head_angles": enc[:, self.head_adr], "q_arm": enc[:, self.arm_adr],
-               "q_arm_bench": enc_bench[:, self.arm_adr], "label": label}
+               "q_arm_bench": enc_bench[:, self.arm_adr], "label": self._labels(enc, nom_bench)}
         keys = jax.vmap(lambda s, r: jax.random.fold_in(jax.random.key(s), r))(seed, slot)
-
-        def sensor(view, key, gain):
-            image = view.astype(jnp.float32) * gain
-            if self.noise_std > 0:
-                image = image + self.noise_std * jax.random.normal(key, view.shape, jnp.float32)
-            return jnp.clip(jnp.rint(image), 0, 255).astype(jnp.uint8)
-
         for cam, views in self.gen.renderer.pixels(q_true, fields).items():
-            out[f"images/{cam}"] = jax.vmap(sensor)(views, keys, exposure)
+            out[f"images/{cam}"] = jax.vmap(self._sensor)(views, keys, exposure)
         return out
+
+    def _labels(self, enc, nom_bench):
+        """Labels (B, 3) m: the nominal ee at encoder readings `enc` (B, nq) minus the benchmark's `nom_bench`."""
+        return jax.vmap(lambda q: self._ee_nominal(q)[0])(enc) - nom_bench
+
+    def _sensor(self, view, key, gain):
+        """One view's exposure `gain` and Gaussian noise (0-255 units) from `key`, rounded to uint8."""
+        image = view.astype(jnp.float32) * gain
+        if self.noise_std > 0:
+            image = image + self.noise_std * jax.random.normal(key, view.shape, jnp.float32)
+        return jnp.clip(jnp.rint(image), 0, 255).astype(jnp.uint8)
 
     # ---- one batch of groups ------------------------------------------------------------------------------
     def samples(self, start: int, stop: int, timings: dict[str, float] | None = None) -> DeviceSamples:
