@@ -23,6 +23,7 @@ NOT_HASHED = {"data": ("render_batch", "workers", "image_compression"), "train":
 ADDED_LATER = {"scene": {"other_screws": True, "camera_noise_sampler": "normal"},
                "data": {"beside_head": False, "beside_head_clearance": 0.0005, "pipeline": "host", "ik_batch": 0,
                         "ik_jacobian": "autodiff"},
+               "model": {"stem": "conv"},
                "eval": {"start_in_view": False, "tool_contacts": False}}
 # Config entries removed after results were made, which never changed what a stage produced: their one value
 # goes back into the hash at their old place (after the named entry), so that those results keep their keys.
@@ -57,7 +58,7 @@ def dataset_key(config: Config) -> str:
 
 def stage_key(config: Config, stage: str) -> str:
     """A short hash of every config section a stage's result depends on."""
-    fields = {"data": dataset_key(config), "model": config.model, "train": _hashed(config, "train")}
+    fields = {"data": dataset_key(config), "model": _hashed(config, "model"), "train": _hashed(config, "train")}
     if stage == "eval":
         fields.update(control=config.control, eval=_hashed(config, "eval"))
     return _key(fields)

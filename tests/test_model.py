@@ -101,3 +101,27 @@ def test_attention_backend_choice():
     assert attention_backend("auto", jnp.bfloat16, 32) == ("cudnn" if jax.default_backend() == "gpu" else "xla")
     assert attention_backend("auto", jnp.float32, 32) == "xla"
     assert attention_backend("cudnn", jnp.float32, 32) == "cudnn"
+
+
+@pytest.mark.parametrize("shape", [(24, 32), (23, 31)])  # even and odd image sizes
+def test_space_to_depth_stem_is_the_same_convolution(shape):
+    """The rearranged 4x4 convolution equals the 7x7 stride-2 one on the same kernel, and a whole network
+    built with model.stem=space_to_depth gives the outputs of the same parameters with the plain stem."""
+    from research.model.resnet import space_to_depth_conv
+
+    rng = np.random.default_rng(0)
+    x = jnp.asarray(rng.normal(size=(2, *shape, 3)), jnp.float32)
+    kernel = jnp.asarray(rng.normal(size=(7, 7, 3, 5)), jnp.float32)
+    plain = jax.lax.conv_general_dilated(x, kernel, (2, 2), ((3, 3), (3, 3)), dimension_numbers=("NHWC", "HWIO", "NHWC"),
+                                         precision="highest")
+    with jax.default_matmul_precision("highest"):
+        rearranged = space_to_depth_conv(x, kernel)
+    assert rearranged.shape == plain.shape == (2, -(-shape[0] // 2), -(-shape[1] // 2), 5)
+    np.testing.assert_allclose(rearranged, plain, atol=1e-4, rtol=1e-5)
+
+    conv_net = registry.build(tiny(), (H, W), registry.init_rngs(0))
+    s2d_net = registry.build(tiny("model.stem=space_to_depth"), (H, W), registry.init_rngs(0))
+    nnx.update(s2d_net, nnx.state(conv_net))
+    a, b = forward(conv_net, *inputs()), forward(s2d_net, *inputs())
+    np.testing.assert_allclose(a["offset"], b["offset"], atol=1e-4)
+    np.testing.assert_allclose(a["logits"], b["logits"], atol=1e-4)

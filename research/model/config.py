@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from research._validate import require
 
 MODEL_NAMES = ("det_mph", "det_sph", "resnet_mlp")
+STEMS = ("conv", "space_to_depth")  # ResNet stem implementations (research.model.resnet.space_to_depth_conv)
 
 # Dotted overrides for a tiny network that keeps tests and CPU smoke runs to seconds (e.g. 32x24 images).
 TINY = ["model.stage_sizes=[1,1]", "model.base_width=8", "model.norm_groups=4", "model.d_model=32",
@@ -37,6 +38,9 @@ class ModelConfig:
     head_gain: str = "inverse_mu"  # 'inverse_mu' (paper: gain 1/mu per head) or 'shared' (one gain for all)
     single_head_gain: float = 20.0  # output gain of DET-SPH / ResNet18+MLP, and the 'shared' gain, 1/m
     output_clip: float = 3.0  # targets clipped to +- this (paper: 3)
+    # How the stem's 7x7 stride-2 convolution is computed: 'conv', or 'space_to_depth' (the same function of
+    # the same kernel as a 4x4 convolution of the 2x2-rearranged image; float rounding differs, so it is hashed).
+    stem: str = "conv"
     norm_groups: int = 32  # GroupNorm groups in the ResNet (capped to a divisor of each layer's width)
     pretrained_backbone: str = ""  # optional local .npz of ResNet weights; empty: train from scratch
     compute_dtype: str = "float32"  # 'float32' or 'bfloat16' (parameters stay float32)
@@ -63,5 +67,6 @@ class ModelConfig:
         require(self.output_clip > 0, "model.output_clip", "must be > 0")
         require(self.compute_dtype in ("float32", "bfloat16"), "model.compute_dtype",
                 f"must be 'float32' or 'bfloat16', got {self.compute_dtype!r}")
+        require(self.stem in STEMS, "model.stem", f"must be one of {STEMS}, got {self.stem!r}")
         require(self.attention in ("auto", "xla", "cudnn"), "model.attention",
                 f"must be 'auto', 'xla' or 'cudnn', got {self.attention!r}")

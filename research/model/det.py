@@ -23,7 +23,8 @@ from research.model.transformer import DecoderLayer, EncoderLayer, sinusoidal_2d
 def make_backbones(cfg: ModelConfig, dtype: jnp.dtype, rngs: nnx.Rngs) -> nnx.List:
     """One ResNet per camera (head, torso), or a single one used for both when `share_backbone`."""
     count = 1 if cfg.share_backbone else 2
-    return nnx.List([ResNet(cfg.stage_sizes, cfg.base_width, cfg.norm_groups, dtype, rngs) for _ in range(count)])
+    return nnx.List([ResNet(cfg.stage_sizes, cfg.base_width, cfg.norm_groups, dtype, rngs, cfg.stem)
+                     for _ in range(count)])
 
 
 class DET(nnx.Module):
@@ -51,7 +52,8 @@ class DET(nnx.Module):
 
     def image_tokens(self, images: jax.Array, camera: int) -> jax.Array:
         """uint8 (B, H, W, 3) -> (B, h*w, d_model) tokens of camera 0 (head) or 1 (torso)."""
-        features = self.backbones[camera % len(self.backbones)](images)
+        with jax.named_scope(f"backbone_{('head', 'torso')[camera]}"):
+            features = self.backbones[camera % len(self.backbones)](images)
         b, h, w, c = features.shape
         tokens = self.proj(features.reshape(b, h * w, c))
         embed = jnp.asarray(sinusoidal_2d(h, w, tokens.shape[-1])) + self.camera_embed[camera]
@@ -65,16 +67,19 @@ class DET(nnx.Module):
         """
         angle_token = self.angle_proj(head_angles.astype(self.dtype)) + self.angle_embed[...].astype(self.dtype)
         x = jnp.concatenate([self.image_tokens(head, 0), self.image_tokens(torso, 1), angle_token[:, None]], axis=1)
-        for layer in self.encoder:
-            x = layer(x, rngs)
-        memory = self.enc_norm(x)
-        q = jnp.broadcast_to(self.queries[...].astype(self.dtype), (x.shape[0], *self.queries.shape))
-        for layer in self.decoder:
-            q = layer(q, memory, rngs)
-        q = self.dec_norm(q)
-        offset = self.offset_mlp(q).astype(jnp.float32)
-        if self.confidence is None:
-            logits = jnp.zeros(offset.shape[:2], jnp.float32)
-        else:
-            logits = self.confidence(q)[..., 0].astype(jnp.float32)
+        with jax.named_scope("encoder"):
+            for layer in self.encoder:
+                x = layer(x, rngs)
+            memory = self.enc_norm(x)
+        with jax.named_scope("decoder"):
+            q = jnp.broadcast_to(self.queries[...].astype(self.dtype), (x.shape[0], *self.queries.shape))
+            for layer in self.decoder:
+                q = layer(q, memory, rngs)
+            q = self.dec_norm(q)
+        with jax.named_scope("heads"):
+            offset = self.offset_mlp(q).astype(jnp.float32)
+            if self.confidence is None:
+                logits = jnp.zeros(offset.shape[:2], jnp.float32)
+            else:
+                logits = self.confidence(q)[..., 0].astype(jnp.float32)
         return {"offset": offset, "logits": logits}

@@ -26,9 +26,13 @@ class ResNetMLP(nnx.Module):
     def __call__(self, head: jax.Array, torso: jax.Array, head_angles: jax.Array,
                  rngs: nnx.Rngs | None = None) -> dict[str, jax.Array]:
         """Same call and output as `DET` with one head; `rngs` is accepted and unused (no dropout)."""
-        pooled = [self.backbones[i % len(self.backbones)](img).mean(axis=(1, 2)) for i, img in enumerate((head, torso))]
-        x = jnp.concatenate([*pooled, head_angles.astype(self.dtype)], axis=-1)
-        for layer in self.mlp[:-1]:
-            x = nnx.relu(layer(x))
-        offset = self.mlp[-1](x).astype(jnp.float32)[:, None, :]
+        pooled = []
+        for i, (camera, images) in enumerate((("head", head), ("torso", torso))):
+            with jax.named_scope(f"backbone_{camera}"):
+                pooled.append(self.backbones[i % len(self.backbones)](images).mean(axis=(1, 2)))
+        with jax.named_scope("heads"):
+            x = jnp.concatenate([*pooled, head_angles.astype(self.dtype)], axis=-1)
+            for layer in self.mlp[:-1]:
+                x = nnx.relu(layer(x))
+            offset = self.mlp[-1](x).astype(jnp.float32)[:, None, :]
         return {"offset": offset, "logits": jnp.zeros(offset.shape[:2], jnp.float32)}

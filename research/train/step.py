@@ -85,22 +85,25 @@ class Steps:
                  torso: jax.Array):
         rngs = None if dropout_key is None else nnx.Rngs(dropout=dropout_key)
         out = nnx.merge(self._graphdef, params)(head, torso, batch["head_angles"], rngs=rngs)
-        loss, terms = mph_loss(out, batch["label"], self._spec, self._k, weight=batch["weight"])
+        with jax.named_scope("loss"):  # scopes name the ops in profiles (experiments/profile_train_step.py)
+            loss, terms = mph_loss(out, batch["label"], self._spec, self._k, weight=batch["weight"])
         return loss, (out, terms)
 
     def _train(self, params: nnx.State, opt_state: optax.OptState, batch: dict, step: jax.Array):
         key = jax.random.fold_in(self._noise_key, step)
         head, torso = batch["head"], batch["torso"]
-        if self._augment:
-            k_head, k_torso = jax.random.split(jax.random.fold_in(key, 1))
-            head, torso = augment(head, k_head), augment(torso, k_torso)
-        if self._shift:
-            k_head, k_torso = jax.random.split(jax.random.fold_in(key, 2))
-            head, torso = random_shift(head, k_head, self._shift), random_shift(torso, k_torso, self._shift)
+        with jax.named_scope("augment"):
+            if self._augment:
+                k_head, k_torso = jax.random.split(jax.random.fold_in(key, 1))
+                head, torso = augment(head, k_head), augment(torso, k_torso)
+            if self._shift:
+                k_head, k_torso = jax.random.split(jax.random.fold_in(key, 2))
+                head, torso = random_shift(head, k_head, self._shift), random_shift(torso, k_torso, self._shift)
         grad_fn = jax.value_and_grad(self._forward, has_aux=True)
         (_, (out, terms)), grads = grad_fn(params, batch, jax.random.fold_in(key, 0), head, torso)
-        updates, opt_state = self._tx.update(grads, opt_state, params)
-        params = optax.apply_updates(params, updates)
+        with jax.named_scope("optimizer"):
+            updates, opt_state = self._tx.update(grads, opt_state, params)
+            params = optax.apply_updates(params, updates)
         return params, opt_state, metrics.batch_sums(out, terms, batch["label"], batch["weight"], self._spec, self._k)
 
     def _eval(self, params: nnx.State, batch: dict):
