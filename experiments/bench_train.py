@@ -4,7 +4,8 @@
                                       [--batch 32] [--steps 10]
 
 Random images and labels; the train step is the trainer's own (data-parallel over all local devices,
-AdamW, the MPH loss). Prints a Markdown table: samples/s of the train step (mean step time of `--steps`
+AdamW, the MPH loss, the config's augmentation and image shifts; tables before session 11 ran without the
+shifts). Prints a Markdown table: samples/s of the train step (mean step time of `--steps`
 steps dispatched back to back, as the trainer runs them, after one compiling step; `--steps 0` times
 inference only), batch-1 inference latency of the deployed Predictor's forward pass (median of 20 calls,
 numpy images in, numpy offsets out, ms) and compile times. GPU tables before session 8's end waited for
@@ -53,22 +54,37 @@ def timed(fn, repeats: int) -> tuple[float, float]:
     return first, float(np.median(times))
 
 
-def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, float]:
-    """Train-step and inference timings of `config.model` at image size `shape` (H, W)."""
-    net = registry.build(config.model, shape, registry.init_rngs(config.seed))
-    graphdef, params = nnx.split(net)
-    spec = head_spec(config.model)
-    tx = make_optimizer(config.train, 1000)
-    trainer = Steps(graphdef, spec, tx, config.train.loss_k, config.train.augment, jax_key(config.seed, "noise"),
-                    data_mesh(jax.local_devices()))
-    state = {"params": trainer.replicate(params), "opt": trainer.replicate(tx.init(params))}
-    data = trainer.shard_batch(random_batch(batch, shape, np.random.default_rng(0)))
+class TrainSteps:
+    """The trainer's jitted step for `config` at image size `shape` (H, W) on one random batch, ready to run."""
 
-    def train_steps(count: int) -> None:
+    def __init__(self, config, shape: tuple[int, int], batch: int):
+        net = registry.build(config.model, shape, registry.init_rngs(config.seed))
+        self.graphdef, params = nnx.split(net)
+        self.spec = head_spec(config.model)
+        tx = make_optimizer(config.train, 1000)
+        self.steps = Steps(self.graphdef, self.spec, tx, config.train.loss_k, config.train.augment,
+                           jax_key(config.seed, "noise"), data_mesh(jax.local_devices()),
+                           config.train.shift_pixels)
+        self.state = {"params": self.steps.replicate(params), "opt": self.steps.replicate(tx.init(params))}
+        self.data = self.steps.shard_batch(random_batch(batch, shape, np.random.default_rng(0)))
+
+    def run(self, count: int) -> None:
         """`count` steps dispatched back to back, as the trainer runs them, then one wait for the last."""
         for _ in range(count):
-            state["params"], state["opt"], sums = trainer.train(state["params"], state["opt"], data, np.int32(0))
+            self.state["params"], self.state["opt"], sums = self.steps.train(self.state["params"], self.state["opt"],
+                                                                            self.data, np.int32(0))
         jax.block_until_ready(sums)
+
+    def compiled_text(self) -> str:
+        """The optimised HLO of the train step (instruction names as profiles show them)."""
+        return self.steps.train.lower(self.state["params"], self.state["opt"], self.data,
+                                      np.int32(0)).compile().as_text()
+
+
+def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, float]:
+    """Train-step and inference timings of `config.model` at image size `shape` (H, W)."""
+    train = TrainSteps(config, shape, batch)
+    train_steps = train.run
 
     compile_train, step_s = float("nan"), float("nan")
     if steps > 0:
@@ -79,8 +95,8 @@ def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, f
         train_steps(steps)
         step_s = (time.perf_counter() - start) / steps
     one = random_batch(1, shape, np.random.default_rng(1))
-    infer_params = jax.device_put(state["params"], jax.local_devices()[0])  # `params` were donated
-    forward = jit_forward(graphdef, infer_params, spec)  # the deployed Predictor's forward pass
+    infer_params = jax.device_put(train.state["params"], jax.local_devices()[0])  # `params` were donated
+    forward = jit_forward(train.graphdef, infer_params, train.spec)  # the deployed Predictor's forward pass
     compile_infer, infer_s = timed(lambda: np.asarray(forward(one["head"], one["torso"], one["head_angles"])["offset"]),
                                    20)
     return {"samples_per_s": batch / step_s, "step_s": step_s, "infer_ms": 1000 * infer_s,
@@ -102,8 +118,9 @@ def main() -> None:
 
 def _run(args: argparse.Namespace, config: Config) -> None:
     devices = jax.local_devices()
-    print(f"{config.model.name}, {config.model.compute_dtype}, {len(devices)} x {devices[0].device_kind}, "
-          f"batch {args.batch}, {args.steps} timed steps")
+    print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}, train.shift_pixels "
+          f"{config.train.shift_pixels}, {len(devices)} x {devices[0].device_kind}, batch {args.batch}, "
+          f"{args.steps} timed steps")
     print("| resolution | train samples/s | train step s | batch-1 inference ms | compile train s | compile infer s |")
     print("|---|---|---|---|---|---|")
     for resolution in args.resolutions:

@@ -1,18 +1,19 @@
 """Where the device pipeline's 'samples' stage spends its time (issue #4: it takes 0.55 of 0.82 s per batch
 of 256 groups at 320x240 on an H200, while the renderer alone would need ~0.15 s).
 
-    python experiments/profile_device_samples.py [CONFIG] [key=value ...] [--repeats 5]
+    python experiments/profile_device_samples.py [CONFIG] [key=value ...] [--repeats 5] [--out FILE.md]
 
 Builds the device pipeline of the config (give `data.pipeline=device data.renderer=warp data.workers=1`),
 makes one batch (compiling), then times, on one render chunk of `data.render_batch` samples of a second batch,
 each waiting for the device: the whole jitted chunk as the pipeline runs it (labels, renders, noise), the
-Warp render alone (`WarpRenderer.pixels`: kinematics, BVH refit, ray casting, unpacking), the labels alone and
-the sensor noise alone; and the whole stage (`DevicePipeline.samples` with timings). Prints a Markdown table
+Warp render alone (`WarpRenderer.pixels`: kinematics, BVH refit, ray casting, unpacking), without the
+unpacking, with one model for all worlds, and with other render-context options (`RENDER_OPTIONS`); the
+labels alone and the sensor noise alone; and the whole stage (`DevicePipeline.samples` with timings). Prints a Markdown table
 of median milliseconds per chunk. On the GPU, from the repository root after staging:
 
     run(command="bash .device/stage5/stage.sh && source experiments/gpu/env.sh && python3
         experiments/profile_device_samples.py configs/paper.yaml data.pipeline=device data.renderer=warp
-        data.workers=1 data.batch_groups=256 data.render_batch=1024", carry=[".device/stage5", ".gl"])
+        data.workers=1 data.batch_groups=256 data.groups=512 data.render_batch=1024", carry=[".device/stage5", ".gl"])
 """
 
 from research.env import configure
@@ -31,6 +32,12 @@ from research import cli  # noqa: E402
 from research.data.generate import Generator  # noqa: E402
 from research.runs import machine  # noqa: E402
 from research.sim import randomize  # noqa: E402
+from research.sim.render import WarpRenderer  # noqa: E402
+
+# Render-context variants timed beside the pipeline's renderer. Emission is zero in every material and no
+# camera is inside a geom, so the first two leave the images as they are; the others change them.
+RENDER_OPTIONS = [{"enable_emission": False}, {"enable_backface_culling": False}, {"enable_specular": False},
+                  {"use_textures": False}, {"use_fast_math": False}]
 
 
 def median_ms(fn: Callable[[], object], repeats: int) -> float:
@@ -47,9 +54,18 @@ def median_ms(fn: Callable[[], object], repeats: int) -> float:
 def main() -> None:
     p = cli.parser(__doc__)
     p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--out", default=None, help="also write the report to this file")
     args, config = cli.parse(p)
+    with cli.tee(args.out):
+        profile(args, config)
+
+
+def profile(args, config) -> None:
     if config.data.pipeline != "device":
         raise SystemExit("error: give data.pipeline=device data.renderer=warp data.workers=1")
+    if config.data.groups < 2 * config.data.batch_groups:
+        raise SystemExit(f"error: data.groups ({config.data.groups}) must be at least twice data.batch_groups "
+                         f"({config.data.batch_groups}): the second batch is the one timed")
     gen = Generator(config)
     pipe, size = gen.device, config.data.batch_groups
     pipe.samples(0, size).block_until_ready()  # compiles every step
@@ -75,9 +91,15 @@ def main() -> None:
         "whole chunk (labels, both cameras' renders, noise)":
             lambda: pipe._chunk(q_true, enc_bench, nom_bench, fields, seed, jnp.asarray(rows), exposure),
         "Warp render of both cameras (WarpRenderer.pixels)": lambda: gen.renderer.pixels(q_true, fields),
+        "Warp render, packed buffer (no unpacking to uint8 views)": lambda: gen.renderer._run(q_true, fields)[0],
+        "Warp render, one shared world (no per-sample fields)": lambda: gen.renderer.pixels(q_true),
         "labels (encoders, nominal kinematics)": lambda: labels(q_true),
         "exposure, noise and rounding, one camera": lambda: sensor(views, keys, exposure),
     }
+    for option in RENDER_OPTIONS:  # render context variants (images may differ: for where the time goes)
+        variant = WarpRenderer(gen.render_model, chunk, context_options=option)
+        name = ", ".join(f"{k}={v}" for k, v in option.items())
+        parts[f"Warp render with {name}"] = lambda variant=variant: variant.pixels(q_true, fields)
     m = machine()
     w, h = gen.width, gen.height
     print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}; {w}x{h}, "

@@ -6,7 +6,8 @@
 #
 # after staging (see experiments/gpu/paper_run.sh). Writes $OUT/bench_train.md (train-step samples/s and
 # batch-1 latency of the paper's DET-MPH at 240x320 and 480x640; TRAIN_RUNS, default "240x320:32:20
-# 240x320:128:10 480x640:32:10", gives resolution:batch:steps), $OUT/bench_generate.md (samples/s of the
+# 240x320:128:10 480x640:32:10", gives resolution:batch:steps; TRAIN_OVERRIDES, default none, e.g.
+# "model.stem=space_to_depth", is added to its config), $OUT/bench_generate.md (samples/s of the
 # host pipeline at 320x240 and 640x480, classic and Warp) and $OUT/bench_generate_device.md (the device
 # pipeline, data.pipeline=device, DEVICE_GROUPS (default 256) groups per batch, at DEVICE_SCALES (default
 # "0.5 1.0", image scales: 320x240 and 640x480), with DEVICE_OVERRIDES (default none, e.g.
@@ -23,11 +24,13 @@ gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -n 1)
 header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); command: $*"; echo; }
 parts=" ${PARTS:-train generate} "; groups=${BENCH_GROUPS:-120}
 
-[[ "$parts" == *" train "* ]] && { header "python3 experiments/bench_train.py configs/paper.yaml --resolutions R --batch B (most wanted first)"
+textra=${TRAIN_OVERRIDES:-}
+[[ "$parts" == *" train "* ]] && { header "python3 experiments/bench_train.py configs/paper.yaml $textra --resolutions R --batch B --steps S (most wanted first)"
   for run in ${TRAIN_RUNS:-240x320:32:20 240x320:128:10 480x640:32:10}; do
     IFS=: read -r res batch steps <<< "$run"
     [ "$(left)" -gt 20 ] || break
-    timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml --resolutions "$res" --batch "$batch" --steps "$steps"
+    # shellcheck disable=SC2086  # the overrides are a list
+    timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml $textra --resolutions "$res" --batch "$batch" --steps "$steps"
     echo
   done
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_train.md"

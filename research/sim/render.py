@@ -153,7 +153,10 @@ class WarpRenderer:
     MJX kinematics leaves world-fixed geoms, cameras and lights where `make_data` put them (the nominal
     model's poses), so all their world poses are recomputed here from the body poses (FACTS.md)."""
 
-    def __init__(self, model: mujoco.MjModel, batch_size: int, segmentation: bool = False):
+    def __init__(self, model: mujoco.MjModel, batch_size: int, segmentation: bool = False,
+                 context_options: dict | None = None):
+        """`context_options`: further arguments of MuJoCo Warp's `create_render_context` (e.g.
+        enable_emission=False), for profiling (experiments/profile_device_samples.py)."""
         from mujoco import mjx
 
         if np.any(model.light_bodyid != 0):
@@ -161,9 +164,10 @@ class WarpRenderer:
         self.model, self.batch_size = model, batch_size
         self.width, self.height = view_size(model)
         self._mx = mjx.put_model(model, impl="warp")
-        self._context = mjx.create_render_context(
-            model, nworld=batch_size, cam_res=(self.width, self.height), use_textures=True,
-            use_shadows=False, render_rgb=True, render_depth=False, render_seg=segmentation)
+        options = dict(use_textures=True, use_shadows=False, render_rgb=True, render_depth=False,
+                       render_seg=segmentation) | (context_options or {})
+        self._context = mjx.create_render_context(model, nworld=batch_size, cam_res=(self.width, self.height),
+                                                  **options)
         self._segmentation = segmentation
         self._compiled: dict[tuple[str, ...], object] = {}
 
