@@ -42,8 +42,6 @@ def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, fl
         start = time.perf_counter()
         batches = [make(first, min(first + size, size + groups)) for first in range(size, size + groups, size)]
         compute = time.perf_counter() - start
-        if gen.device:  # once more, each stage waiting for the device: where the time goes
-            gen.device.samples(size, min(2 * size, size + groups), stage_seconds)
         with tempfile.TemporaryDirectory() as tmp:
             writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs(),
                                    image_compression=config.data.image_compression)
@@ -55,6 +53,9 @@ def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, fl
                     samples += len(group["label"])
             writer.finish()
             write = time.perf_counter() - start
+        del batches  # device memory: at 640x480 a batch of 256 groups holds ~12 GB of images
+        if gen.device:  # once more, each stage waiting for the device: where the time goes
+            gen.device.samples(size, min(2 * size, size + groups), stage_seconds)
         return samples, compute, compute + write
     finally:
         gen.renderer.close()

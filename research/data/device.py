@@ -82,7 +82,10 @@ class DevicePipeline:
         self._chunk = jax.jit(self._chunk_fn)
         self._put = jax.jit(lambda buffer, rows, at: jax.lax.dynamic_update_slice_in_dim(buffer, rows, at, 0),
                             donate_argnums=0)  # rows into a fixed-size buffer at a traced row: compiles once
-        self.capacity = self.size * (1 + gen.data_cfg.points_max)  # samples a batch can keep
+        # Rows of a batch's arrays: the samples it can keep, rounded up to whole render chunks, so that every
+        # chunk is written in place (no larger buffer to trim: at 640x480 that copy needed 5.7 GiB per camera).
+        chunk = gen.renderer.batch_size
+        self.capacity = -(-self.size * (1 + gen.data_cfg.points_max) // chunk) * chunk
 
     # ---- kinematics (traceable, one problem) -------------------------------------------------------------
     def _frames(self, body_pos, body_quat, qpos):
@@ -258,14 +261,13 @@ class DevicePipeline:
         owner, slot = _pad_rows(owner, self.capacity), _pad_rows(slot, self.capacity)
         arrays = {}
         for a in range(0, n, size):
-            index = np.minimum(np.arange(a, a + size), self.capacity - 1)
+            index = np.arange(a, a + size)
             g = jnp.asarray(owner[index])
             chunk = self._chunk(q_true[index], enc_bench[g], nom_pos[g], {k: v[g] for k, v in fields.items()},
                                 seed[g], jnp.asarray(slot[index]), exposure[g])
             if not arrays:
-                arrays = {k: jnp.zeros((self.capacity + size, *v.shape[1:]), v.dtype) for k, v in chunk.items()}
+                arrays = {k: jnp.zeros((self.capacity, *v.shape[1:]), v.dtype) for k, v in chunk.items()}
             arrays = {k: self._put(arrays[k], v, a) for k, v in chunk.items()}
-        arrays = {k: v[:self.capacity] for k, v in arrays.items()}
         per_group = lambda values: jnp.asarray(np.array(values)[owner])  # noqa: E731
         arrays.update({"true_offset": true_offset, "q_true": q_true, "group": per_group([d.index for d in draws]),
                        "screw": per_group([d.screw for d in draws]), "split": per_group([d.split for d in draws])})
