@@ -29,7 +29,7 @@ data:
   batch_groups: 60
   workers: 4                 # generating processes (speed only; the GPU machine has 16 cores)
 model:                       # ResNet18 per camera, d_model 256, 4 + 4 Transformer layers
-  compute_dtype: bfloat16
+  compute_dtype: bfloat16    # (model.stem=space_to_depth trains 6% faster on an H100; its results used 'conv')
 train:
   epochs: 40                 # paper: 125 (on a third of the groups); session 5's 25 left train error falling
   batch_size: 32

@@ -19,6 +19,8 @@ base: paper.yaml
 name: paper_640
 scene:
   image_scale: 1.0           # 640x480, the paper's network input
+model:
+  stem: space_to_depth       # the same stem convolution, computed 6% faster on an H100 (results/bench/gpu_profile_train.md)
 train:
   shift_pixels: 16           # the same 4% of the width as paper.yaml's 8 px at 320x240
 sweep:
