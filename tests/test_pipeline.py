@@ -144,3 +144,12 @@ def test_committed_results_keep_their_keys(config, point, data_key, eval_key):
     (_, point_config), = sweep_configs(config, only=[point])
     assert dataset_key(point_config) == data_key
     assert stage_key(point_config, "eval") == eval_key
+
+
+def test_an_entry_added_later_is_hashed_away_from_its_old_value():
+    """model.stem 'conv' (its behaviour before it existed) keeps the train key; 'space_to_depth', whose float
+    rounding differs, gives another train key and the same dataset key."""
+    (_, conv), = sweep_configs("configs/paper.yaml", only=["det_mph"])
+    (_, s2d), = sweep_configs("configs/paper.yaml", overrides=["model.stem=space_to_depth"], only=["det_mph"])
+    assert dataset_key(s2d) == dataset_key(conv)
+    assert stage_key(s2d, "train") != stage_key(conv, "train")
