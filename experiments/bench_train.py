@@ -84,15 +84,13 @@ class TrainSteps:
 def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, float]:
     """Train-step and inference timings of `config.model` at image size `shape` (H, W)."""
     train = TrainSteps(config, shape, batch)
-    train_steps = train.run
-
     compile_train, step_s = float("nan"), float("nan")
     if steps > 0:
         start = time.perf_counter()
-        train_steps(1)
+        train.run(1)
         compile_train = time.perf_counter() - start
         start = time.perf_counter()
-        train_steps(steps)
+        train.run(steps)
         step_s = (time.perf_counter() - start) / steps
     one = random_batch(1, shape, np.random.default_rng(1))
     infer_params = jax.device_put(train.state["params"], jax.local_devices()[0])  # `params` were donated

@@ -91,19 +91,19 @@ def device_events(trace_dir: str) -> list[tuple[str, float]]:
     path = sorted(glob.glob(f"{trace_dir}/**/*.xplane.pb", recursive=True))[-1]
     events, host, seen = [], [], []
     for plane in ProfileData.from_file(path).planes:
+        if not plane.name.startswith(("/device:", "/host:")):
+            continue
+        found = events if plane.name.startswith("/device:") else host
         for line in plane.lines:
             line_events = list(line.events)
-            seen.append((plane.name, line.name, len(line_events),
-                         line_events[0].name[:60] if line_events else "", sorted(k for k, _ in line_events[0].stats)[:8]
-                         if line_events else []))
+            first = line_events[0] if line_events else None
+            seen.append((plane.name, line.name, len(line_events), first.name[:60] if first else "",
+                         sorted(k for k, _ in first.stats)[:8] if first else []))
             for ev in line_events:
-                if not (plane.name.startswith("/device:") or plane.name.startswith("/host:")):
-                    continue
-                stats = {k: v for k, v in ev.stats}
+                stats = dict(iter(ev.stats))
                 if "hlo_op" in stats and "train" in str(stats.get("hlo_module", "")):
                     # A GPU stream's kernels name their HLO op in a stat; an op may launch several kernels.
-                    (events if plane.name.startswith("/device:") else host).append(
-                        (str(stats["hlo_op"]), ev.duration_ns * 1e-9))
+                    found.append((str(stats["hlo_op"]), ev.duration_ns * 1e-9))
     if not (events or host):
         print("The trace holds no XLA op events; its planes and lines (events, first event, its stats):")
         print(table(seen, ("plane", "line", "events", "first event", "stats")))
