@@ -9,7 +9,8 @@ each waiting for the device: the whole jitted chunk as the pipeline runs it (lab
 Warp render alone (`WarpRenderer.pixels`: kinematics, BVH refit, ray casting, unpacking), without the
 unpacking, with one model for all worlds, and with other render-context options (`RENDER_OPTIONS`); the
 labels alone and the sensor noise alone; and the whole stage (`DevicePipeline.samples` with timings). Prints a Markdown table
-of median milliseconds per chunk. On the GPU, from the repository root after staging:
+of median milliseconds per chunk, then the device's kernels during `--repeats` traced Warp renders (the render
+megakernel against kinematics, BVH refit and unpacking). On the GPU, from the repository root after staging:
 
     run(command="bash .device/stage5/stage.sh && source experiments/gpu/env.sh && python3
         experiments/profile_device_samples.py configs/paper.yaml data.pipeline=device data.renderer=warp
@@ -20,6 +21,7 @@ from research.env import configure
 
 configure()
 
+import collections  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -28,6 +30,7 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
+from device_trace import Event, busy_seconds, device_events, table, traced  # noqa: E402
 from research import cli  # noqa: E402
 from research.data.generate import Generator  # noqa: E402
 from research.runs import machine  # noqa: E402
@@ -37,7 +40,8 @@ from research.sim.render import WarpRenderer  # noqa: E402
 # Render-context variants timed beside the pipeline's renderer. Emission is zero in every material and no
 # camera is inside a geom, so the first two leave the images as they are; the others change them.
 RENDER_OPTIONS = [{"enable_emission": False}, {"enable_backface_culling": False}, {"enable_specular": False},
-                  {"use_textures": False}, {"use_fast_math": False}]
+                  {"use_textures": False}, {"use_fast_math": False},
+                  {"enable_per_light_ambient": False}]
 
 
 def median_ms(fn: Callable[[], object], repeats: int) -> float:
@@ -108,8 +112,27 @@ def profile(args, config) -> None:
     print("|---|---|")
     for name, fn in parts.items():
         print(f"| {name} | {median_ms(fn, args.repeats):.1f} |", flush=True)
+    with traced() as planes:
+        for _ in range(args.repeats):
+            jax.block_until_ready(gen.renderer.pixels(q_true, fields))
+    report_kernels(device_events(planes), args.repeats)
     print(f"\nOne batch of {size} groups ({int(np.sum(batch.group_sizes))} samples), stage by stage: "
           + ", ".join(f"{stage} {s:.3f} s" for stage, s in stages.items()))
+
+
+def report_kernels(events: list[Event], repeats: int) -> None:
+    """The device's kernels and copies during `repeats` Warp renders of a chunk, by name, ms per chunk."""
+    if not events:
+        print("\n(the trace of the Warp render holds no device events)")
+        return
+    by_name, count = collections.Counter(), collections.Counter()
+    for ev in events:
+        by_name[ev.name[:90]] += ev.seconds * 1e3 / repeats
+        count[ev.name[:90]] += 1
+    print(f"\nTraced {repeats} Warp renders of a chunk: device busy {busy_seconds(events) * 1e3 / repeats:.1f} ms "
+          f"per chunk; by kernel:\n")
+    print(table([(name, count[name] // repeats, f"{ms:.2f}") for name, ms in by_name.most_common(12)],
+                ("kernel or copy", "per chunk", "ms per chunk")))
 
 
 if __name__ == "__main__":

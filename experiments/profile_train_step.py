@@ -31,89 +31,13 @@ from research.env import configure
 configure()
 
 import collections  # noqa: E402
-import glob  # noqa: E402
 import os  # noqa: E402
-import re  # noqa: E402
-import tempfile  # noqa: E402
 import time  # noqa: E402
 
-import jax  # noqa: E402
-from jax.profiler import ProfileData  # noqa: E402
-
 from bench_train import TrainSteps  # noqa: E402
+from device_trace import hlo_index, part_of, table, traced, xla_op_events  # noqa: E402
 from research import cli  # noqa: E402
 from research.runs import machine  # noqa: E402
-
-SCOPES = ("augment", "loss", "optimizer", "encoder", "decoder", "heads")
-# `name = shape opcode(...)`, where the shape may be a tuple with spaces: `(bf16[2,3]{1,0}, u8[0]{0})`.
-INSTRUCTION = re.compile(r"^\s*(?:ROOT\s+)?%?([\w.\-]+)\s*=\s*(?:\([^=]*?\)|\S+)\s+([\w\-]+)\(")
-
-
-def hlo_index(text: str) -> dict[str, tuple[str, str]]:
-    """{instruction name: (op kind, source op_name)} of an optimised HLO module's instructions."""
-    index = {}
-    for line in text.splitlines():
-        m = INSTRUCTION.match(line)
-        if not m:
-            continue
-        name, opcode = m.groups()
-        kind = opcode
-        if opcode == "fusion":
-            fused = re.search(r"kind=(\w+)", line)
-            kind = f"fusion {fused.group(1)[1:].lower()}" if fused else "fusion"
-        elif opcode == "custom-call":
-            target = re.search(r'custom_call_target="([^"]+)"', line)
-            kind = f"custom-call {target.group(1)}" if target else opcode
-        op_name = re.search(r'op_name="([^"]*)"', line)
-        index[name] = (kind, op_name.group(1) if op_name else "")
-    return index
-
-
-def part_of(op_name: str) -> tuple[str, str]:
-    """(part of the network, 'forward' | 'backward') of an op from its source op_name."""
-    # Transformed scopes read 'jvp(backbone_head)' or 'transpose(jvp(encoder))': keep the innermost name.
-    segments = [re.sub(r"^(?:[\w\-]+\()*|\)*$", "", seg) for seg in op_name.split("/")]
-    direction = "backward" if "transpose(" in op_name else "forward"
-    for i, seg in enumerate(segments):
-        if seg.startswith("backbone_"):
-            inner = next((s for s in segments[i + 1:] if s == "stem" or re.fullmatch(r"stage\d+", s)), "")
-            return f"{seg}/{inner}" if inner else seg, direction
-    for seg in segments:
-        if seg in SCOPES:
-            return seg, "update" if seg == "optimizer" else direction
-    return "other", direction
-
-
-def device_events(trace_dir: str) -> list[tuple[str, float]]:
-    """(HLO op name, seconds) of every kernel of the train step the trace recorded on the devices (a GPU
-    plane's stream lines; on the CPU, the host events that name an HLO op). Empty: prints what the trace
-    holds instead."""
-    path = sorted(glob.glob(f"{trace_dir}/**/*.xplane.pb", recursive=True))[-1]
-    events, host, seen = [], [], []
-    for plane in ProfileData.from_file(path).planes:
-        if not plane.name.startswith(("/device:", "/host:")):
-            continue
-        found = events if plane.name.startswith("/device:") else host
-        for line in plane.lines:
-            line_events = list(line.events)
-            first = line_events[0] if line_events else None
-            seen.append((plane.name, line.name, len(line_events), first.name[:60] if first else "",
-                         sorted(k for k, _ in first.stats)[:8] if first else []))
-            for ev in line_events:
-                stats = dict(iter(ev.stats))
-                if "hlo_op" in stats and "train" in str(stats.get("hlo_module", "")):
-                    # A GPU stream's kernels name their HLO op in a stat; an op may launch several kernels.
-                    found.append((str(stats["hlo_op"]), ev.duration_ns * 1e-9))
-    if not (events or host):
-        print("The trace holds no XLA op events; its planes and lines (events, first event, its stats):")
-        print(table(seen, ("plane", "line", "events", "first event", "stats")))
-    return events or host
-
-
-def table(rows: list[tuple], header: tuple[str, ...]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def main() -> None:
@@ -143,13 +67,11 @@ def profile(config, shape: tuple[int, int], args) -> None:
         start = time.perf_counter()
         train.run(args.steps)
         rates.append(args.batch * args.steps / (time.perf_counter() - start))
-    with tempfile.TemporaryDirectory() as trace_dir:
-        jax.profiler.start_trace(trace_dir)
+    with traced() as planes:
         start = time.perf_counter()
         train.run(args.steps)
         traced_s = (time.perf_counter() - start) / args.steps
-        jax.profiler.stop_trace()
-        events = device_events(trace_dir)
+    events = [(ev.hlo_op, ev.seconds) for ev in xla_op_events(planes, "train")]
     m = machine()
     print(f"XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}")
     print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}, "
@@ -159,6 +81,7 @@ def profile(config, shape: tuple[int, int], args) -> None:
           + ", ".join(f"{r:.0f}" for r in rates) + " samples/s"
           + f"; traced round {traced_s * 1e3:.1f} ms per step\n")
     if not events:
+        print("(the trace holds no XLA op events of the train step)")
         return
     per_step = 1e3 / args.steps  # seconds summed over the traced steps -> ms per step
     busy = sum(s for _, s in events) * per_step

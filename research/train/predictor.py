@@ -11,6 +11,7 @@ jitted once per batch size, so batch-1 calls in a control loop are fast after th
 from __future__ import annotations
 
 import dataclasses
+import functools
 import pathlib
 
 import jax
@@ -37,8 +38,9 @@ def jit_forward(graphdef: nnx.GraphDef, params: nnx.State, spec):
         return {"offset": decode(out, spec), "offset_heads": decode_heads(out, spec),
                 "confidence": jax.nn.softmax(out["logits"], axis=-1), "head": jax.numpy.argmax(out["logits"], -1)}
 
-    jitted, leaves = jax.jit(forward), tuple(leaves)
-    return lambda head, torso, head_angles: jitted(leaves, head, torso, head_angles)
+    # A partial, not a lambda: `.func` is the jitted function and `.args` the parameters, for profiling
+    # (experiments/profile_inference.py lowers it to read the compiled HLO).
+    return functools.partial(jax.jit(forward), tuple(leaves))
 
 
 class Predictor:

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# GPU profiles (issues #4 and #5), one device call after staging (see experiments/gpu/paper_run.sh):
+#
+#   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/profile_run.sh",
+#       carry=[".device/stage5", ".gl"], timeout_s=600)
+#
+# PARTS (default "inference device") picks, in order:
+#   inference -> $OUT/profile_inference.md: experiments/profile_inference.py (batch-1 latency taken apart:
+#                host->device copy, dispatch, device time, kernels by part) for DET-MPH with each stem, DET-SPH
+#                and ResNet18+MLP at 240x320 and 480x640, without CUDA graphs (so the trace names each
+#                kernel's op), then DET-MPH's whole-call timings with XLA's default flags;
+#   device    -> $OUT/profile_device_samples.md: experiments/profile_device_samples.py at 320x240 (where a
+#                render chunk's time goes, with the render's kernels from a trace).
+# Back here `python experiments/gpu/collect.py --bench /work/.device/<call>/files/profile_*.md` files them as
+# results/bench/gpu_profile_*.md. BUDGET_S (default 540) bounds the call; each part gets what is left.
+set -uo pipefail
+source experiments/gpu/env.sh
+deadline=$(( $(date +%s) + ${BUDGET_S:-540} ))
+left() { echo $(( deadline - $(date +%s) )); }
+gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -n 1)
+header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F)"; echo; }
+parts=" ${PARTS:-inference device} "
+nographs="--xla_gpu_enable_command_buffer="
+
+[[ "$parts" == *" inference "* ]] && { header
+  for run in "$nographs|model.stem=conv" "$nographs|model.stem=space_to_depth" "$nographs|model.name=det_sph" \
+             "$nographs|model.name=resnet_mlp" "|model.stem=space_to_depth"; do
+    IFS='|' read -r flags overrides <<< "$run"
+    [ "$(left)" -gt 30 ] || break
+    echo "command: XLA_FLAGS=\"$flags\" python3 experiments/profile_inference.py configs/paper.yaml $overrides"
+    # shellcheck disable=SC2086  # the overrides are a list
+    XLA_FLAGS="$flags" timeout "$(left)" python3 experiments/profile_inference.py configs/paper.yaml $overrides
+    echo
+  done
+} 2>&1 | tee "$OUT/profile_inference.md"
+[ "$(left)" -gt 60 ] && [[ "$parts" == *" device "* ]] || exit 0
+{ header
+  args="configs/paper.yaml data.pipeline=device data.renderer=warp data.workers=1 data.batch_groups=256 data.groups=512 data.render_batch=1024"
+  echo "command: python3 experiments/profile_device_samples.py $args"
+  # shellcheck disable=SC2086  # the arguments are a list
+  timeout "$(left)" python3 experiments/profile_device_samples.py $args
+} 2>&1 | tee "$OUT/profile_device_samples.md"

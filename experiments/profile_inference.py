@@ -1,0 +1,141 @@
+"""Where a batch-1 inference call of the deployed network spends its time (issue #5: the target is < 3 ms on
+one H100; session 11 measured 3.1-4.1 ms for DET-MPH and a ResNet18+MLP whose time rose 1.6 ms from 240x320 to
+480x640 with little compute behind it).
+
+    python experiments/profile_inference.py [CONFIG] [key=value ...] [--resolutions 240x320 480x640]
+                                            [--calls 50] [--top 10] [--out FILE.md]
+
+Builds the network of the config (random weights) and the deployed Predictor's jitted forward pass
+(`research.train.predictor.jit_forward`) and times, per resolution, median milliseconds of `--calls` calls of:
+the whole call as the servo makes it (numpy uint8 images in, numpy offsets out, what bench_train.py reports);
+the host-to-device copy of the inputs alone; the forward pass on inputs already on the device (waited for);
+the dispatch alone (until the call returns, not waited for); and the copy of the outputs back. It then traces
+`--calls` whole calls with `jax.profiler` and reports, per call, the time the device was busy (kernels and
+copies), the kernel count, the copies, the kernels' time by part of the network (named scopes) and the slowest
+ops. On the GPU, after staging:
+
+    run(command="bash .device/stage5/stage.sh && source experiments/gpu/env.sh &&
+        XLA_FLAGS=--xla_gpu_enable_command_buffer= python3 experiments/profile_inference.py configs/paper.yaml",
+        carry=[".device/stage5", ".gl"])
+
+(without CUDA graphs the trace names each kernel's op; `experiments/gpu/latency_run.sh` runs the variants).
+"""
+
+from research.env import configure
+
+configure()
+
+import collections  # noqa: E402
+import os  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+from flax import nnx  # noqa: E402
+
+from bench_train import random_batch  # noqa: E402
+from device_trace import busy_seconds, device_events, hlo_index, part_of, table, traced, xla_op_events  # noqa: E402
+from research import cli  # noqa: E402
+from research.loss import head_spec  # noqa: E402
+from research.model import registry  # noqa: E402
+from research.runs import machine  # noqa: E402
+from research.train.predictor import jit_forward  # noqa: E402
+
+
+def median_ms(fn: Callable[[], object], calls: int) -> float:
+    """Median wall milliseconds of `calls` calls of `fn` (after one untimed call); `fn` waits for itself."""
+    fn()
+    times = []
+    for _ in range(calls):
+        start = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - start) * 1e3)
+    return statistics.median(times)
+
+
+def main() -> None:
+    p = cli.parser(__doc__)
+    p.add_argument("--resolutions", nargs="+", default=["240x320", "480x640"], help="HxW image sizes")
+    p.add_argument("--calls", type=int, default=50, help="calls per timing, and calls traced")
+    p.add_argument("--top", type=int, default=10, help="slowest ops listed")
+    p.add_argument("--out", default=None, help="also write the report to this file")
+    args, config = cli.parse(p)
+    if args.calls < 1:
+        p.error("--calls must be >= 1")
+    shapes = [tuple(int(v) for v in r.split("x")) for r in args.resolutions]
+    with cli.tee(args.out):
+        m = machine()
+        print(f"XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}")
+        print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}, batch 1; "
+              f"{m['jax_devices']} on {m['host']} ({m['cpus']} CPUs)\n")
+        for shape in shapes:
+            profile(config, shape, args)
+
+
+def profile(config, shape: tuple[int, int], args) -> None:
+    net = registry.build(config.model, shape, registry.init_rngs(config.seed))
+    graphdef, params = nnx.split(net)
+    forward = jit_forward(graphdef, jax.device_put(params, jax.local_devices()[0]), head_spec(config.model))
+    one = random_batch(1, shape, np.random.default_rng(1))
+    inputs = (one["head"], one["torso"], one["head_angles"])
+    on_device = jax.device_put(inputs)
+    outputs = forward(*on_device)
+    whole = lambda: jax.device_get(forward(*inputs))  # noqa: E731  (Predictor.predict_full: one transfer)
+    timings = {
+        "whole call (numpy in, numpy out)": median_ms(whole, args.calls),
+        "inputs host -> device": median_ms(lambda: jax.block_until_ready(jax.device_put(inputs)), args.calls),
+        "forward on device inputs, waited for": median_ms(lambda: jax.block_until_ready(forward(*on_device)),
+                                                          args.calls),
+        "dispatch only (not waited for)": dispatch_ms(forward, on_device, args.calls),
+        "outputs device -> host": median_ms(lambda: jax.device_get(jax.block_until_ready(outputs)), args.calls),
+    }
+    print(f"### {shape[0]}x{shape[1]}\n")
+    print(table([(k, f"{v:.2f}") for k, v in timings.items()], ("median of calls", "ms")))
+    print()
+    with traced() as planes:
+        for _ in range(args.calls):
+            whole()
+    report_trace(planes, forward, on_device, args)
+
+
+def dispatch_ms(forward, on_device, calls: int) -> float:
+    """Median ms until `forward` returns (its work queued, not done), waiting for the device between calls."""
+    times = []
+    for _ in range(calls + 1):
+        start = time.perf_counter()
+        out = forward(*on_device)
+        times.append((time.perf_counter() - start) * 1e3)
+        jax.block_until_ready(out)
+    return statistics.median(times[1:])
+
+
+def report_trace(planes, forward, on_device, args) -> None:
+    """Per call: device busy time, kernels, copies; kernel time by part of the network; the slowest ops."""
+    per_call = 1e3 / args.calls
+    every = device_events(planes)
+    kernels = xla_op_events(planes, "forward")
+    copies = [ev for ev in every if "memcpy" in ev.name.lower()]
+    if not kernels:
+        print("(the trace holds no XLA op events of the forward pass)\n")
+        return
+    busy = busy_seconds(every or kernels) * per_call
+    print(f"traced {args.calls} whole calls: device busy {busy:.2f} ms per call "
+          f"({len(kernels) // args.calls} XLA kernels, {sum(ev.seconds for ev in kernels) * per_call:.2f} ms; "
+          f"{len(copies) // args.calls} copies, {sum(ev.seconds for ev in copies) * per_call:.2f} ms)\n")
+    index = hlo_index(forward.func.lower(*forward.args, *on_device).compile().as_text())
+    by_part, by_op = collections.Counter(), collections.Counter()
+    for ev in kernels:
+        kind, op_name = index.get(ev.hlo_op, ("?", ""))
+        by_part[part_of(op_name)[0]] += ev.seconds * per_call
+        by_op[(ev.hlo_op, kind, op_name.split("/")[-1] if op_name else "")] += ev.seconds * per_call
+    print(table([(part, f"{ms:.3f}") for part, ms in by_part.most_common()], ("part", "kernel ms per call")))
+    print()
+    print(table([(name, kind, prim, f"{ms:.3f}") for (name, kind, prim), ms in by_op.most_common(args.top)],
+                ("op", "kind", "source primitive", "ms per call")))
+    print()
+
+
+if __name__ == "__main__":
+    main()
