@@ -8,7 +8,7 @@ one H100; session 11 measured 3.1-4.1 ms for DET-MPH and a ResNet18+MLP whose ti
 Builds the network of the config (random weights) and the deployed Predictor's jitted forward pass
 (`research.train.predictor.jit_forward`) and times, per resolution, median milliseconds of `--calls` calls of:
 the whole call as the servo makes it (numpy uint8 images in, numpy offsets out, what bench_train.py reports);
-the host-to-device copy of the inputs alone; the forward pass on inputs already on the device (waited for);
+the same with the inputs put on the device first, all three in one `jax.device_put`; the host-to-device copy of the inputs alone; the forward pass on inputs already on the device (waited for);
 the dispatch alone (until the call returns, not waited for); and the copy of the outputs back. It then traces
 `--calls` whole calls with `jax.profiler` and reports, per call, the time the device was busy (kernels and
 copies), the kernel count, the copies, the kernels' time by part of the network (named scopes) and the slowest
@@ -85,6 +85,8 @@ def profile(config, shape: tuple[int, int], args) -> None:
     whole = lambda: jax.device_get(forward(*inputs))  # noqa: E731  (Predictor.predict_full: one transfer)
     timings = {
         "whole call (numpy in, numpy out)": median_ms(whole, args.calls),
+        "whole call, inputs put first in one jax.device_put":
+            median_ms(lambda: jax.device_get(forward(*jax.device_put(inputs))), args.calls),
         "inputs host -> device": median_ms(lambda: jax.block_until_ready(jax.device_put(inputs)), args.calls),
         "forward on device inputs, waited for": median_ms(lambda: jax.block_until_ready(forward(*on_device)),
                                                           args.calls),

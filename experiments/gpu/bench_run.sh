@@ -21,7 +21,7 @@ source experiments/gpu/env.sh
 deadline=$(( $(date +%s) + ${BUDGET_S:-540} ))
 left() { echo $(( deadline - $(date +%s) )); }
 gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -n 1)
-header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); command: $*"; echo; }
+header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); XLA_FLAGS=\"${XLA_FLAGS:-}\"; command: $*"; echo; }
 parts=" ${PARTS:-train generate} "; groups=${BENCH_GROUPS:-120}
 
 textra=${TRAIN_OVERRIDES:-}
