@@ -11,8 +11,8 @@ the whole call as the servo makes it (numpy uint8 images in, numpy offsets out, 
 the same with the inputs put on the device first, all three in one `jax.device_put`; the host-to-device copy of the inputs alone; the forward pass on inputs already on the device (waited for);
 the dispatch alone (until the call returns, not waited for); and the copy of the outputs back. It then traces
 `--calls` whole calls with `jax.profiler` and reports, per call, the time the device was busy (kernels and
-copies), the kernel count, the copies, the kernels' time by part of the network (named scopes) and the slowest
-ops. On the GPU, after staging:
+copies), the kernel count, the copies, the kernels' count and time by part of the network (named scopes) and by kind of op,
+and the slowest ops. On the GPU, after staging:
 
     run(command="bash .device/stage5/stage.sh && source experiments/gpu/env.sh &&
         XLA_FLAGS=--xla_gpu_enable_command_buffer= python3 experiments/profile_inference.py configs/paper.yaml",
@@ -127,12 +127,22 @@ def report_trace(planes, forward, on_device, args) -> None:
           f"({len(kernels) // args.calls} XLA kernels, {sum(ev.seconds for ev in kernels) * per_call:.2f} ms; "
           f"{len(copies) // args.calls} copies, {sum(ev.seconds for ev in copies) * per_call:.2f} ms)\n")
     index = hlo_index(forward.func.lower(*forward.args, *on_device).compile().as_text())
-    by_part, by_op = collections.Counter(), collections.Counter()
+    by_part, by_kind, by_op = collections.Counter(), collections.Counter(), collections.Counter()
+    part_count, kind_count = collections.Counter(), collections.Counter()
     for ev in kernels:
         kind, op_name = index.get(ev.hlo_op, ("?", ""))
-        by_part[part_of(op_name)[0]] += ev.seconds * per_call
+        part = part_of(op_name)[0]
+        by_part[part] += ev.seconds * per_call
+        part_count[part] += 1
+        by_kind[kind] += ev.seconds * per_call
+        kind_count[kind] += 1
         by_op[(ev.hlo_op, kind, op_name.split("/")[-1] if op_name else "")] += ev.seconds * per_call
-    print(table([(part, f"{ms:.3f}") for part, ms in by_part.most_common()], ("part", "kernel ms per call")))
+    # Kernels per call, beside their time: a batch-1 call is bound by the host launching them.
+    print(table([(part, part_count[part] // args.calls, f"{ms:.3f}") for part, ms in by_part.most_common()],
+                ("part", "kernels per call", "kernel ms per call")))
+    print()
+    print(table([(kind, kind_count[kind] // args.calls, f"{ms:.3f}") for kind, ms in by_kind.most_common()],
+                ("op kind", "kernels per call", "kernel ms per call")))
     print()
     print(table([(name, kind, prim, f"{ms:.3f}") for (name, kind, prim), ms in by_op.most_common(args.top)],
                 ("op", "kind", "source primitive", "ms per call")))
