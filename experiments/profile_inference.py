@@ -27,6 +27,7 @@ configure()
 
 import collections  # noqa: E402
 import os  # noqa: E402
+import re  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -64,6 +65,8 @@ def main() -> None:
     args, config = cli.parse(p)
     if args.calls < 1:
         p.error("--calls must be >= 1")
+    if not all(re.fullmatch(r"\d+x\d+", r) for r in args.resolutions):
+        p.error(f"--resolutions takes HxW sizes such as 240x320, got {args.resolutions}")
     shapes = [tuple(int(v) for v in r.split("x")) for r in args.resolutions]
     with cli.tee(args.out):
         m = machine()
@@ -114,7 +117,8 @@ def dispatch_ms(forward, on_device, calls: int) -> float:
 
 
 def report_trace(planes, forward, on_device, args) -> None:
-    """Per call: device busy time, kernels, copies; kernel time by part of the network; the slowest ops."""
+    """Per call: device busy time, kernels, copies; kernels and their time by part of the network and by
+    kind of op; the slowest ops."""
     per_call = 1e3 / args.calls
     every = device_events(planes)
     kernels = xla_op_events(planes, "forward")
