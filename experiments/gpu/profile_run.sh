@@ -4,26 +4,39 @@
 #   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/profile_run.sh",
 #       carry=[".device/stage5", ".gl"], timeout_s=600)
 #
-# PARTS (default "inference device") picks, in order:
+# PARTS (default "dispatch inference device") picks, in order:
+#   dispatch  -> $OUT/bench_dispatch.md: experiments/bench_dispatch.py (the host's cost of passing the network's
+#                parameter arrays to a jitted call that does nothing) for DET-MPH with its own and with one
+#                shared backbone (295 and 235 arrays): does the per-argument cost explain the shared
+#                backbone's 0.2-0.8 ms (session 12, machine C)?
 #   inference -> $OUT/profile_inference.md: experiments/profile_inference.py (batch-1 latency taken apart:
-#                host->device copy, dispatch, device time, kernels by part) for DET-MPH with each stem, DET-SPH
-#                and ResNet18+MLP at 240x320 and 480x640, without CUDA graphs (so the trace names each
-#                kernel's op), then DET-MPH's whole-call timings with XLA's default flags;
+#                host->device copy, dispatch, device time, kernels per call by part and kind) for DET-MPH with
+#                each stem and with a shared backbone, DET-SPH and ResNet18+MLP at 240x320 and 480x640,
+#                without CUDA graphs (so the trace names each kernel's op), then DET-MPH with XLA's defaults;
 #   device    -> $OUT/profile_device_samples.md: experiments/profile_device_samples.py at 320x240 (where a
 #                render chunk's time goes, with the render's kernels from a trace).
-# Back here `python experiments/gpu/collect.py --bench /work/.device/<call>/files/profile_*.md` files them as
-# results/bench/gpu_profile_*.md. BUDGET_S (default 540) bounds the call; each part gets what is left.
+# Back here `python experiments/gpu/collect.py --bench /work/.device/<call>/files/*.md` files them as
+# results/bench/gpu_<name>.md. BUDGET_S (default 540) bounds the call; each part gets what is left.
 set -uo pipefail
 source experiments/gpu/env.sh
 deadline=$(( $(date +%s) + ${BUDGET_S:-540} ))
 left() { echo $(( deadline - $(date +%s) )); }
 gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -n 1)
 header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F)"; echo; }
-parts=" ${PARTS:-inference device} "
+parts=" ${PARTS:-dispatch inference device} "
 nographs="--xla_gpu_enable_command_buffer="
 
+[[ "$parts" == *" dispatch "* ]] && { header
+  for overrides in "" "model.share_backbone=true"; do
+    echo "command: python3 experiments/bench_dispatch.py configs/paper.yaml $overrides"
+    # shellcheck disable=SC2086  # the overrides are a list
+    timeout "$(left)" python3 experiments/bench_dispatch.py configs/paper.yaml $overrides
+    echo
+  done
+} 2>&1 | tee "$OUT/bench_dispatch.md"
 [[ "$parts" == *" inference "* ]] && { header
-  for run in "$nographs|model.stem=conv" "$nographs|model.stem=space_to_depth" "$nographs|model.name=det_sph" \
+  for run in "$nographs|model.stem=conv" "$nographs|model.stem=space_to_depth" \
+             "$nographs|model.stem=space_to_depth model.share_backbone=true" "$nographs|model.name=det_sph" \
              "$nographs|model.name=resnet_mlp" "|model.stem=space_to_depth"; do
     IFS='|' read -r flags overrides <<< "$run"
     [ "$(left)" -gt 30 ] || break
