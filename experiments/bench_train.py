@@ -103,7 +103,8 @@ def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, f
 
 def main() -> None:
     p = cli.parser(__doc__)
-    p.add_argument("--resolutions", nargs="+", default=["240x320", "480x640"], help="HxW image sizes")
+    p.add_argument("--resolutions", nargs="+", type=cli.image_size, default=[(240, 320), (480, 640)],
+                   help="HxW image sizes")
     p.add_argument("--batch", type=int, default=32, help="global train batch (a multiple of the device count)")
     p.add_argument("--steps", type=int, default=10, help="timed train steps after the compiling one (0: inference only)")
     p.add_argument("--out", default=None, help="also write the table to this file (e.g. results/bench/...md)")
@@ -121,8 +122,7 @@ def _run(args: argparse.Namespace, config: Config) -> None:
           f"{args.steps} timed steps")
     print("| resolution | train samples/s | train step s | batch-1 inference ms | compile train s | compile infer s |")
     print("|---|---|---|---|---|---|")
-    for resolution in args.resolutions:
-        h, w = (int(v) for v in resolution.split("x"))
+    for h, w in args.resolutions:
         r = bench(config, (h, w), args.batch, args.steps)
         cell = lambda key, digits: "-" if np.isnan(r[key]) else f"{r[key]:.{digits}f}"  # noqa: E731
         print(f"| {h}x{w} | {cell('samples_per_s', 1)} | {cell('step_s', 3)} | {cell('infer_ms', 1)} | "

@@ -27,7 +27,6 @@ configure()
 
 import collections  # noqa: E402
 import os  # noqa: E402
-import re  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -58,22 +57,20 @@ def median_ms(fn: Callable[[], object], calls: int) -> float:
 
 def main() -> None:
     p = cli.parser(__doc__)
-    p.add_argument("--resolutions", nargs="+", default=["240x320", "480x640"], help="HxW image sizes")
+    p.add_argument("--resolutions", nargs="+", type=cli.image_size, default=[(240, 320), (480, 640)],
+                   help="HxW image sizes")
     p.add_argument("--calls", type=int, default=50, help="calls per timing, and calls traced")
     p.add_argument("--top", type=int, default=10, help="slowest ops listed")
     p.add_argument("--out", default=None, help="also write the report to this file")
     args, config = cli.parse(p)
     if args.calls < 1:
         p.error("--calls must be >= 1")
-    if not all(re.fullmatch(r"\d+x\d+", r) for r in args.resolutions):
-        p.error(f"--resolutions takes HxW sizes such as 240x320, got {args.resolutions}")
-    shapes = [tuple(int(v) for v in r.split("x")) for r in args.resolutions]
     with cli.tee(args.out):
         m = machine()
         print(f"XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}")
         print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}, batch 1; "
               f"{m['jax_devices']} on {m['host']} ({m['cpus']} CPUs)\n")
-        for shape in shapes:
+        for shape in args.resolutions:
             profile(config, shape, args)
 
 

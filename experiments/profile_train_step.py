@@ -42,7 +42,7 @@ from research.runs import machine  # noqa: E402
 
 def main() -> None:
     p = cli.parser(__doc__)
-    p.add_argument("--resolution", default="240x320", help="HxW image size")
+    p.add_argument("--resolution", type=cli.image_size, default=(240, 320), help="HxW image size")
     p.add_argument("--batch", type=int, default=256, help="global train batch")
     p.add_argument("--steps", type=int, default=10, help="steps per timed round, and steps traced")
     p.add_argument("--rounds", type=int, default=3, help="timed rounds before the trace")
@@ -51,9 +51,8 @@ def main() -> None:
     args, config = cli.parse(p)
     if args.steps < 1 or args.rounds < 0:
         p.error("--steps must be >= 1 and --rounds >= 0")
-    h, w = (int(v) for v in args.resolution.split("x"))
     with cli.tee(args.out):
-        profile(config, (h, w), args)
+        profile(config, args.resolution, args)
 
 
 def profile(config, shape: tuple[int, int], args) -> None:

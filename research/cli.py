@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import datetime
 import pathlib
+import re
 import shlex
 import sys
 from typing import Iterator
@@ -32,6 +33,14 @@ def parse(p: argparse.ArgumentParser, argv: list[str] | None = None) -> tuple[ar
     except ConfigError as err:
         sys.exit(f"error: {err}")
     return args, config
+
+
+def image_size(text: str) -> tuple[int, int]:
+    """argparse type of an image size 'HxW' (e.g. 240x320) -> (H, W) pixels."""
+    match = re.fullmatch(r"([1-9]\d*)x([1-9]\d*)", text)
+    if not match:
+        raise argparse.ArgumentTypeError(f"an image size is HxW in pixels, e.g. 240x320, got {text!r}")
+    return int(match.group(1)), int(match.group(2))
 
 
 @contextlib.contextmanager
