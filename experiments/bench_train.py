@@ -8,7 +8,9 @@ AdamW, the MPH loss, the config's augmentation and image shifts; tables before s
 shifts). Prints a Markdown table: samples/s of the train step (mean step time of `--steps`
 steps dispatched back to back, as the trainer runs them, after one compiling step; `--steps 0` times
 inference only), batch-1 inference latency of the deployed Predictor's forward pass (median of 20 calls,
-numpy images in, numpy offsets out, ms) and compile times. GPU tables before session 8's end waited for
+numpy images in, numpy offsets out, ms), the same fused for inference (`jit_forward(fuse=True)`: both
+cameras through one grouped backbone, one matmul per attention's projections; timed alternately with the
+first, so that both see the same machine), and compile times. GPU tables before session 8's end waited for
 every step (median of blocking steps). On this 2-core CPU use few steps and small batches; the GPU target is >= 4,000 samples/s at
 240x320 and < 3 ms batch-1 (H100, model.compute_dtype=bfloat16).
 """
@@ -42,7 +44,8 @@ def random_batch(batch: int, shape: tuple[int, int], rng: np.random.Generator) -
 
 
 def timed(fn, repeats: int) -> tuple[float, float]:
-    """(seconds of the first call, median seconds of `repeats` further calls); fn blocks until done."""
+    """(seconds of the first call, median seconds of `repeats` further calls, nan for none); fn blocks until
+    done."""
     start = time.perf_counter()
     fn()
     first = time.perf_counter() - start
@@ -51,7 +54,7 @@ def timed(fn, repeats: int) -> tuple[float, float]:
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
-    return first, float(np.median(times))
+    return first, float(np.median(times)) if times else float("nan")
 
 
 class TrainSteps:
@@ -94,10 +97,17 @@ def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, f
         step_s = (time.perf_counter() - start) / steps
     one = random_batch(1, shape, np.random.default_rng(1))
     infer_params = jax.device_put(train.state["params"], jax.local_devices()[0])  # `params` were donated
-    forward = jit_forward(train.graphdef, infer_params, train.spec)  # the deployed Predictor's forward pass
-    compile_infer, infer_s = timed(lambda: np.asarray(forward(one["head"], one["torso"], one["head_angles"])["offset"]),
-                                   20)
-    return {"samples_per_s": batch / step_s, "step_s": step_s, "infer_ms": 1000 * infer_s,
+    inputs = (one["head"], one["torso"], one["head_angles"])
+    calls = [lambda f=jit_forward(train.graphdef, infer_params, train.spec, fuse): np.asarray(f(*inputs)["offset"])
+             for fuse in (False, True)]
+    compile_infer, _ = timed(calls[0], 0)
+    timed(calls[1], 0)
+    infer_s = ([], [])
+    for _ in range(20):  # alternate, so that a drift of the machine affects both alike
+        for call, times in zip(calls, infer_s):
+            times.append(timed(call, 1)[1])
+    return {"samples_per_s": batch / step_s, "step_s": step_s, "infer_ms": 1000 * float(np.median(infer_s[0])),
+            "infer_fused_ms": 1000 * float(np.median(infer_s[1])),
             "compile_train_s": compile_train, "compile_infer_s": compile_infer}
 
 
@@ -120,13 +130,14 @@ def _run(args: argparse.Namespace, config: Config) -> None:
     print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}, train.shift_pixels "
           f"{config.train.shift_pixels}, {len(devices)} x {devices[0].device_kind}, batch {args.batch}, "
           f"{args.steps} timed steps")
-    print("| resolution | train samples/s | train step s | batch-1 inference ms | compile train s | compile infer s |")
-    print("|---|---|---|---|---|---|")
+    print("| resolution | train samples/s | train step s | batch-1 inference ms | same, fused for inference | "
+          "compile train s | compile infer s |")
+    print("|---|---|---|---|---|---|---|")
     for h, w in args.resolutions:
         r = bench(config, (h, w), args.batch, args.steps)
         cell = lambda key, digits: "-" if np.isnan(r[key]) else f"{r[key]:.{digits}f}"  # noqa: E731
         print(f"| {h}x{w} | {cell('samples_per_s', 1)} | {cell('step_s', 3)} | {cell('infer_ms', 1)} | "
-              f"{cell('compile_train_s', 1)} | {cell('compile_infer_s', 1)} |", flush=True)
+              f"{cell('infer_fused_ms', 1)} | {cell('compile_train_s', 1)} | {cell('compile_infer_s', 1)} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -3,16 +3,19 @@ one H100; session 11 measured 3.1-4.1 ms for DET-MPH and a ResNet18+MLP whose ti
 480x640 with little compute behind it).
 
     python experiments/profile_inference.py [CONFIG] [key=value ...] [--resolutions 240x320 480x640]
-                                            [--calls 50] [--top 10] [--out FILE.md]
+                                            [--calls 50] [--top 10] [--fused] [--out FILE.md]
 
 Builds the network of the config (random weights) and the deployed Predictor's jitted forward pass
 (`research.train.predictor.jit_forward`) and times, per resolution, median milliseconds of `--calls` calls of:
 the whole call as the servo makes it (numpy uint8 images in, numpy offsets out, what bench_train.py reports);
-the same with the inputs put on the device first, all three in one `jax.device_put`; the host-to-device copy of the inputs alone; the forward pass on inputs already on the device (waited for);
+the same with the inputs put on the device first, all three in one `jax.device_put`; the host-to-device copy
+of the inputs alone, and of the two images stacked into one array; the forward pass on inputs already on the
+device (waited for);
 the dispatch alone (until the call returns, not waited for); and the copy of the outputs back. It then traces
 `--calls` whole calls with `jax.profiler` and reports, per call, the time the device was busy (kernels and
 copies), the kernel count, the copies, the kernels' count and time by part of the network (named scopes) and by kind of op,
-and the slowest ops. On the GPU, after staging:
+and the slowest ops. `--fused` profiles the forward pass fused for inference (`jit_forward(fuse=True)`: both
+cameras through one grouped backbone, one matmul per attention's projections). On the GPU, after staging:
 
     run(command="bash .device/stage5/stage.sh && source experiments/gpu/env.sh &&
         XLA_FLAGS=--xla_gpu_enable_command_buffer= python3 experiments/profile_inference.py configs/paper.yaml",
@@ -61,6 +64,7 @@ def main() -> None:
                    help="HxW image sizes")
     p.add_argument("--calls", type=int, default=50, help="calls per timing, and calls traced")
     p.add_argument("--top", type=int, default=10, help="slowest ops listed")
+    p.add_argument("--fused", action="store_true", help="the forward pass fused for inference (jit_forward(fuse=True))")
     p.add_argument("--out", default=None, help="also write the report to this file")
     args, config = cli.parse(p)
     if args.calls < 1:
@@ -68,7 +72,8 @@ def main() -> None:
     with cli.tee(args.out):
         m = machine()
         print(f"XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}")
-        print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}, batch 1; "
+        fused = ", fused for inference" if args.fused else ""
+        print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}{fused}, batch 1; "
               f"{m['jax_devices']} on {m['host']} ({m['cpus']} CPUs)\n")
         for shape in args.resolutions:
             profile(config, shape, args)
@@ -77,7 +82,8 @@ def main() -> None:
 def profile(config, shape: tuple[int, int], args) -> None:
     net = registry.build(config.model, shape, registry.init_rngs(config.seed))
     graphdef, params = nnx.split(net)
-    forward = jit_forward(graphdef, jax.device_put(params, jax.local_devices()[0]), head_spec(config.model))
+    forward = jit_forward(graphdef, jax.device_put(params, jax.local_devices()[0]), head_spec(config.model),
+                          args.fused)
     one = random_batch(1, shape, np.random.default_rng(1))
     inputs = (one["head"], one["torso"], one["head_angles"])
     on_device = jax.device_put(inputs)
@@ -88,6 +94,8 @@ def profile(config, shape: tuple[int, int], args) -> None:
         "whole call, inputs put first in one jax.device_put":
             median_ms(lambda: jax.device_get(forward(*jax.device_put(inputs))), args.calls),
         "inputs host -> device": median_ms(lambda: jax.block_until_ready(jax.device_put(inputs)), args.calls),
+        "inputs host -> device, images stacked on the host into one array": median_ms(
+            lambda: jax.block_until_ready(jax.device_put((np.stack(inputs[:2]), inputs[2]))), args.calls),
         "forward on device inputs, waited for": median_ms(lambda: jax.block_until_ready(forward(*on_device)),
                                                           args.calls),
         "dispatch only (not waited for)": dispatch_ms(forward, on_device, args.calls),

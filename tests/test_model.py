@@ -125,3 +125,35 @@ def test_space_to_depth_stem_is_the_same_convolution(shape):
     a, b = forward(conv_net, *inputs()), forward(s2d_net, *inputs())
     np.testing.assert_allclose(a["offset"], b["offset"], atol=1e-4)
     np.testing.assert_allclose(a["logits"], b["logits"], atol=1e-4)
+
+
+@pytest.mark.parametrize("overrides", [("model.name=det_mph",), ("model.name=det_sph", "model.stem=space_to_depth"),
+                                       ("model.name=resnet_mlp",), ("model.name=det_mph", "model.share_backbone=true")])
+def test_fused_for_inference_is_the_same_function(overrides):
+    """fuse_for_inference (both cameras through one grouped backbone, one matmul per attention's
+    projections) leaves the outputs unchanged, with fewer parameter arrays; the unfused network still works."""
+    net = registry.build(tiny(*overrides), (H, W), registry.init_rngs(0))
+    # Random GroupNorm scales and biases (initialised to 1 and 0), so that swapped cameras would show.
+    for i, (_, var) in enumerate(nnx.iter_graph(net)):
+        if isinstance(var, nnx.Param) and var.ndim == 1:
+            var[...] = jax.random.normal(jax.random.key(i), var.shape)
+    x = inputs(seed=3)
+    before = forward(net, *x)
+    leaves_before = len(jax.tree.leaves(nnx.state(net)))
+    graphdef, state = nnx.split(net)
+    fused = nnx.merge(graphdef, state)
+    fused.fuse_for_inference()
+    assert len(fused.backbones) == 1 and fused.backbones[0].cameras == 2
+    assert len(jax.tree.leaves(nnx.state(fused))) < leaves_before
+    after = forward(fused, *x)
+    np.testing.assert_allclose(after["offset"], before["offset"], atol=1e-5)
+    np.testing.assert_allclose(after["logits"], before["logits"], atol=1e-5)
+    np.testing.assert_array_equal(forward(net, *x)["offset"], before["offset"])  # the original is untouched
+
+
+def test_fuse_resnets_needs_one_configuration():
+    from research.model.resnet import ResNet, fuse_resnets
+
+    a = ResNet([1], 8, 4, jnp.float32, nnx.Rngs(0))
+    with pytest.raises(ValueError, match="one configuration"):
+        fuse_resnets([a, ResNet([1], 16, 4, jnp.float32, nnx.Rngs(0))])

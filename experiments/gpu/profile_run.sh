@@ -10,9 +10,10 @@
 #                shared backbone (295 and 235 arrays): does the per-argument cost explain the shared
 #                backbone's 0.2-0.8 ms (session 12, machine C)?
 #   inference -> $OUT/profile_inference.md: experiments/profile_inference.py (batch-1 latency taken apart:
-#                host->device copy, dispatch, device time, kernels per call by part and kind) for DET-MPH with
-#                each stem and with a shared backbone, DET-SPH and ResNet18+MLP at 240x320 and 480x640,
-#                without CUDA graphs (so the trace names each kernel's op), then DET-MPH with XLA's defaults;
+#                host->device copy, dispatch, device time, kernels per call by part and kind) for DET-MPH
+#                (space-to-depth stem) as trained and fused for inference (--fused: both cameras in
+#                one grouped backbone, one matmul per attention's projections) at 240x320 and 480x640, first
+#                without CUDA graphs (so the trace names each kernel's op), then with XLA's defaults;
 #   device    -> $OUT/profile_device_samples.md: experiments/profile_device_samples.py at 320x240 (where a
 #                render chunk's time goes, with the render's kernels from a trace).
 # Back here `python experiments/gpu/collect.py --bench /work/.device/<call>/files/*.md` files them as
@@ -35,9 +36,8 @@ nographs="--xla_gpu_enable_command_buffer="
   done
 } 2>&1 | tee "$OUT/bench_dispatch.md"
 [[ "$parts" == *" inference "* ]] && { header
-  for run in "$nographs|model.stem=conv" "$nographs|model.stem=space_to_depth" \
-             "$nographs|model.stem=space_to_depth model.share_backbone=true" "$nographs|model.name=det_sph" \
-             "$nographs|model.name=resnet_mlp" "|model.stem=space_to_depth"; do
+  for run in "$nographs|model.stem=space_to_depth" "$nographs|model.stem=space_to_depth --fused" \
+             "|model.stem=space_to_depth" "|model.stem=space_to_depth --fused"; do
     IFS='|' read -r flags overrides <<< "$run"
     [ "$(left)" -gt 30 ] || break
     echo "command: XLA_FLAGS=\"$flags\" python3 experiments/profile_inference.py configs/paper.yaml $overrides"

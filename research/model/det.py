@@ -16,7 +16,7 @@ from flax import nnx
 
 from research.model.config import ModelConfig
 from research.model.heads import PerHeadLinear, PerHeadMLP
-from research.model.resnet import ResNet
+from research.model.resnet import ResNet, fuse_resnets
 from research.model.transformer import DecoderLayer, EncoderLayer, sinusoidal_2d
 
 
@@ -25,6 +25,30 @@ def make_backbones(cfg: ModelConfig, dtype: jnp.dtype, rngs: nnx.Rngs) -> nnx.Li
     count = 1 if cfg.share_backbone else 2
     return nnx.List([ResNet(cfg.stage_sizes, cfg.base_width, cfg.norm_groups, dtype, rngs, cfg.stem)
                      for _ in range(count)])
+
+
+def camera_features(backbones: nnx.List, head: jax.Array, torso: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """uint8 (B, H, W, 3) images -> the (B, h, w, c) feature maps of the head and torso cameras, through one
+    ResNet per camera, one shared, or one fused for both (`fuse_backbones`)."""
+    if backbones[0].cameras == 2:
+        with jax.named_scope("backbone_both"):
+            features = backbones[0](jnp.concatenate([head, torso], axis=-1))
+        return tuple(jnp.split(features, 2, axis=-1))
+    maps = []
+    for i, (camera, images) in enumerate((("head", head), ("torso", torso))):
+        with jax.named_scope(f"backbone_{camera}"):
+            maps.append(backbones[i % len(backbones)](images))
+    return tuple(maps)
+
+
+def fuse_backbones(backbones: nnx.List) -> nnx.List:
+    """For inference: one ResNet per camera, or one shared, -> a single ResNet that runs both cameras as two
+    channel groups (`research.model.resnet.fuse_resnets`): the same function, up to float summation order,
+    with one convolution per layer instead of two, so about half the backbone's kernel launches, which bound
+    a batch-1 call on a GPU."""
+    if backbones[0].cameras == 2:
+        return backbones
+    return nnx.List([fuse_resnets([backbones[0], backbones[-1]])])
 
 
 class DET(nnx.Module):
@@ -50,10 +74,18 @@ class DET(nnx.Module):
         self.confidence = PerHeadLinear(n_heads, d, 1, dtype, rngs) if n_heads > 1 else None
         self.dtype = dtype
 
-    def image_tokens(self, images: jax.Array, camera: int) -> jax.Array:
-        """uint8 (B, H, W, 3) -> (B, h*w, d_model) tokens of camera 0 (head) or 1 (torso)."""
-        with jax.named_scope(f"backbone_{('head', 'torso')[camera]}"):
-            features = self.backbones[camera % len(self.backbones)](images)
+    def fuse_for_inference(self) -> None:
+        """In place: fused backbones (`fuse_backbones`) and attention projections (`Attention.fuse_projections`),
+        the same function up to float rounding in fewer kernels; the result is for inference, not training."""
+        self.backbones = fuse_backbones(self.backbones)
+        for layer in self.encoder:
+            layer.attn.fuse_projections(with_queries=True)
+        for layer in self.decoder:
+            layer.self_attn.fuse_projections(with_queries=True)
+            layer.cross_attn.fuse_projections(with_queries=False)
+
+    def image_tokens(self, features: jax.Array, camera: int) -> jax.Array:
+        """(B, h, w, c) feature map of camera 0 (head) or 1 (torso) -> (B, h*w, d_model) tokens."""
         b, h, w, c = features.shape
         tokens = self.proj(features.reshape(b, h * w, c))
         embed = jnp.asarray(sinusoidal_2d(h, w, tokens.shape[-1])) + self.camera_embed[camera]
@@ -66,7 +98,9 @@ class DET(nnx.Module):
         `rngs` (with a 'dropout' stream) turns on dropout for training; None is inference.
         """
         angle_token = self.angle_proj(head_angles.astype(self.dtype)) + self.angle_embed[...].astype(self.dtype)
-        x = jnp.concatenate([self.image_tokens(head, 0), self.image_tokens(torso, 1), angle_token[:, None]], axis=1)
+        head_map, torso_map = camera_features(self.backbones, head, torso)
+        x = jnp.concatenate([self.image_tokens(head_map, 0), self.image_tokens(torso_map, 1), angle_token[:, None]],
+                            axis=1)
         with jax.named_scope("encoder"):
             for layer in self.encoder:
                 x = layer(x, rngs)

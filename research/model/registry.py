@@ -2,7 +2,8 @@
 
 Every network is called as `net(head, torso, head_angles, rngs=None)` with uint8 (B, H, W, 3) images and
 (B, 2) head angles in rad, and returns {"offset": (B, n_h, 3), "logits": (B, n_h)}: the offset of head h is
-in units of 1/gain_h (see `research.loss.head_spec`), the logits feed a softmax over heads.
+in units of 1/gain_h (see `research.loss.head_spec`), the logits feed a softmax over heads. Every network
+also has `fuse_for_inference()`, which rewrites it in place into the same function in fewer GPU kernels.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ import jax.numpy as jnp
 from flax import nnx
 
 from research.model.config import ModelConfig
-from research.model.det import make_backbones
+from research.model.det import camera_features, fuse_backbones, make_backbones
 
 
 class ResNetMLP(nnx.Module):
@@ -23,13 +23,14 @@ class ResNetMLP(nnx.Module):
                              nnx.Linear(cfg.mlp_hidden, 3, dtype=dtype, rngs=rngs)])
         self.dtype = dtype
 
+    def fuse_for_inference(self) -> None:
+        """In place: both cameras through one fused backbone (`research.model.det.fuse_backbones`)."""
+        self.backbones = fuse_backbones(self.backbones)
+
     def __call__(self, head: jax.Array, torso: jax.Array, head_angles: jax.Array,
                  rngs: nnx.Rngs | None = None) -> dict[str, jax.Array]:
         """Same call and output as `DET` with one head; `rngs` is accepted and unused (no dropout)."""
-        pooled = []
-        for i, (camera, images) in enumerate((("head", head), ("torso", torso))):
-            with jax.named_scope(f"backbone_{camera}"):
-                pooled.append(self.backbones[i % len(self.backbones)](images).mean(axis=(1, 2)))
+        pooled = [features.mean(axis=(1, 2)) for features in camera_features(self.backbones, head, torso)]
         with jax.named_scope("heads"):
             x = jnp.concatenate([*pooled, head_angles.astype(self.dtype)], axis=-1)
             for layer in self.mlp[:-1]:

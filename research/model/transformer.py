@@ -36,7 +36,7 @@ def sinusoidal_2d(h: int, w: int, d_model: int) -> np.ndarray:
 
 
 class Attention(nnx.Module):
-    """Multi-head attention: queries from `x`, keys and values from `memory`."""
+    """Multi-head attention: queries from `x`, keys and values from `memory` (from `x` itself when None)."""
 
     def __init__(self, d_model: int, num_heads: int, backend: str, dtype: jnp.dtype, rngs: nnx.Rngs):
         self.num_heads = num_heads
@@ -47,12 +47,35 @@ class Attention(nnx.Module):
         self.k = nnx.Linear(d_model, d_model, use_bias=False, dtype=dtype, rngs=rngs)
         self.v = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
         self.out = nnx.Linear(d_model, d_model, dtype=dtype, rngs=rngs)
+        self.fused: nnx.Linear | None = nnx.data(None)  # set by `fuse_projections`
 
-    def __call__(self, x: jax.Array, memory: jax.Array) -> jax.Array:
-        """(B, T, d) queries attend to (B, S, d) memory -> (B, T, d)."""
+    def fuse_projections(self, with_queries: bool) -> None:
+        """For inference, in place: one matmul for the keys and values, [W_k | W_v] (and the queries first,
+        [W_q | W_k | W_v], for `with_queries`, which then only serves self-attention): the same function up to
+        float rounding, in one kernel instead of two or three."""
+        parts = [self.q, self.k, self.v] if with_queries else [self.k, self.v]
+        d_in = self.k.in_features
+        fused = nnx.Linear(d_in, d_in * len(parts), dtype=self.k.dtype, rngs=nnx.Rngs(0))
+        fused.kernel[...] = jnp.concatenate([part.kernel[...] for part in parts], axis=1)
+        fused.bias[...] = jnp.concatenate([part.bias[...] if part.bias is not None else jnp.zeros(d_in)
+                                           for part in parts])
+        self.fused, self.k, self.v = fused, None, None
+        if with_queries:
+            self.q = None
+
+    def __call__(self, x: jax.Array, memory: jax.Array | None = None) -> jax.Array:
+        """(B, T, d) queries attend to (B, S, d) memory (None: to `x`, self-attention) -> (B, T, d)."""
         b, t, d = x.shape
         heads = lambda y: y.reshape(*y.shape[:2], self.num_heads, d // self.num_heads)  # noqa: E731
-        q, k, v = heads(self.q(x)), heads(self.k(memory)), heads(self.v(memory))
+        if self.q is None:  # fused [W_q | W_k | W_v]
+            if memory is not None:
+                raise ValueError("attention with fused query projections serves self-attention only")
+            q, k, v = jnp.split(self.fused(x), 3, axis=-1)
+        else:
+            memory = x if memory is None else memory
+            q = self.q(x)
+            k, v = jnp.split(self.fused(memory), 2, axis=-1) if self.k is None else (self.k(memory), self.v(memory))
+        q, k, v = heads(q), heads(k), heads(v)
         try:
             y = jax.nn.dot_product_attention(q, k, v, implementation=self.backend)
         except (NotImplementedError, RuntimeError):  # cuDNN refused this shape or is absent (raised while tracing)
@@ -87,7 +110,7 @@ class EncoderLayer(nnx.Module):
     def __call__(self, x: jax.Array, rngs: nnx.Rngs | None) -> jax.Array:
         train = rngs is not None
         y = self.norm1(x)
-        x = x + self.drop(self.attn(y, y), deterministic=not train, rngs=rngs)
+        x = x + self.drop(self.attn(y), deterministic=not train, rngs=rngs)
         return x + self.drop(self.ff(self.norm2(x)), deterministic=not train, rngs=rngs)
 
 
@@ -107,6 +130,6 @@ class DecoderLayer(nnx.Module):
     def __call__(self, queries: jax.Array, memory: jax.Array, rngs: nnx.Rngs | None) -> jax.Array:
         train = rngs is not None
         y = self.norm1(queries)
-        x = queries + self.drop(self.self_attn(y, y), deterministic=not train, rngs=rngs)
+        x = queries + self.drop(self.self_attn(y), deterministic=not train, rngs=rngs)
         x = x + self.drop(self.cross_attn(self.norm2(x), memory), deterministic=not train, rngs=rngs)
         return x + self.drop(self.ff(self.norm3(x)), deterministic=not train, rngs=rngs)

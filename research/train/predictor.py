@@ -24,13 +24,21 @@ from research.model import registry
 from research.train.checkpoints import restore_params
 
 
-def jit_forward(graphdef: nnx.GraphDef, params: nnx.State, spec):
+def jit_forward(graphdef: nnx.GraphDef, params: nnx.State, spec, fuse: bool = False):
     """The network's jitted forward pass with `params` bound: (head, torso, head_angles) -> dict of offset
     (B, 3) m, offset_heads (B, n_h, 3) m, confidence (B, n_h) and head (B,), on the device.
+
+    `fuse` calls the network's `fuse_for_inference` first (both cameras through one backbone, and for DET one
+    matmul for each attention's projections; the parameters are concatenated here, once): the same function
+    up to float rounding, in fewer kernels.
 
     The parameters go in as a flat tuple of arrays, not as the nnx State: jax flattens a State in Python at
     every call, a tuple in C++ (for DET-MPH's 295 arrays 0.32 against 0.06 ms a call on the 2-core CPU,
     `experiments/bench_dispatch.py` -> results/bench/cpu_dispatch.md; a batch-1 call takes ~3 ms on an H100)."""
+    if fuse:
+        net = nnx.merge(graphdef, params)
+        net.fuse_for_inference()
+        graphdef, params = nnx.split(net)
     leaves, treedef = jax.tree_util.tree_flatten(params)
 
     def forward(leaves, head, torso, head_angles):
