@@ -100,6 +100,7 @@ def profile(config, shape: tuple[int, int], args) -> None:
                                                           args.calls),
         "dispatch only (not waited for)": dispatch_ms(forward, on_device, args.calls),
         "outputs device -> host": median_ms(lambda: jax.device_get(jax.block_until_ready(outputs)), args.calls),
+        **pinned_host_timings(forward, inputs, args.calls),
     }
     print(f"### {shape[0]}x{shape[1]}\n")
     print(table([(k, f"{v:.2f}") for k, v in timings.items()], ("median of calls", "ms")))
@@ -108,6 +109,23 @@ def profile(config, shape: tuple[int, int], args) -> None:
         for _ in range(args.calls):
             whole()
     report_trace(planes, forward, on_device, args)
+
+
+def pinned_host_timings(forward, inputs: tuple, calls: int) -> dict[str, float]:
+    """The whole call with the inputs first put into pinned host memory (a host copy) and moved to the device
+    inside the jitted call, and that first copy alone; {} where this jax cannot (the error is printed)."""
+    device = jax.local_devices()[0]
+    pinned = jax.sharding.SingleDeviceSharding(device, memory_kind="pinned_host")
+    on_device = jax.sharding.SingleDeviceSharding(device, memory_kind="device")
+    inner = jax.jit(lambda leaves, *xs: forward.func(leaves, *(jax.device_put(x, on_device) for x in xs)))
+    try:
+        whole = lambda: jax.device_get(inner(*forward.args, *jax.device_put(inputs, pinned)))  # noqa: E731
+        return {"whole call, inputs through pinned host memory": median_ms(whole, calls),
+                "inputs host -> pinned host memory": median_ms(
+                    lambda: jax.block_until_ready(jax.device_put(inputs, pinned)), calls)}
+    except Exception as err:  # noqa: BLE001  (an experiment: report and go on)
+        print(f"(pinned host memory: {type(err).__name__}: {str(err)[:200]})")
+        return {}
 
 
 def dispatch_ms(forward, on_device, calls: int) -> float:

@@ -10,11 +10,13 @@ rearranged 2x2 space-to-depth (12 channels), with the same 7x7x3 kernel rearrang
 'space_to_depth'`, as MLPerf's ResNet does): the same function of the same parameters, up to float
 summation order, with four times the input channels per tap, which suits tensor cores better than 3.
 
-`cameras` > 1 builds that many independent ResNets side by side as channel groups: every convolution has
-`feature_group_count=cameras`, every GroupNorm `cameras` times the groups, and camera c owns channel block c
-of every layer. Its input is the cameras' images concatenated on the channel axis. `fuse_resnets` builds one
-from per-camera ResNets (their parameters concatenated): the same function, up to float summation order, in
-half the kernel launches for two cameras, which is what bounds a batch-1 inference call on a GPU.
+For inference, `fuse_resnets` runs k per-camera ResNets as one (`cameras=k`): camera c owns channel block c of
+every layer, its input is the cameras' images concatenated on the channel axis, every GroupNorm has k times
+the groups, and every convolution kernel is block-diagonal (zero between cameras). The same function, up to
+float summation order, in half the kernel launches for two cameras, which is what bounds a batch-1 call on a
+GPU. Dense block-diagonal convolutions do twice the arithmetic of the two separate ones, but cuDNN runs each
+in one kernel; grouped convolutions (`feature_group_count`), tried first, took 3-4 kernels each and more GPU
+time on an H100 (results/bench/gpu_profile_inference.md, session 13).
 """
 
 from __future__ import annotations
@@ -41,10 +43,10 @@ def normalize_images(images: jax.Array, dtype: jnp.dtype) -> jax.Array:
     return x.astype(dtype)
 
 
-def space_to_depth_conv(x: jax.Array, kernel: jax.Array, groups: int = 1) -> jax.Array:
-    """The 7x7 stride-2 convolution with padding 3 of `x` (B, H, W, G*C) by `kernel` (7, 7, C, O) in `groups`
-    G channel groups, computed as a 4x4 stride-1 convolution of `x` rearranged 2x2 space-to-depth within each
-    group: (B, ceil(H/2), ceil(W/2), O).
+def space_to_depth_conv(x: jax.Array, kernel: jax.Array, blocks: int = 1) -> jax.Array:
+    """The 7x7 stride-2 convolution with padding 3 of `x` (B, H, W, C) by `kernel` (7, 7, C, O), computed as a
+    4x4 stride-1 convolution of `x` rearranged 2x2 space-to-depth within each of `blocks` channel blocks (one
+    per camera of a fused ResNet): (B, ceil(H/2), ceil(W/2), O).
 
     Image row 2m + r is row m, sub-row r of the rearranged image; kernel tap k reads image row 2i + k - 3 for
     output row i, which is rearranged row i + j - 2, sub-row r, for k = 2j + r - 1 (j = 0..3, r = 0, 1; the tap
@@ -52,14 +54,14 @@ def space_to_depth_conv(x: jax.Array, kernel: jax.Array, groups: int = 1) -> jax
     rearranged kernel, and the padding is 2 rows before and 1 after (3 zero image rows after, as before).
     """
     b, h, w, channels = x.shape
-    c = channels // groups
+    c = channels // blocks
     x = jnp.pad(x, ((0, 0), (0, h % 2), (0, w % 2), (0, 0)))  # odd sizes: one more zero row / column
     hs, ws = x.shape[1] // 2, x.shape[2] // 2
-    x = x.reshape(b, hs, 2, ws, 2, groups, c).transpose(0, 1, 3, 5, 2, 4, 6).reshape(b, hs, ws, 4 * channels)
+    x = x.reshape(b, hs, 2, ws, 2, blocks, c).transpose(0, 1, 3, 5, 2, 4, 6).reshape(b, hs, ws, 4 * channels)
     k = jnp.pad(kernel, ((1, 0), (1, 0), (0, 0), (0, 0)))  # (8, 8, C, O): tap k at index k + 1 = 2j + r
-    k = k.reshape(4, 2, 4, 2, c, -1).transpose(0, 2, 1, 3, 4, 5).reshape(4, 4, 4 * c, -1)
+    k = k.reshape(4, 2, 4, 2, blocks, c, -1).transpose(0, 2, 4, 1, 3, 5, 6).reshape(4, 4, 4 * channels, -1)
     return jax.lax.conv_general_dilated(x, k.astype(x.dtype), (1, 1), ((2, 1), (2, 1)),
-                                        dimension_numbers=("NHWC", "HWIO", "NHWC"), feature_group_count=groups)
+                                        dimension_numbers=("NHWC", "HWIO", "NHWC"))
 
 
 def _group_norm(channels: int, groups: int, dtype: jnp.dtype, rngs: nnx.Rngs, cameras: int = 1) -> nnx.GroupNorm:
@@ -73,7 +75,7 @@ class BasicBlock(nnx.Module):
 
     def __init__(self, c_in: int, c_out: int, stride: int, groups: int, dtype: jnp.dtype, rngs: nnx.Rngs,
                  cameras: int = 1):
-        conv = dict(use_bias=False, feature_group_count=cameras, dtype=dtype, rngs=rngs)
+        conv = dict(use_bias=False, dtype=dtype, rngs=rngs)
         norm = dict(groups=groups, dtype=dtype, rngs=rngs, cameras=cameras)
         k = cameras
         self.conv1 = nnx.Conv(k * c_in, k * c_out, (3, 3), strides=stride, padding=1, **conv)
@@ -96,8 +98,8 @@ class ResNet(nnx.Module):
     """Stem (7x7 stride-2 conv, 3x3 stride-2 max-pool) then stages of BasicBlocks.
 
     Stage i has width `base_width * 2**i` and halves the resolution (except stage 0), so the
-    output stride is 4 * 2**(len(stage_sizes) - 1) (32 for ResNet18). With `cameras` k > 1, k such networks
-    side by side (module docstring): k * 3 input and k * `out_channels` output channels.
+    output stride is 4 * 2**(len(stage_sizes) - 1) (32 for ResNet18). `cameras` k > 1 gives k * 3 input and
+    k * `out_channels` output channels, and is what `fuse_resnets` builds (module docstring).
     """
 
     def __init__(self, stage_sizes: list[int], base_width: int, groups: int, dtype: jnp.dtype, rngs: nnx.Rngs,
@@ -108,7 +110,7 @@ class ResNet(nnx.Module):
         self.config = dict(stage_sizes=list(stage_sizes), base_width=base_width, groups=groups, dtype=dtype,
                            stem=stem)
         self.stem = nnx.Conv(3 * cameras, base_width * cameras, (7, 7), strides=2, padding=3, use_bias=False,
-                             feature_group_count=cameras, dtype=dtype, rngs=rngs)
+                             dtype=dtype, rngs=rngs)
         self.stem_norm = _group_norm(base_width, groups, dtype, rngs, cameras)
         blocks, self.block_stage = [], []
         c_in = base_width
@@ -148,13 +150,25 @@ class ResNet(nnx.Module):
 
 def fuse_resnets(resnets: list[ResNet]) -> ResNet:
     """One ResNet with `cameras=len(resnets)` that computes all of them at once: input channel block c (RGB)
-    goes through `resnets[c]`, whose output is channel block c. Every parameter is the per-camera ones
-    concatenated on their last axis (a convolution kernel's output channels, a GroupNorm's channels). The
-    same ResNet may appear more than once (a shared backbone). The result is a new module; the inputs are
-    unchanged."""
+    goes through `resnets[c]`, whose output is channel block c. Convolution kernels are the per-camera ones on
+    the diagonal of zero blocks, stored in the compute dtype (which the convolution casts them to anyway);
+    GroupNorm scales and biases are concatenated. The same ResNet may appear more than once (a shared
+    backbone). The result is a new module; the inputs are unchanged."""
     config = resnets[0].config
     if any(r.config != config or r.cameras != 1 for r in resnets):
         raise ValueError("fuse_resnets needs single-camera ResNets of one configuration")
     graphdef, _ = nnx.split(nnx.eval_shape(lambda: ResNet(**config, rngs=nnx.Rngs(0), cameras=len(resnets))))
     states = [nnx.state(r, nnx.Param) for r in resnets]
-    return nnx.merge(graphdef, jax.tree.map(lambda *leaves: jnp.concatenate(leaves, axis=-1), *states))
+    return nnx.merge(graphdef, jax.tree.map(lambda *leaves: _fuse_leaves(leaves, config["dtype"]), *states))
+
+
+def _fuse_leaves(leaves: tuple[jax.Array, ...], dtype: jnp.dtype) -> jax.Array:
+    """Per-camera parameters -> the fused one: (kh, kw, I, O) kernels block-diagonal in (k*I, k*O) and `dtype`,
+    (C,) vectors concatenated."""
+    if leaves[0].ndim == 1:
+        return jnp.concatenate(leaves)
+    kh, kw, ci, co = leaves[0].shape
+    fused = jnp.zeros((kh, kw, len(leaves) * ci, len(leaves) * co), dtype)
+    for i, kernel in enumerate(leaves):
+        fused = fused.at[:, :, i * ci:(i + 1) * ci, i * co:(i + 1) * co].set(kernel.astype(dtype))
+    return fused
