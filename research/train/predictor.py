@@ -5,7 +5,9 @@
     p.predict_full(head, torso, head_angles)    # every head's offset (m), confidences, chosen head
 
 A Predictor pickles as its run directory (a worker process loads it again), and its forward pass is
-jitted once per batch size, so batch-1 calls in a control loop are fast after the first.
+jitted once per batch size, so batch-1 calls in a control loop are fast after the first. On a GPU the
+network is first fused for inference (`jit_forward(fuse=True)`), which a batch-1 call is faster with; on a
+CPU it is slower, and the network runs as trained.
 """
 
 from __future__ import annotations
@@ -57,7 +59,9 @@ class Predictor:
     def __init__(self, run_dir: pathlib.Path, which: str, graphdef: nnx.GraphDef, params: nnx.State, spec, meta: dict):
         self.run_dir, self.which, self.meta, self.spec = run_dir, which, meta, spec
         self.image_shape = tuple(meta["image_shape"])
-        self._forward = jit_forward(graphdef, params, spec)
+        # Fused on a GPU: 1.9-2.6 against 2.2-3.7 ms a batch-1 call (results/bench/gpu_bench_latency.md,
+        # session 13); on the 2-core CPU 2-4x slower (block-diagonal convolutions do twice the arithmetic).
+        self._forward = jit_forward(graphdef, params, spec, fuse=jax.default_backend() == "gpu")
 
     @classmethod
     def load(cls, run_dir: str | pathlib.Path, which: str = "best") -> "Predictor":
