@@ -9,7 +9,7 @@ shifts). Prints a Markdown table: samples/s of the train step (mean step time of
 steps dispatched back to back, as the trainer runs them, after one compiling step; `--steps 0` times
 inference only), batch-1 inference latency of the deployed Predictor's forward pass (median of 20 calls,
 numpy images in, numpy offsets out, ms), the same fused for inference (`jit_forward(fuse=True)`: both
-cameras through one grouped backbone, one matmul per attention's projections; timed alternately with the
+cameras through one block-diagonal backbone, one matmul per attention's projections; timed alternately with the
 first, so that both see the same machine), and compile times. GPU tables before session 8's end waited for
 every step (median of blocking steps). On this 2-core CPU use few steps and small batches; the GPU target is >= 4,000 samples/s at
 240x320 and < 3 ms batch-1 (H100, model.compute_dtype=bfloat16).

@@ -15,7 +15,7 @@ the dispatch alone (until the call returns, not waited for); and the copy of the
 `--calls` whole calls with `jax.profiler` and reports, per call, the time the device was busy (kernels and
 copies), the kernel count, the copies, the kernels' count and time by part of the network (named scopes) and by kind of op,
 and the slowest ops. `--fused` profiles the forward pass fused for inference (`jit_forward(fuse=True)`: both
-cameras through one grouped backbone, one matmul per attention's projections). On the GPU, after staging:
+cameras through one block-diagonal backbone, one matmul per attention's projections). On the GPU, after staging:
 
     run(command="bash .device/stage5/stage.sh && source experiments/gpu/env.sh &&
         XLA_FLAGS=--xla_gpu_enable_command_buffer= python3 experiments/profile_inference.py configs/paper.yaml",

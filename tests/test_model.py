@@ -130,7 +130,7 @@ def test_space_to_depth_stem_is_the_same_convolution(shape):
 @pytest.mark.parametrize("overrides", [("model.name=det_mph",), ("model.name=det_sph", "model.stem=space_to_depth"),
                                        ("model.name=resnet_mlp",), ("model.name=det_mph", "model.share_backbone=true")])
 def test_fused_for_inference_is_the_same_function(overrides):
-    """fuse_for_inference (both cameras through one grouped backbone, one matmul per attention's
+    """fuse_for_inference (both cameras through one block-diagonal backbone, one matmul per attention's
     projections) leaves the outputs unchanged, with fewer parameter arrays; the unfused network still works."""
     net = registry.build(tiny(*overrides), (H, W), registry.init_rngs(0))
     # Random GroupNorm scales and biases (initialised to 1 and 0), so that swapped cameras would show.
@@ -157,3 +157,17 @@ def test_fuse_resnets_needs_one_configuration():
     a = ResNet([1], 8, 4, jnp.float32, nnx.Rngs(0))
     with pytest.raises(ValueError, match="one configuration"):
         fuse_resnets([a, ResNet([1], 16, 4, jnp.float32, nnx.Rngs(0))])
+
+
+def test_jit_forward_fused_matches_as_trained():
+    """The deployed forward pass (what the Predictor runs: fused on a GPU, as trained on a CPU) gives the same
+    offsets, confidences and chosen heads either way."""
+    from research.train.predictor import jit_forward
+
+    cfg = tiny()
+    graphdef, params = nnx.split(registry.build(cfg, (H, W), registry.init_rngs(2)))
+    head, torso, angles = (np.asarray(x) for x in inputs(seed=4))
+    plain, fused = (jit_forward(graphdef, params, head_spec(cfg), fuse)(head, torso, angles) for fuse in (False, True))
+    np.testing.assert_allclose(fused["offset_heads"], plain["offset_heads"], atol=1e-6)
+    np.testing.assert_allclose(fused["confidence"], plain["confidence"], atol=1e-6)
+    np.testing.assert_array_equal(fused["head"], plain["head"])

@@ -7,12 +7,11 @@
 # PARTS (default "dispatch inference device") picks, in order:
 #   dispatch  -> $OUT/bench_dispatch.md: experiments/bench_dispatch.py (the host's cost of passing the network's
 #                parameter arrays to a jitted call that does nothing) for DET-MPH with its own and with one
-#                shared backbone (295 and 235 arrays): does the per-argument cost explain the shared
-#                backbone's 0.2-0.8 ms (session 12, machine C)?
+#                shared backbone (295 and 235 arrays; session 13: 203 and 170 us a call on an H100);
 #   inference -> $OUT/profile_inference.md: experiments/profile_inference.py (batch-1 latency taken apart:
 #                host->device copy, dispatch, device time, kernels per call by part and kind) for DET-MPH
-#                (space-to-depth stem) as trained and fused for inference (--fused: both cameras in
-#                one grouped backbone, one matmul per attention's projections) at 240x320 and 480x640, first
+#                (space-to-depth stem) as trained and fused for inference (--fused: both cameras in one
+#                block-diagonal backbone, one matmul per attention's projections) at 240x320 and 480x640, first
 #                without CUDA graphs (so the trace names each kernel's op), then with XLA's defaults;
 #   device    -> $OUT/profile_device_samples.md: experiments/profile_device_samples.py at 320x240 (where a
 #                render chunk's time goes, with the render's kernels from a trace).

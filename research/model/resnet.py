@@ -13,10 +13,11 @@ summation order, with four times the input channels per tap, which suits tensor 
 For inference, `fuse_resnets` runs k per-camera ResNets as one (`cameras=k`): camera c owns channel block c of
 every layer, its input is the cameras' images concatenated on the channel axis, every GroupNorm has k times
 the groups, and every convolution kernel is block-diagonal (zero between cameras). The same function, up to
-float summation order, in half the kernel launches for two cameras, which is what bounds a batch-1 call on a
-GPU. Dense block-diagonal convolutions do twice the arithmetic of the two separate ones, but cuDNN runs each
-in one kernel; grouped convolutions (`feature_group_count`), tried first, took 3-4 kernels each and more GPU
-time on an H100 (results/bench/gpu_profile_inference.md, session 13).
+float summation order, in fewer than half the backbone's kernel launches for two cameras, which is what
+bounds a batch-1 call on a GPU. The dense block-diagonal convolutions do twice the arithmetic of the two
+separate ones, yet at batch 1 take less GPU time (0.21 against 0.29 ms at 240x320 on an H200,
+results/bench/gpu_profile_inference_h200.md); grouped convolutions (`feature_group_count`), tried first, took
+3-4 cuDNN kernels each and more GPU time on an H100 (results/bench/gpu_profile_inference.md).
 """
 
 from __future__ import annotations
