@@ -143,6 +143,7 @@ def test_fused_for_inference_is_the_same_function(overrides):
     graphdef, state = nnx.split(net)
     fused = nnx.merge(graphdef, state)
     fused.fuse_for_inference()
+    fused.fuse_for_inference()  # a second call changes nothing
     assert len(fused.backbones) == 1 and fused.backbones[0].cameras == 2
     assert len(jax.tree.leaves(nnx.state(fused))) < leaves_before
     after = forward(fused, *x)

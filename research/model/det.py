@@ -43,9 +43,9 @@ def camera_features(backbones: nnx.List, head: jax.Array, torso: jax.Array) -> t
 
 def fuse_backbones(backbones: nnx.List) -> nnx.List:
     """For inference: one ResNet per camera, or one shared, -> a single ResNet that runs both cameras as two
-    channel groups (`research.model.resnet.fuse_resnets`): the same function, up to float summation order,
-    with one convolution per layer instead of two, so about half the backbone's kernel launches, which bound
-    a batch-1 call on a GPU."""
+    channel blocks with block-diagonal kernels (`research.model.resnet.fuse_resnets`): the same function, up
+    to float summation order, with one convolution per layer instead of two, so fewer than half the
+    backbone's kernel launches, which bound a batch-1 call on a GPU. Already fused backbones are returned."""
     if backbones[0].cameras == 2:
         return backbones
     return nnx.List([fuse_resnets([backbones[0], backbones[-1]])])
@@ -76,7 +76,8 @@ class DET(nnx.Module):
 
     def fuse_for_inference(self) -> None:
         """In place: fused backbones (`fuse_backbones`) and attention projections (`Attention.fuse_projections`),
-        the same function up to float rounding in fewer kernels; the result is for inference, not training."""
+        the same function up to float rounding in fewer kernels; the result is for inference, not training.
+        Calling it again changes nothing."""
         self.backbones = fuse_backbones(self.backbones)
         for layer in self.encoder:
             layer.attn.fuse_projections(with_queries=True)

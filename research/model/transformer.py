@@ -52,7 +52,9 @@ class Attention(nnx.Module):
     def fuse_projections(self, with_queries: bool) -> None:
         """For inference, in place: one matmul for the keys and values, [W_k | W_v] (and the queries first,
         [W_q | W_k | W_v], for `with_queries`, which then only serves self-attention): the same function up to
-        float rounding, in one kernel instead of two or three."""
+        float rounding, in one kernel instead of two or three. Calling it again changes nothing."""
+        if self.fused is not None:
+            return
         parts = [self.q, self.k, self.v] if with_queries else [self.k, self.v]
         d_in = self.k.in_features
         fused = nnx.Linear(d_in, d_in * len(parts), dtype=self.k.dtype, rngs=nnx.Rngs(0))
