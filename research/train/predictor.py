@@ -7,7 +7,7 @@
 A Predictor pickles as its run directory (a worker process loads it again), and its forward pass is
 jitted once per batch size, so batch-1 calls in a control loop are fast after the first. On a GPU the
 network is first fused for inference (`jit_forward(fuse=True)`), which a batch-1 call is faster with; on a
-CPU it is slower, and the network runs as trained.
+CPU it runs as trained.
 """
 
 from __future__ import annotations
@@ -59,8 +59,11 @@ class Predictor:
     def __init__(self, run_dir: pathlib.Path, which: str, graphdef: nnx.GraphDef, params: nnx.State, spec, meta: dict):
         self.run_dir, self.which, self.meta, self.spec = run_dir, which, meta, spec
         self.image_shape = tuple(meta["image_shape"])
-        # Fused on a GPU: 1.9-2.6 against 2.2-3.7 ms a batch-1 call (results/bench/gpu_bench_latency.md,
-        # session 13); on the 2-core CPU 2-4x slower (block-diagonal convolutions do twice the arithmetic).
+        # Fused on a GPU: 2.2-2.8 against 2.6-3.3 ms a batch-1 call on an H100 (results/bench/gpu_bench_latency.md,
+        # session 13). On the 2-core CPU fusion is 1.9x slower for the paper's network (61 against 32 ms at
+        # 120x160 in float32: its block-diagonal convolutions do twice the arithmetic) and 1.2x faster for the CPU
+        # default's slim one (2.2 against 2.7 ms, results/bench/cpu_train.md); the CPU keeps the trained
+        # network, so that the main job's results do not move.
         self._forward = jit_forward(graphdef, params, spec, fuse=jax.default_backend() == "gpu")
 
     @classmethod
