@@ -60,10 +60,10 @@ class Predictor:
         self.run_dir, self.which, self.meta, self.spec = run_dir, which, meta, spec
         self.image_shape = tuple(meta["image_shape"])
         # Fused on a GPU: 2.2-2.8 against 2.6-3.3 ms a batch-1 call on an H100 (results/bench/gpu_bench_latency.md,
-        # session 13). On the 2-core CPU fusion is 1.9x slower for the paper's network (61 against 32 ms at
-        # 120x160 in float32: its block-diagonal convolutions do twice the arithmetic) and 1.2x faster for the CPU
-        # default's slim one (2.2 against 2.7 ms, results/bench/cpu_train.md); the CPU keeps the trained
-        # network, so that the main job's results do not move.
+        # session 13). On the 2-core CPU fusion is 2x slower for the paper's network (62.5 against 34.0 ms at
+        # 120x160 in float32, results/bench/cpu_inference_paper.md: its block-diagonal convolutions do twice the
+        # arithmetic) and 1.25x faster for the CPU default's slim one (2.0 against 2.5 ms,
+        # results/bench/cpu_train.md); the CPU keeps the trained network, so the main job's results do not move.
         self._forward = jit_forward(graphdef, params, spec, fuse=jax.default_backend() == "gpu")
 
     @classmethod
