@@ -47,6 +47,8 @@ def test_reproduce_writes_table_figures_and_manifest(tiny_sweep):
         assert (out / name).exists(), name
     table = (out / "table2.md").read_text()
     assert "det_mph" in table and "det_sph" in table and "paper SR" in table
+    summary = (out / "training_summary.md").read_text()  # the close-range error beside predicting zero's
+    assert "predicting zero" in summary and "not logged" not in summary
 
 
 def test_finished_points_are_skipped(tiny_sweep, monkeypatch):

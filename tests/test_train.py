@@ -62,6 +62,27 @@ def test_learning_rate_schedule():
     assert float(learning_rate(load_config().train, 100)(50)) == 1e-5  # the paper's constant 1e-5
 
 
+def test_epoch_metrics_by_hand():
+    """Two heads (mu 5 and 20 mm), three samples and a padding row; every summary value checked by hand."""
+    spec = head_spec(load_config(None, ["model.name=det_mph", "model.head_mu=[0.005,0.02]",
+                                        "model.head_sigma=[0.005,0.01]", "model.head_alpha=[1.6,1.0]"]).model)
+    label = np.array([[0.003, 0, 0], [0, 0.012, 0], [0.040, 0, 0], [0.001, 0, 0]], np.float32)  # 3, 12, 40 mm
+    offset = np.zeros((4, 2, 3), np.float32)
+    offset[0, 0] = [0.002 * 200, 0, 0]   # head 1 (gain 200 1/m) says 2 mm: 1 mm off
+    offset[1, 1] = [0, 0.015 * 50, 0]    # head 2 (gain 50 1/m) says 15 mm: 3 mm off
+    offset[2, 1] = [0.030 * 50, 0, 0]    # head 2 says 30 mm: 10 mm off
+    logits = np.array([[5, 0], [0, 5], [0, 5], [5, 0]], np.float32)
+    terms = {"ce": np.zeros(4, np.float32), "dist": np.zeros(4, np.float32)}
+    sums = metrics.batch_sums({"offset": offset, "logits": logits}, terms, label,
+                              np.array([1, 1, 1, 0], np.float32), spec, k=1.0)
+    out = metrics.summarise(sums, "val")
+    assert out["val/samples"] == 3 and np.isclose(out["val/err_mm"], (1 + 3 + 10) / 3, atol=1e-4)
+    assert np.isclose(out["val/err_mm_close"], (1 + 3) / 2, atol=1e-4)     # |d| < 16 mm: the first two
+    assert np.isclose(out["val/zero_err_mm_close"], (3 + 12) / 2, atol=1e-4)  # predicting zero: mean |d|
+    assert np.isclose(out["val/err_mm_head1"], 1, atol=1e-4) and np.isclose(out["val/err_mm_head2"], 6.5, atol=1e-4)
+    assert out["val/conf_acc"] == 1.0
+
+
 def test_tiny_model_overfits_32_samples(dataset, tmp_path):
     cfg = config(tmp_path, "overfit")
     steps, params, tx = make_steps(cfg, data_mesh())
@@ -94,7 +115,7 @@ def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
     whole_lines = [json.loads(line) for line in (whole / "metrics.jsonl").read_text().splitlines()]
     assert lines[2]["train/loss"] == whole_lines[2]["train/loss"]
     for key in ("train/loss", "train/dist_loss", "train/conf_acc", "train/err_mm", "train/err_mm_head1",
-                "train/err_mm_close", "val/loss", "val/err_mm", "val/err_mm_close"):
+                "train/err_mm_close", "val/loss", "val/err_mm", "val/err_mm_close", "val/zero_err_mm_close"):
         assert key in lines[-1]
     assert (whole / "checkpoints" / "best").is_dir()
 

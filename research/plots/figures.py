@@ -51,12 +51,16 @@ def gcw_weights(model: ModelConfig, path: pathlib.Path, source: str) -> pathlib.
 
 
 def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: str) -> pathlib.Path:
-    """Fig. 6: (a) validation distance loss and (b) close-range validation error (mm) per epoch."""
+    """Fig. 6: (a) validation distance loss and (b) close-range validation error (mm) per epoch, with the
+    error of always predicting zero on the same validation samples (grey dashed; runs from before that
+    metric was logged have no such line)."""
     fig, (ax_a, ax_b) = figure(2.0, ncols=2, width=7.16)
+    zero_levels = set()
     for name, metrics in runs.items():
         records = [r for r in read_jsonl(metrics) if "val/dist_loss" in r]
         if not records:
             continue
+        zero_levels |= {round(r["val/zero_err_mm_close"], 2) for r in records if "val/zero_err_mm_close" in r}
         epoch = [r["epoch"] for r in records]
         colour = PALETTE.get(name, "k")
         label = MODEL_LABELS.get(name, name)
@@ -66,6 +70,8 @@ def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: s
     ax_a.set(xlabel="epoch", ylabel="distance loss", yscale="log", title="(a) distance loss")
     ax_b.set(xlabel="epoch", ylabel="error, |d| < 16 mm (mm)", yscale="log", title="(b) close-range error (val)")
     ax_b.axhline(1.0, color="0.5", lw=0.8, ls=":")
+    for i, level in enumerate(sorted(zero_levels)):  # one level when every run shares the validation split
+        ax_b.axhline(level, color="0.4", lw=1.0, ls="--", label="predict zero" if i == 0 else None)
     for ax in (ax_a, ax_b):
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # epochs are whole numbers
     ax_a.legend()
@@ -74,10 +80,12 @@ def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: s
 
 
 def training_summary(runs: dict[str, pathlib.Path], source: str) -> str:
-    """Markdown: per model, the epochs where close-range errors first fall below 1 mm, and the last epoch."""
+    """Markdown: per model, the epochs where close-range errors first fall below 1 mm, the best validation
+    close-range error beside the error of predicting zero there, and the last epoch."""
     lines = [f"# Training summary (close range: |d| < 16 mm)", "", f"Made by `{source}` from each run's metrics.jsonl.", "",
-             "| model | epochs | train err_mm_close first < 1 mm | val err_mm_close best (epoch) | last epoch: train / val "
-             "err_mm_close | last epoch: train / val err_mm | samples/s |", "|---|---|---|---|---|---|---|"]
+             "| model | epochs | train err_mm_close first < 1 mm | val err_mm_close best (epoch) | val: predicting zero | "
+             "last epoch: train / val err_mm_close | last epoch: train / val err_mm | samples/s |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, metrics in runs.items():
         r = [x for x in read_jsonl(metrics) if "val/err_mm_close" in x]
         if not r:
@@ -86,7 +94,8 @@ def training_summary(runs: dict[str, pathlib.Path], source: str) -> str:
         best = min(r, key=lambda x: x["val/err_mm_close"])
         last = r[-1]
         rate = np.median([x["samples_per_s"] for x in r[1:]] or [r[0]["samples_per_s"]])
-        lines.append(f"| {name} | {last['epoch']} | {below} | {best['val/err_mm_close']:.2f} ({best['epoch']}) | "
+        zero = f"{last['val/zero_err_mm_close']:.2f}" if "val/zero_err_mm_close" in last else "not logged"
+        lines.append(f"| {name} | {last['epoch']} | {below} | {best['val/err_mm_close']:.2f} ({best['epoch']}) | {zero} | "
                      f"{last['train/err_mm_close']:.2f} / {last['val/err_mm_close']:.2f} | "
                      f"{last['train/err_mm']:.2f} / {last['val/err_mm']:.2f} | {rate:.0f} |")
     return "\n".join(lines) + "\n"

@@ -8,6 +8,8 @@ Keys of a summary (prefixed 'train/' or 'val/' in metrics.jsonl):
     err_mm      mean |decoded - label| in mm
     err_mm_head{h}  the same over samples whose |label| lies in head h's band (h = 1..n_h)
     err_mm_close    the same over samples with |label| < 16 mm (paper Fig. 6b)
+    zero_err_mm_close  the error of always predicting zero over those samples (mean |label| in mm): the
+                    level err_mm_close must fall below for the network to have learnt the close range
     samples     number of samples
 A mean over no samples is NaN.
 """
@@ -42,6 +44,7 @@ def batch_sums(out: dict[str, jax.Array], terms: dict[str, jax.Array], label: ja
         "band_samples": jnp.sum(in_band, axis=0),
         "close_err_mm": jnp.sum(close * err_mm),
         "close_samples": jnp.sum(close),
+        "close_zero_err_mm": jnp.sum(close * 1000.0 * distance),
     }
 
 
@@ -64,5 +67,6 @@ def summarise(total: dict | None, prefix: str) -> dict[str, float]:
     for h, (err, count) in enumerate(zip(s["band_err_mm"], s["band_samples"]), start=1):
         out[f"err_mm_head{h}"] = _mean(err, count)
     out["err_mm_close"] = _mean(s["close_err_mm"], s["close_samples"])
+    out["zero_err_mm_close"] = _mean(s["close_zero_err_mm"], s["close_samples"])
     out["samples"] = int(n)
     return {f"{prefix}/{key}": value for key, value in out.items()}
