@@ -12,6 +12,8 @@
 # checkout) with the generator's speed knobs below (a new dataset, key 839a8e6bf3d5): 27.1 min, dataset 1.8 min
 # (175 samples/s). Session 10 (commits a61b8ba-e3e31c8, the same code; this command in the working checkout) with
 # the IK's analytic Jacobian and Bitshuffle images (a new dataset, key 9cc5b8534495): 26.2 min, dataset 1.2 min (260 samples/s).
+# Session 14 (commit 15fb1f2, working checkout, a VM with 7-50% CPU steal): 66.6 min; trials, table and
+# training metrics the same as session 10's; metrics.jsonl now also logs val/zero_err_mm_close (6.52 mm).
 # Result: results/cpu_default/ with table2.md, fig5/fig6/error-vs-distance/servo-trajectory/engagement figures
 # and estimation_error.md. At this scale (160x120 images, a slim ResNet, 3 epochs) the close range is only
 # partly learnt (DET-MPH's test error for |d| < 16 mm is 5.6 mm against 6.4 mm for predicting zero; session 9:
