@@ -5,6 +5,8 @@
     python experiments/plot.py dataset CONFIG            dataset overview -> results/figures/dataset_overview
     python experiments/plot.py training CONFIG           Fig. 6 and a per-epoch summary of every point that has
                                                          metrics (finished or not) -> results/<name>/
+    python experiments/plot.py samples CONFIG            close-range validation error against training samples
+                                                         seen, per point -> results/<name>/error_vs_samples
 
 (`reproduce.py` draws Table II, Fig. 6 and the error-vs-distance figure of its experiment itself.)
 """
@@ -29,7 +31,7 @@ from research.sweep import sweep_configs, write_table  # noqa: E402
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("figure", choices=["fig5", "ablation", "dataset", "training"])
+    p.add_argument("figure", choices=["fig5", "ablation", "dataset", "training", "samples"])
     p.add_argument("config", nargs="?", default=None)
     p.add_argument("overrides", nargs="*")
     args = p.parse_args()
@@ -72,6 +74,15 @@ def main() -> None:
         print(figures.training_curves(runs, out / "fig6_training", source))
         (out / "training_summary.md").write_text(training_summary_markdown(runs, source))
         print(out / "training_summary.md")
+    elif args.figure == "samples":
+        base = load_config(args.config, args.overrides)
+        runs = {name: pathlib.Path(c.run_root) / c.name / "metrics.jsonl" for name, c in
+                sweep_configs(args.config, args.overrides)}
+        runs = {name: path for name, path in runs.items() if path.exists()}
+        if not runs:
+            sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
+        out = pathlib.Path(base.results_dir or f"results/{base.name}")
+        print(figures.error_vs_samples(runs, out / "error_vs_samples", source))
     else:
         from research.plots.dataset import dataset_overview
         from research.pipeline import dataset_path

@@ -49,6 +49,14 @@ class Config:
         require(self.data.pipeline != "device" or self.scene.camera_noise_sampler == "normal",
                 "scene.camera_noise_sampler", "the device pipeline draws its camera noise with jax.random.normal: "
                 "set it to 'normal'")
+        if self.train.source == "online":
+            require(self.data.pipeline == "device", "data.pipeline",
+                    "train.source=online draws its groups from the device executor: set data.pipeline=device "
+                    "(and data.renderer=warp, data.workers=1)")
+            for key in ("buffer_groups", "epoch_groups"):
+                value = getattr(self.train.online, key)
+                require(value % self.data.batch_groups == 0, f"train.online.{key}",
+                        f"must be a whole number of data.batch_groups ({self.data.batch_groups}), got {value}")
 
 
 RESERVED_FILE_KEYS = ("base", "sweep")

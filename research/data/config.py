@@ -12,6 +12,22 @@ JACOBIANS = ("autodiff", "analytic")
 
 
 @dataclass
+class OnlineConfig:
+    """Online training (`train.source: online`): fresh measurement groups from the device executor, held in
+    a ring buffer on the device and drawn from by the train step (research/data/online.py)."""
+
+    buffer_groups: int = 256  # groups held on the device at once (a whole number of data.batch_groups)
+    reuse: float = 4.0  # mean number of times each sample is drawn before it leaves the buffer
+    epoch_groups: int = 1024  # fresh groups per epoch (a whole number of data.batch_groups)
+
+    def __post_init__(self) -> None:
+        require(self.buffer_groups >= 1, "train.online.buffer_groups", f"must be >= 1, got {self.buffer_groups}")
+        require(self.reuse > 0 and self.reuse < float("inf"), "train.online.reuse",
+                f"must be a finite number > 0, got {self.reuse}")
+        require(self.epoch_groups >= 1, "train.online.epoch_groups", f"must be >= 1, got {self.epoch_groups}")
+
+
+@dataclass
 class DataConfig:
     """Measurement-group collection (paper Sec. II-D). Distances in metres."""
 

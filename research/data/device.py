@@ -32,6 +32,7 @@ from mujoco.mjx._src import math as mjx_math
 
 from research.data import generate
 from research.data.batched_ik import kinematics_only
+from research.data.config import DataConfig
 from research.seeding import stream
 from research.sim import cameras, placement, randomize, robot, world
 
@@ -82,10 +83,7 @@ class DevicePipeline:
         self._chunk = jax.jit(self._chunk_fn)
         self._put = jax.jit(lambda buffer, rows, at: jax.lax.dynamic_update_slice_in_dim(buffer, rows, at, 0),
                             donate_argnums=0)  # rows into a fixed-size buffer at a traced row: compiles once
-        # Rows of a batch's arrays: the samples it can keep, rounded up to whole render chunks, so that every
-        # chunk is written in place (no larger buffer to trim: at 640x480 that copy needed 5.7 GiB per camera).
-        chunk = gen.renderer.batch_size
-        self.capacity = -(-self.size * (1 + gen.data_cfg.points_max) // chunk) * chunk
+        self.capacity = batch_capacity(gen.data_cfg)
 
     # ---- kinematics (traceable, one problem) -------------------------------------------------------------
     def _frames(self, body_pos, body_quat, qpos):
@@ -276,6 +274,14 @@ class DevicePipeline:
     def groups(self, start: int, stop: int) -> list[dict[str, np.ndarray]]:
         """`Generator.groups` of this pipeline: the samples of groups start..stop-1 on the host."""
         return self.samples(start, stop).to_groups()
+
+
+def batch_capacity(cfg: DataConfig) -> int:
+    """Rows of a batch's arrays: the samples `data.batch_groups` groups can keep, rounded up to whole render
+    chunks, so that every chunk is written in place (no larger buffer to trim: at 640x480 that copy needed
+    5.7 GiB per camera)."""
+    chunk = cfg.render_batch
+    return -(-cfg.batch_groups * (1 + cfg.points_max) // chunk) * chunk
 
 
 def in_views(cam_pos, cam_mat, points, intrinsics, margin: float = placement.VIEW_MARGIN):

@@ -36,6 +36,7 @@ from tqdm import tqdm
 from research.config import Config, to_yaml
 from research.data.batched_ik import BatchedIK
 from research.data.dataset import DatasetWriter
+from research.data.schema import SPLITS
 from research.data.distances import (assign_splits, sample_bands, sample_directions, sample_in_bands,
                                      sample_zone_directions)
 from research.runs import provenance
@@ -127,7 +128,8 @@ class Generator:
         # at the tool would let the network read the offset from its head-angle input.
         jitter = rng.uniform(-1, 1, (len(offsets) - 1, 2)) * [self.scene.head_yaw_range, self.scene.head_pitch_range]
         head_q = np.concatenate([params.head_angles[None], [self.scene.head_yaw, self.scene.head_pitch] + jitter])
-        return Draw(index, screw, int(self.splits[index]), params, offsets, head_q, points)
+        split = int(self.splits[index]) if index < len(self.splits) else SPLITS["train"]  # beyond: online groups
+        return Draw(index, screw, split, params, offsets, head_q, points)
 
     def alignment_noise(self, index: int) -> np.ndarray:
         """Group `index`'s benchmark tip error left by teleoperation (3,) m, torso frame, never below the slot."""

@@ -25,6 +25,9 @@ class EvalConfig:
     workers: int = 2  # processes over which trials run (each steps its share in lockstep)
     batch: int = 25  # trials a worker steps in lockstep (one estimator call per tick for all of them)
     gif_trials: int = 3  # trials (screws taking turns) recorded into a GIF: both cameras and a side view (0: none)
+    # Renderer of the closed loop's views: 'classic', 'warp', or empty for the one the data was made with
+    # (data.renderer): a network is evaluated on the shading it was trained on (research/evaluate/views.py).
+    renderer: str = ""
     estimator: str = "model"  # 'model' (the run's trained network) or 'oracle' (the true offset)
     oracle_noise: float = 0.0  # std of Gaussian noise added to the oracle's estimate per axis, m
 
@@ -41,4 +44,6 @@ class EvalConfig:
         require(self.workers >= 1, "eval.workers", "must be >= 1")
         require(self.estimator in ("model", "oracle"), "eval.estimator",
                 f"must be 'model' or 'oracle', got {self.estimator!r}")
+        require(self.renderer in ("", "classic", "warp"), "eval.renderer",
+                f"must be 'classic', 'warp' or empty (the data's renderer), got {self.renderer!r}")
         require(self.oracle_noise >= 0, "eval.oracle_noise", "must be >= 0")

@@ -52,14 +52,17 @@ class Pending:
 
 
 Trace = Callable[[int, int, np.ndarray, np.ndarray], None]
+Views = Callable[[Sequence[Plant]], list[tuple[np.ndarray, np.ndarray]]]
 
 
 def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Estimator, cfg: ControlConfig,
                  on_frame: Callable[[int, int, np.ndarray, np.ndarray], None] | None = None,
-                 on_estimate: Trace | None = None) -> list[float]:
+                 on_estimate: Trace | None = None, views: Views | None = None) -> list[float]:
     """Step all trials until each has converged or stopped; returns each trial's elapsed time (s).
 
-    `on_frame(index, tick, head, torso)` is called with every rendered pair (for the GIF);
+    `views(plants)` renders the running plants' (head, torso) pairs at once (default: each plant's own
+    `render()`; `research.evaluate.views`). `on_frame(index, tick, head, torso)` is called with every rendered
+    pair (for the GIF);
     `on_estimate(index, tick, estimate, true_offset)` with every estimate (m), for trajectories.
     """
     per_estimate = round(cfg.control_hz / cfg.estimator_hz)
@@ -73,7 +76,7 @@ def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Es
         if not running:
             break
         if tick % per_estimate == 0:
-            new = _estimate(plants, servos, running, estimator, tick + latency_ticks, tick, on_frame)
+            new = _estimate(plants, servos, running, estimator, tick + latency_ticks, tick, on_frame, views)
             if on_estimate:
                 for item in new:
                     on_estimate(item.index, tick, item.offset, plants[item.index].true_offset())
@@ -91,9 +94,12 @@ def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Es
     return elapsed
 
 
-def _estimate(plants, servos, running, estimator, due, tick, on_frame) -> list[Pending]:
+def _estimate(plants, servos, running, estimator, due, tick, on_frame, render: Views | None) -> list[Pending]:
     """One batched estimator call over the running trials' current observations."""
-    views = [plants[i].render() if estimator.uses_images or on_frame else (None, None) for i in running]
+    if estimator.uses_images or on_frame:
+        views = render([plants[i] for i in running]) if render else [plants[i].render() for i in running]
+    else:
+        views = [(None, None)] * len(running)
     if on_frame:
         for i, (head, torso) in zip(running, views):
             on_frame(i, tick, head, torso)

@@ -1,6 +1,7 @@
 """A short GIF of a few closed-loop trials: head view | torso view | a side view of the tool and screw.
 
-Frames are the 10 Hz estimator ticks (the very images the estimator saw), played at 10 frames/s;
+Frames are the 10 Hz estimator ticks (the very images the estimator saw, by the evaluation's renderer),
+played at 10 frames/s;
 the trials are run again here, after the evaluation, with the same seeds and the same estimator.
 """
 
@@ -18,6 +19,7 @@ from research.control.kinematics import Kinematics
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.plant import setup_trial, trial_world
 from research.evaluate.trial import TrialSpec
+from research.evaluate.views import plant_views
 from research.sim import world
 
 
@@ -31,7 +33,8 @@ def record_gif(config: Config, estimator: Estimator, specs: Sequence[TrialSpec],
     def on_frame(index: int, tick: int, head: np.ndarray, torso: np.ndarray) -> None:
         frames[index].append(_tile([head, torso, trials[index].plant.render_side(head.shape[:2])]))
 
-    run_lockstep([t.plant for t in trials], [t.servo for t in trials], estimator, config.control, on_frame)
+    run_lockstep([t.plant for t in trials], [t.servo for t in trials], estimator, config.control, on_frame,
+                 views=plant_views(config, scene.model, len(trials)))
     for trial in trials:
         trial.plant.close()
     path = pathlib.Path(path)

@@ -43,8 +43,9 @@ class SimPlant:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, screw: int, offsets: np.ndarray,
                  encoder_bits: int, exposure: float, noise_std: float, rng: np.random.Generator,
-                 noise_sampler: str = "normal") -> None:
+                 noise_sampler: str = "normal", fields: dict[str, np.ndarray] | None = None) -> None:
         self.model, self.data, self.screw = model, data, screw
+        self.fields = fields  # this world's randomised model fields, (1, ...) each, for a batch renderer
         self.offsets = offsets  # (16,) true minus model zero points, rad, in world.ROBOT_JOINTS order
         self.bits = encoder_bits
         self.exposure, self.noise_std, self.rng = exposure, noise_std, rng  # camera effects (gain, 0-255 std)
@@ -81,12 +82,15 @@ class SimPlant:
         return self.data.site_xpos[self.tip] - self.data.site_xpos[self.slot]
 
     def render(self) -> tuple[np.ndarray, np.ndarray]:
-        """Head and torso views (uint8 (H, W, 3)) as the training data saw them: the classic renderer's
-        preprocessed views, then exposure gain and camera noise."""
+        """Head and torso views (uint8 (H, W, 3)) by the classic renderer, as `observe` finishes them."""
         if self._renderer is None:
             self._renderer = render.ClassicRenderer(self.model)
-        views = self._renderer.views(self.data)
-        return tuple(render.sensor_effects(views[c], self.rng, self.noise_std, self.exposure, self.noise_sampler)
+        return self.observe(self._renderer.views(self.data))
+
+    def observe(self, clean: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Head and torso views (uint8 (H, W, 3)) as the training data saw them: the preprocessed views
+        `clean` ({camera: image}, any renderer), then exposure gain and camera noise (this trial's stream)."""
+        return tuple(render.sensor_effects(clean[c], self.rng, self.noise_std, self.exposure, self.noise_sampler)
                      for c in world.CAMERAS)
 
     def render_side(self, size: tuple[int, int]) -> np.ndarray:
@@ -150,7 +154,8 @@ def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinema
     data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
     offsets = randomize.sample_robot(config.scene, stream(config.seed, "scene")).joint_offsets  # the data's robot
     plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits, group.exposure,
-                     config.scene.camera_noise_std, rng, config.scene.camera_noise_sampler)
+                     config.scene.camera_noise_std, rng, config.scene.camera_noise_sampler,
+                     fields=randomize.batch_fields(scene.model, [group]))
     plant.advance(SETTLE_S)
     c = config.control
     ik = IKSolver(kin, tolerance=c.ik_tolerance, restarts=c.ik_restarts, rotation_weight=c.ik_rotation_weight,

@@ -35,6 +35,7 @@ from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
 from research.evaluate.plant import setup_trial, trial_world
 from research.evaluate.trial import TrialSpec, bit_for, judge, trial_specs
+from research.evaluate.views import plant_views
 from research.runs import provenance
 from research.seeding import stream
 from research.sim import world
@@ -124,6 +125,7 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
     estimator = factory(worker)
     scene = trial_world(config)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
+    views = plant_views(config, scene.model, config.eval.batch) if estimator.uses_images else None
     rows, traces = [], []
     period = 1.0 / config.control.control_hz
     for first in range(0, len(specs), config.eval.batch):
@@ -137,7 +139,7 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
                            **{f"true_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", truth)}})
 
         elapsed = run_lockstep([t.plant for t in trials], [t.servo for t in trials], estimator, config.control,
-                               on_estimate=trace)
+                               on_estimate=trace, views=views)
         for spec, trial, seconds in zip(batch, trials, elapsed):
             offset, ce = trial.plant.outcome()
             rows.append(judge(label, spec, offset, ce, trial.start_distance, trial.servo.log, seconds,

@@ -5,6 +5,7 @@
 - `error_vs_distance` open-loop estimation error vs distance, per model (test split predictions).
 - `open_vs_closed_loop` that error beside the error of the estimates the servo acted on, per distance bin.
 - `ablation`         SR and CE vs an ablated variable (a sweep's summary rows).
+- `error_vs_samples` close-range validation error against training samples seen, per run (online against file).
 """
 
 from __future__ import annotations
@@ -76,6 +77,29 @@ def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: s
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # epochs are whole numbers
     ax_a.legend()
     ax_b.legend()
+    return save(fig, path, source)
+
+
+def error_vs_samples(runs: dict[str, pathlib.Path], path: pathlib.Path, source: str) -> pathlib.Path:
+    """Close-range (|d| < 16 mm) validation error (mm) against training samples seen, one line per run (its
+    metrics.jsonl), each marked with the distinct groups it had seen by its last epoch; predicting zero dashed."""
+    fig, ax = figure(2.4)
+    zero_levels = set()
+    for i, (name, metrics) in enumerate(runs.items()):
+        records = [r for r in read_jsonl(metrics) if "val/err_mm_close" in r and "train/samples_seen" in r]
+        if not records:
+            continue
+        zero_levels |= {round(r["val/zero_err_mm_close"], 2) for r in records}
+        seen = [r["train/samples_seen"] / 1e3 for r in records]
+        label = f"{MODEL_LABELS.get(name, name)} ({records[-1]['train/groups_seen']} groups)"
+        ax.plot(seen, [r["val/err_mm_close"] for r in records], color=HEAD_COLOURS[i % len(HEAD_COLOURS)],
+                label=label)
+    ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
+    for i, level in enumerate(sorted(zero_levels)):
+        ax.axhline(level, color="0.4", lw=1.0, ls="--", label="predict zero" if i == 0 else None)
+    ax.set(xlabel="training samples seen (thousands)", ylabel="val error, |d| < 16 mm (mm)", yscale="log",
+           title="close-range validation error against samples seen")
+    ax.legend()
     return save(fig, path, source)
 
 

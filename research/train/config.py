@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from research._validate import require
+from research.data.config import OnlineConfig
+
+SOURCES = ("file", "online")
 
 
 @dataclass
@@ -25,6 +28,10 @@ class TrainConfig:
     checkpoint_every: int = 1  # epochs between checkpoints (and after the last); a resume repeats the epochs since
     prefetch: int = 2  # batches prepared ahead of the device
     distributed: bool = False  # call jax.distributed.initialize() (multi-host) before training
+    # Where training samples come from: 'file' (the dataset file's train split) or 'online' (fresh groups from
+    # the device executor, `online`; validation and test still come from the dataset file).
+    source: str = "file"
+    online: OnlineConfig = field(default_factory=OnlineConfig)
 
     def __post_init__(self) -> None:
         require(self.epochs >= 1, "train.epochs", f"must be >= 1, got {self.epochs}")
@@ -40,3 +47,6 @@ class TrainConfig:
         require(self.eval_every >= 1, "train.eval_every", "must be >= 1")
         require(self.checkpoint_every >= 1, "train.checkpoint_every", "must be >= 1")
         require(self.prefetch >= 0, "train.prefetch", "must be >= 0")
+        require(self.source in SOURCES, "train.source", f"must be one of {SOURCES}, got {self.source!r}")
+        require(self.source == "file" or not self.distributed, "train.source",
+                "online training runs in one process: set train.distributed=false or train.source=file")

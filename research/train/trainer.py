@@ -1,8 +1,12 @@
 """The one canonical trainer: `train(config, dataset_path) -> run_dir`.
 
-Per epoch: one pass over the shuffled train split (order a pure function of seed and epoch; dropout and
-augmentation keys a pure function of seed and step), a validation pass every `train.eval_every` epochs,
-one line of metrics appended to `<run_dir>/metrics.jsonl` (keys in `research.train.metrics`), and a
+Per epoch: the training batches of the config's source (`train.source`): 'file', one pass over the dataset
+file's shuffled train split (order a pure function of seed and epoch); 'online', `train.online.epoch_groups`
+fresh groups from the device executor (`research.data.online`; its position is saved in the checkpoint).
+Dropout and augmentation keys are a pure function of seed and step. Then a validation pass on the file's val
+split every `train.eval_every` epochs,
+one line of metrics appended to `<run_dir>/metrics.jsonl` (keys in `research.train.metrics`, plus
+train/samples_seen and train/groups_seen so far), and a
 checkpoint (`research.train.checkpoints`) every `train.checkpoint_every` epochs and after the last: the latest
 state, and the best parameters so far by validation close-range error (|d| < 16 mm; overall error if no val
 sample is that close; the train metric if there is no val split), which are held on the device between
@@ -17,6 +21,7 @@ import json
 import math
 import pathlib
 import time
+from collections.abc import Iterator
 
 import jax
 import jax.numpy as jnp
@@ -80,15 +85,79 @@ def _all_finite(tree) -> jax.Array:
     return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree.leaves(tree)]))
 
 
-def _train_epoch(steps: Steps, params, opt_state, ds: Dataset, config: Config, epoch: int, step: int):
-    """One pass over the shuffled train split: (params, opt_state, summed batch metrics, next step)."""
+class FileSource:
+    """Training batches from the dataset file's train split: one shuffled pass per epoch (order a pure
+    function of seed and epoch), the ragged tail dropped."""
+
+    def __init__(self, ds: Dataset, config: Config, steps: Steps):
+        self.ds, self.config, self.steps = ds, config, steps
+        self.train_groups = len(np.unique(ds.array("group", "train")))
+
+    def epoch_batches(self, epoch: int) -> Iterator[dict]:
+        size = self.config.train.batch_size
+        return (self.steps.shard_batch(padded(batch, size))
+                for batch in self.ds.batches("train", size, seed=self.config.seed, epoch=epoch))
+
+    def groups_seen(self, epochs: int) -> int:
+        """Distinct groups trained on after `epochs` epochs: the whole train split from the first epoch on."""
+        return self.train_groups if epochs > 0 else 0
+
+    def position(self, epochs: int) -> dict:
+        return {}
+
+    def close(self) -> None:
+        """The dataset is closed by the trainer."""
+
+
+class OnlineTrainSource:
+    """Training batches from `research.data.online.OnlineSource`: `train.online.epoch_groups` fresh groups per
+    epoch; the generator's position (rounds trained) is saved in the checkpoint's meta."""
+
+    def __init__(self, config: Config, steps: Steps, image_shape: tuple[int, int]):
+        from research.data.online import OnlineSource
+
+        self.online = OnlineSource(config, steps.split)
+        made = self.online.plan.image_shape
+        if made != tuple(image_shape):
+            raise ValueError(f"the online generator makes {made[0]}x{made[1]} images (scene.image_scale="
+                             f"{config.scene.image_scale}) but the validation dataset holds {image_shape[0]}x"
+                             f"{image_shape[1]}: generate the dataset with the same scene config")
+        self.plan = self.online.plan
+
+    def epoch_batches(self, epoch: int) -> Iterator[dict]:
+        return self.online.epoch_batches(epoch)
+
+    def groups_seen(self, epochs: int) -> int:
+        return self.plan.groups_seen(epochs * self.plan.rounds_per_epoch)
+
+    def position(self, epochs: int) -> dict:
+        return {"online_round": epochs * self.plan.rounds_per_epoch}
+
+    def close(self) -> None:
+        self.online.release()
+
+
+def steps_per_epoch(config: Config, ds: Dataset) -> int:
+    """Train steps of one epoch: the file's train split in whole batches, or the online plan's rounds."""
+    if config.train.source == "online":
+        from research.data.online import plan
+
+        return plan(config).steps_per_epoch
+    steps = len(ds.indices("train")) // config.train.batch_size
+    if steps == 0:
+        raise ValueError(f"train split of {ds.path} has {len(ds.indices('train'))} samples, "
+                         f"fewer than train.batch_size={config.train.batch_size}")
+    return steps
+
+
+def _train_epoch(steps: Steps, params, opt_state, source: FileSource | OnlineTrainSource, config: Config,
+                 epoch: int, step: int, epoch_steps: int):
+    """One epoch of `source`'s batches: (params, opt_state, summed batch metrics, next step)."""
     cfg = config.train
     total = None
-    bar = tqdm(total=(len(ds.indices("train")) // cfg.batch_size) * cfg.batch_size, unit="sample", unit_scale=True,
+    bar = tqdm(total=epoch_steps * cfg.batch_size, unit="sample", unit_scale=True,
                leave=False, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=jax.process_index() != 0)
-    batches = (steps.shard_batch(padded(batch, cfg.batch_size))  # read and sent to the devices in a thread
-               for batch in ds.batches("train", cfg.batch_size, seed=config.seed, epoch=epoch))
-    for batch in prefetch(batches, cfg.prefetch):
+    for batch in prefetch(source.epoch_batches(epoch), cfg.prefetch):  # made and sent ahead in a thread
         params, opt_state, sums = steps.train(params, opt_state, batch, np.int32(step))
         total = metrics.add(total, sums)
         step += 1
@@ -98,7 +167,9 @@ def _train_epoch(steps: Steps, params, opt_state, ds: Dataset, config: Config, e
 
 
 def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
-    """Train `config.model` on the dataset file; return the run directory (created or resumed)."""
+    """Train `config.model` on the dataset file's train split (`train.source: file`) or on fresh groups from the
+    device executor (`online`), validating on the file's val split; return the run directory (created or
+    resumed)."""
     if config.train.distributed:
         jax.distributed.initialize()
     cfg = config.train
@@ -106,34 +177,41 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
     mesh = data_mesh()
     if cfg.batch_size % mesh.size:
         raise ValueError(f"train.batch_size={cfg.batch_size} must be a multiple of the {mesh.size} devices")
-    steps_per_epoch = len(ds.indices("train")) // cfg.batch_size
-    if steps_per_epoch == 0:
-        raise ValueError(f"train split of {dataset_path} has {len(ds.indices('train'))} samples, "
-                         f"fewer than train.batch_size={cfg.batch_size}")
     run_dir = runs.run_dir(config, "train")
     log = runs.job_logger(run_dir, "train")
     graphdef, params = nnx.split(registry.build(config.model, ds.image_shape, registry.init_rngs(config.seed)))
-    tx = make_optimizer(cfg, cfg.epochs * steps_per_epoch)
+    epoch_steps = steps_per_epoch(config, ds)
+    tx = make_optimizer(cfg, cfg.epochs * epoch_steps)
     steps = Steps(graphdef, head_spec(config.model), tx, cfg.loss_k, cfg.augment, jax_key(config.seed, "noise"), mesh,
                   cfg.shift_pixels)
+    source = FileSource(ds, config, steps) if cfg.source == "file" else OnlineTrainSource(config, steps, ds.image_shape)
     params = steps.replicate(params)
     opt_state = steps.replicate(tx.init(params))
     checkpoints = Checkpoints(run_dir)
-    meta = {"epoch": 0, "step": 0, "best_score": float("inf"), "image_shape": list(ds.image_shape)}
+    meta = {"epoch": 0, "step": 0, "best_score": float("inf"), "image_shape": list(ds.image_shape),
+            **source.position(0)}
     restored = checkpoints.restore_latest(params, opt_state)
     if restored is not None:
         params, opt_state, meta = restored
+        stored = {k: meta.get(k) for k in source.position(0)}
+        if stored != source.position(meta["epoch"]):
+            raise ValueError(f"the latest checkpoint of {run_dir} (epoch {meta['epoch']}) holds the training stream "
+                             f"at {stored}, but this config puts epoch {meta['epoch']} at "
+                             f"{source.position(meta['epoch'])}: start afresh under another name")
         log.info("resuming %s from epoch %d (step %d)", run_dir, meta["epoch"], meta["step"])
     metrics_path = run_dir / "metrics.jsonl"
     _keep_metrics_until(metrics_path, meta["epoch"])
     saved_epoch, best = meta["epoch"], None  # best: (params, meta) better than the saved best, not yet written
-    log.info("training %s on %s: %d params, %d devices, %d steps/epoch", config.model.name, dataset_path,
-             sum(x.size for x in jax.tree.leaves(params)), mesh.size, steps_per_epoch)
+    log.info("training %s on %s (validation: %s): %d params, %d devices, %d steps/epoch", config.model.name,
+             "fresh groups from the device executor" if cfg.source == "online" else dataset_path, dataset_path,
+             sum(x.size for x in jax.tree.leaves(params)), mesh.size, epoch_steps)
     try:
         for epoch in range(meta["epoch"], cfg.epochs):
             start = time.time()
-            params, opt_state, total, step = _train_epoch(steps, params, opt_state, ds, config, epoch, meta["step"])
-            line = {"epoch": epoch + 1, **metrics.summarise(total, "train")}
+            params, opt_state, total, step = _train_epoch(steps, params, opt_state, source, config, epoch,
+                                                          meta["step"], epoch_steps)
+            line = {"epoch": epoch + 1, **metrics.summarise(total, "train"), "train/samples_seen": step * cfg.batch_size,
+                    "train/groups_seen": source.groups_seen(epoch + 1)}
             if not (math.isfinite(line["train/loss"]) and bool(_all_finite(params))):
                 raise NonFiniteLoss(f"training loss is {line['train/loss']} (or parameters non-finite) in epoch "
                                     f"{epoch + 1} of {run_dir}; stopped, the last good checkpoint "
@@ -142,10 +220,11 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
             if evaluated:
                 line.update(_evaluate(steps, params, ds, "val", cfg.batch_size))
             line["seconds"] = time.time() - start
-            line["samples_per_s"] = steps_per_epoch * cfg.batch_size / line["seconds"]
+            line["samples_per_s"] = epoch_steps * cfg.batch_size / line["seconds"]
             score = _score(line) if evaluated else float("inf")
             is_best = score < meta["best_score"]
-            meta = {**meta, "epoch": epoch + 1, "step": step, "best_score": min(score, meta["best_score"])}
+            meta = {**meta, "epoch": epoch + 1, "step": step, "best_score": min(score, meta["best_score"]),
+                    **source.position(epoch + 1)}
             if jax.process_index() == 0:  # before the checkpoint: a resume drops lines past it
                 with metrics_path.open("a") as file:
                     file.write(json.dumps(line) + "\n")
@@ -159,5 +238,6 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
                      line.get("val/err_mm_close", float("nan")), line["samples_per_s"])
     finally:
         checkpoints.close()
+        source.close()
         ds.close()
     return run_dir

@@ -1,0 +1,133 @@
+"""Does online training keep the train step busy? Train-step samples/s on random device batches against the
+same step fed by the online source (`train.source: online`), and the device generator's own samples/s.
+
+    python experiments/benchmarks/bench_online.py [CONFIG.yaml] [dotted.key=value ...]
+        [--rows SCALE:BATCH:REUSE:GROUPS ...] [--rounds 3] [--out results/bench/online_train]
+
+Each row: `scene.image_scale` SCALE (0.5: 320x240, 1.0: 640x480), `train.batch_size` BATCH,
+`train.online.reuse` REUSE, `data.batch_groups` GROUPS (the generated batch; the buffer holds two of them).
+Columns, each timed after a first compiling pass:
+- train only: `--steps` train steps on one random batch already on the device, dispatched back to back;
+- online: the trainer's loop over `--rounds` rounds of the online source (each generates one fresh batch into
+  the ring buffer and trains `steps_per_round` steps on rows drawn from it), samples/s of the train step;
+- generator: `DevicePipeline.samples` of one batch of GROUPS fresh groups, kept samples per second.
+Writes OUT.json (`card`, `rows`: resolution "HxW", batch, reuse, train_only_samples_s, online_samples_s,
+generator_samples_s, and the counts behind them) and OUT.md. Needs `data.pipeline=device` (set here) and so
+Warp; on the 2-core CPU only tiny rows finish (e.g. --rows 0.125:8:2:3 with configs/cpu_default.yaml).
+"""
+
+from research.env import configure
+
+configure()
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import pathlib  # noqa: E402
+import shlex  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+from flax import nnx  # noqa: E402
+
+from research import cli  # noqa: E402
+from research.config import replace  # noqa: E402
+from research.data.online import OnlineSource  # noqa: E402
+from research.loss import head_spec  # noqa: E402
+from research.model import registry  # noqa: E402
+from research.seeding import jax_key  # noqa: E402
+from research.train.optimizer import make_optimizer  # noqa: E402
+from research.train.step import Steps, data_mesh  # noqa: E402
+
+DEVICE = ["data.pipeline=device", "data.renderer=warp", "data.workers=1", "scene.camera_noise_sampler=normal",
+          "train.source=online"]
+
+
+def row_config(base, scale: float, batch: int, reuse: float, groups: int):
+    return replace(base, [*DEVICE, f"scene.image_scale={scale}", f"train.batch_size={batch}",
+                          f"train.online.reuse={reuse}", f"data.batch_groups={groups}",
+                          f"train.online.buffer_groups={2 * groups}", f"train.online.epoch_groups={groups}"])
+
+
+def measure(config, rounds: int, steps_only: int) -> dict:
+    """One row's three rates (samples/s) on the first local device."""
+    mesh = data_mesh(jax.local_devices())
+    tx = make_optimizer(config.train, 10_000)
+    sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("data"))
+    source = OnlineSource(config, sharding)
+    source_shape = source.plan.image_shape
+    graphdef, params = nnx.split(registry.build(config.model, source_shape, registry.init_rngs(config.seed)))
+    steps = Steps(graphdef, head_spec(config.model), tx, config.train.loss_k, config.train.augment,
+                  jax_key(config.seed, "noise"), mesh, config.train.shift_pixels)
+    state = [steps.replicate(params), steps.replicate(tx.init(params))]
+
+    def train_on(batches) -> int:
+        count, sums = 0, None
+        for batch in batches:
+            state[0], state[1], sums = steps.train(state[0], state[1], batch, np.int32(count))
+            count += 1
+        jax.block_until_ready(sums)
+        return count
+
+    # Online: round 0 fills the buffer and compiles; rounds 1.. each generate one batch and train on the buffer.
+    train_on(source.round_batches(0))
+    start = time.perf_counter()
+    trained = sum(train_on(source.round_batches(r)) for r in range(1, 1 + rounds))
+    online = trained * config.train.batch_size / (time.perf_counter() - start)
+    # Train only: one batch the source drew, again and again.
+    batch = next(source.round_batches(1 + rounds))
+    train_on([batch])
+    start = time.perf_counter()
+    train_on([batch] * steps_only)
+    train_only = steps_only * config.train.batch_size / (time.perf_counter() - start)
+    # Generator: one fresh batch of groups into device memory (compiled by the rounds above).
+    first = source.plan.groups_of(2 + rounds + source.plan.slots)[0]
+    start = time.perf_counter()
+    samples = source.device.samples(first, first + config.data.batch_groups).block_until_ready()
+    generator = int(np.sum(samples.group_sizes)) / (time.perf_counter() - start)
+    source.release()
+    h, w = source_shape
+    return {"resolution": f"{h}x{w}", "batch": config.train.batch_size, "reuse": config.train.online.reuse,
+            "batch_groups": config.data.batch_groups, "steps_per_round": source.plan.steps_per_round,
+            "rounds": rounds, "train_only_samples_s": train_only, "online_samples_s": online,
+            "generator_samples_s": generator, "online_over_train_only": online / train_only}
+
+
+def markdown(card: str, rows: list[dict], command: str) -> str:
+    lines = [f"# Online training throughput ({card})", "", f"Command: `{command}`", "",
+             "| resolution | batch | reuse | groups per batch | steps per round | train only (samples/s) | "
+             "online (samples/s) | online / train only | generator (samples/s) |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['resolution']} | {r['batch']} | {r['reuse']:g} | {r['batch_groups']} | "
+                     f"{r['steps_per_round']} | {r['train_only_samples_s']:.0f} | {r['online_samples_s']:.0f} | "
+                     f"{r['online_over_train_only']:.2f} | {r['generator_samples_s']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = cli.parser(__doc__)
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("--rows", nargs="+", default=["0.5:256:4:256", "0.5:32:4:256", "1.0:64:4:128"],
+                        help="SCALE:BATCH:REUSE:GROUPS per row")
+    parser.add_argument("--rounds", type=int, default=3, help="timed rounds of the online source per row")
+    parser.add_argument("--steps", type=int, default=40, help="timed train-only steps per row")
+    parser.add_argument("--out", default="results/bench/online_train", help="OUT.json and OUT.md are written")
+    args, base = cli.parse(parser)
+    card = jax.devices()[0].device_kind
+    rows = []
+    for spec in args.rows:
+        scale, batch, reuse, groups = spec.split(":")
+        row = measure(row_config(base, float(scale), int(batch), float(reuse), int(groups)), args.rounds, args.steps)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
+    out.with_suffix(".json").write_text(json.dumps({"card": card, "command": command, "rows": rows}, indent=2))
+    out.with_suffix(".md").write_text(markdown(card, rows, command))
+    print(markdown(card, rows, command))
+
+
+if __name__ == "__main__":
+    main()

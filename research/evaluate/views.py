@@ -1,0 +1,58 @@
+"""The closed loop's camera views: each running trial's head and torso images at a 10 Hz tick, made by the
+renderer the network's training data was made with (`eval.renderer`; empty: `data.renderer`), so that a
+network trained on MuJoCo Warp's images is not evaluated on the classic OpenGL renderer's shading, or the
+other way round.
+
+    views = plant_views(config, world_model, batch)   # once per worker
+    views(plants) -> [(head uint8 (H, W, 3), torso uint8 (H, W, 3)), ...]
+
+'classic': each plant renders its own world with the CPU OpenGL renderer. 'warp': one MuJoCo Warp batch
+renderer per worker renders every running plant's world (its randomised fields) at once, on the default
+Warp device. Either way the plant then applies its exposure gain and camera noise (`SimPlant.observe`).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import mujoco
+import numpy as np
+
+from research.config import Config
+from research.sim import render, world
+
+PlantViews = Callable[[Sequence["SimPlant"]], list[tuple[np.ndarray, np.ndarray]]]  # noqa: F821
+
+
+def eval_renderer(config: Config) -> str:
+    """The renderer of the closed loop's views: `eval.renderer`, or the data's where that is empty."""
+    return config.eval.renderer or config.data.renderer
+
+
+def classic_views(plants: Sequence) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each plant's own classic render."""
+    return [plant.render() for plant in plants]
+
+
+class WarpViews:
+    """One Warp batch renderer of `batch` worlds of `model` (the trials' nominal world), each plant rendered
+    with its own randomised fields; a call with fewer plants pads with the first."""
+
+    def __init__(self, model: mujoco.MjModel, batch: int):
+        self.renderer = render.WarpRenderer(model, batch)
+        self.batch = batch
+
+    def __call__(self, plants: Sequence) -> list[tuple[np.ndarray, np.ndarray]]:
+        if not 1 <= len(plants) <= self.batch:
+            raise ValueError(f"{len(plants)} plants for a Warp renderer of {self.batch} worlds")
+        padded = list(plants) + [plants[0]] * (self.batch - len(plants))
+        qpos = np.stack([plant.data.qpos for plant in padded])
+        fields = {name: np.concatenate([plant.fields[name] for plant in padded]) for name in padded[0].fields}
+        clean = self.renderer.render(qpos, fields)
+        return [plant.observe({camera: clean[camera][i] for camera in world.CAMERAS})
+                for i, plant in enumerate(plants)]
+
+
+def plant_views(config: Config, model: mujoco.MjModel, batch: int) -> PlantViews:
+    """The views of up to `batch` plants of `model`'s world at once, by `eval_renderer(config)`."""
+    return classic_views if eval_renderer(config) == "classic" else WarpViews(model, batch)
