@@ -10,7 +10,8 @@ Columns, each timed after a first compiling pass:
 - train only: `--steps` train steps on one random batch already on the device, dispatched back to back;
 - online: the trainer's loop over `--rounds` rounds of the online source (each generates one fresh batch into
   the ring buffer and trains `steps_per_round` steps on rows drawn from it), samples/s of the train step;
-- generator: `DevicePipeline.samples` of one batch of GROUPS fresh groups, kept samples per second.
+- generator: `DevicePipeline.samples` of one batch of GROUPS fresh groups (the second of two), kept samples per
+  second.
 Writes OUT.json (`card`, `rows`: resolution "HxW", batch, reuse, train_only_samples_s, online_samples_s,
 generator_samples_s, and the counts behind them) and OUT.md. Needs `data.pipeline=device` (set here) and so
 Warp; on the 2-core CPU only tiny rows finish (e.g. --rows 0.125:8:2:3 with configs/cpu_default.yaml).
@@ -81,11 +82,14 @@ def measure(config, rounds: int, steps_only: int) -> dict:
     start = time.perf_counter()
     train_on([batch] * steps_only)
     train_only = steps_only * config.train.batch_size / (time.perf_counter() - start)
-    # Generator: one fresh batch of groups into device memory (compiled by the rounds above).
-    first = source.plan.groups_of(2 + rounds + source.plan.slots)[0]
-    start = time.perf_counter()
-    samples = source.device.samples(first, first + config.data.batch_groups).block_until_ready()
-    generator = int(np.sum(samples.group_sizes)) / (time.perf_counter() - start)
+    # Generator: fresh batches of groups into device memory (the first of them may still compile a round size).
+    rates = []
+    for b in range(2):
+        first = source.plan.groups_of(2 + rounds + source.plan.slots + b)[0]
+        start = time.perf_counter()
+        samples = source.device.samples(first, first + config.data.batch_groups).block_until_ready()
+        rates.append(int(np.sum(samples.group_sizes)) / (time.perf_counter() - start))
+    generator = rates[-1]
     source.release()
     h, w = source_shape
     return {"resolution": f"{h}x{w}", "batch": config.train.batch_size, "reuse": config.train.online.reuse,
@@ -115,17 +119,18 @@ def main() -> None:
     parser.add_argument("--out", default="results/bench/online_train", help="OUT.json and OUT.md are written")
     args, base = cli.parse(parser)
     card = jax.devices()[0].device_kind
+    command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
     for spec in args.rows:
         scale, batch, reuse, groups = spec.split(":")
-        row = measure(row_config(base, float(scale), int(batch), float(reuse), int(groups)), args.rounds, args.steps)
-        rows.append(row)
-        print(json.dumps(row), flush=True)
-    out = pathlib.Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
-    out.with_suffix(".json").write_text(json.dumps({"card": card, "command": command, "rows": rows}, indent=2))
-    out.with_suffix(".md").write_text(markdown(card, rows, command))
+        rows.append(measure(row_config(base, float(scale), int(batch), float(reuse), int(groups)), args.rounds,
+                            args.steps))
+        print(json.dumps(rows[-1]), flush=True)
+        # After every row, so that a run stopped early keeps what it measured.
+        out.with_suffix(".json").write_text(json.dumps({"card": card, "command": command, "rows": rows}, indent=2))
+        out.with_suffix(".md").write_text(markdown(card, rows, command))
     print(markdown(card, rows, command))
 
 
