@@ -156,8 +156,8 @@ class SyntheticExecutor:
         arrays = {"images/head": image.astype(np.uint8), "images/torso": (255 - image).astype(np.uint8),
                   "head_angles": np.stack([code, -code], 1) * 1e-3, "label": np.stack([code, code, -code], 1) * 1e-4,
                   "group": pad(group)}
-        return DeviceSamples({k: jnp.asarray(v, jnp.float32 if v.dtype == np.float64 else v.dtype)
-                              for k, v in arrays.items()}, sizes)
+        dtypes = {"images/head": jnp.uint8, "images/torso": jnp.uint8, "group": jnp.int32}
+        return DeviceSamples({k: jnp.asarray(v, dtypes.get(k, jnp.float32)) for k, v in arrays.items()}, sizes)
 
 
 SHARDED = """
