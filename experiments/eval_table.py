@@ -1,30 +1,41 @@
-"""Table II (SR with 95% Wilson interval, strict SR, CE mean +- std per model and screw) from trial rows.
+"""Table II (SR with 95% Wilson interval, how the trials ended, strict SR, CE mean +- std per model and screw)
+from trial rows, each re-judged under the current rule with the config's bit (`research.evaluate.trial.rejudge`).
 
-    python experiments/eval_table.py --trials A/trials.csv [B/trials.csv ...] [--out results/tables/table2]
+    python experiments/eval_table.py [CONFIG.yaml] [key=value ...] --trials A/trials.csv [B/trials.csv ...]
+        [--out results/tables/table2]
 
-Writes OUT.csv and OUT.md and prints the Markdown; with several models, also OUT_paired.csv: the first
-model against each other one on the seeds both ran (SR difference, exact McNemar p-value).
+Writes OUT.csv and OUT.md and prints the Markdown; with several models, the first is tested against each other
+one per screw (two-sided Fisher exact test, and the exact McNemar test on the seeds both ran), and
+OUT_paired.csv holds the paired comparison (SR difference, discordant seeds, McNemar p).
 """
 
-import argparse
 import pathlib
+import shlex
+import sys
 
+from research import cli
 from research.evaluate import stats
+from research.evaluate.trial import rejudge
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = cli.parser(__doc__)
     p.add_argument("--trials", nargs="+", required=True, help="trials.csv files written by experiments/evaluate.py")
     p.add_argument("--out", default="results/tables/table2")
-    args = p.parse_args()
-    rows = stats.read_rows(args.trials)
-    summary = stats.summarize(rows)
+    args, config = cli.parse(p)
+    try:
+        rows = rejudge(stats.read_rows(args.trials), config.eval)
+    except ValueError as err:
+        sys.exit(f"error: {err}")
+    models = list(dict.fromkeys(r["model"] for r in rows))
+    summary = stats.against(stats.summarize(rows), rows, models[0])
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    command = "python experiments/eval_table.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    table = f"Made by `{command}`.\n\n" + stats.table_markdown(summary, stats.comparison_columns(models[0]))
     out.with_suffix(".csv").write_text(stats.to_csv(summary))
-    out.with_suffix(".md").write_text(stats.table_markdown(summary))
-    print(stats.table_markdown(summary))
-    models = list(dict.fromkeys(r["model"] for r in rows))
+    out.with_suffix(".md").write_text(table)
+    print(table)
     paired = [{"a": models[0], "b": other, **c} for other in models[1:]
               for c in stats.paired_comparison(rows, models[0], other)]
     if paired:

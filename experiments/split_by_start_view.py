@@ -14,14 +14,13 @@ from research.env import configure
 
 configure()
 
-import pathlib  # noqa: E402
 import sys  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.evaluate import stats  # noqa: E402
 from research.evaluate.plant import place_start, start_in_view  # noqa: E402
-from research.evaluate.trial import TrialSpec  # noqa: E402
-from research.reproduce import measured_cells, results_dir  # noqa: E402
+from research.evaluate.trial import TrialSpec, rejudge  # noqa: E402
+from research.reproduce import results_dir  # noqa: E402
 from research.sim import world  # noqa: E402
 
 
@@ -34,7 +33,7 @@ def main() -> None:
     trials = out / "trials.csv"
     if not trials.exists():
         sys.exit(f"error: {trials} not found: run experiments/reproduce.py {args.config} first")
-    rows = stats.read_rows([trials])
+    rows = rejudge(stats.read_rows([trials]), config.eval)
     scene = world.build(config.scene)
     seen: dict[tuple[int, int], bool] = {}
     for row in rows:
@@ -56,9 +55,7 @@ def markdown(summary: list[dict], command: str, in_view: int, starts: int) -> st
     lines = ["# Table II by trial start: tip and slot in both network views, or not", "",
              f"Made by `{command}` from trials.csv beside it. {in_view} of {starts} starts were in view "
              "(the evaluation now draws only such starts: `eval.start_in_view`).", "",
-             "| start | model | screw | trials | SR [95% CI] | strict SR | CE (mm) |", "|---|---|---|---|---|---|---|"]
-    for s in summary:
-        lines.append(f"| {s['start']} | {s['model']} | {s['screw']} | {measured_cells(s)} |")
+             stats.table_markdown(summary, before=[("start", lambda s: s["start"])]).rstrip()]
     return "\n".join(lines) + "\n"
 
 

@@ -10,7 +10,6 @@ import pytest
 
 from research.control import safety
 from research.control.config import ControlConfig
-from research.control.estimators import OracleEstimator
 from research.control.ik import IKSolver
 from research.control.kinematics import Kinematics
 from research.control.servo import CONVERGED, STOPPED, Servo
@@ -77,9 +76,9 @@ def test_ik_respects_joint_limits_for_an_unreachable_target(kin):
     assert np.all(result.q >= kin.lower) and np.all(result.q <= kin.upper)
 
 
-def run_kinematic_loop(kin, cfg, goal, estimator, seconds=10.0, center=None):
-    """The servo on a perfect position-controlled arm (q = command); `goal` is where the ee should go,
-    `center` the workspace box centre (default: the goal)."""
+def run_kinematic_loop(kin, cfg, goal, seconds=10.0, center=None):
+    """The servo on a perfect position-controlled arm (q = command), fed the true offset; `goal` is where the
+    ee should go, `center` the workspace box centre (default: the goal)."""
     center = goal if center is None else center
     servo = Servo(cfg, IKSolver(kin, tolerance=cfg.ik_tolerance), Q0, workspace_center=center)
     per_tick = round(cfg.control_hz / cfg.estimator_hz)
@@ -88,7 +87,7 @@ def run_kinematic_loop(kin, cfg, goal, estimator, seconds=10.0, center=None):
     for step in range(int(seconds * cfg.control_hz)):
         if step % per_tick == 0:
             ee = kin.pose(q)[0]
-            servo.on_estimate(estimator(None, None, None, (ee - goal)[None])[0], servo.reference(q))
+            servo.on_estimate(ee - goal, servo.reference(q))
         if not servo.active:
             break
         q_new = servo.step()
@@ -102,7 +101,7 @@ def test_servo_converges_within_limits(kin):
     cfg = ControlConfig(converge_threshold=2e-4, workspace_floor=0.2)  # the start lies below this goal
     p0, _ = kin.pose(Q0)
     goal = p0 + np.array([0.03, -0.04, 0.02])
-    servo, q, trace = run_kinematic_loop(kin, cfg, goal, OracleEstimator())
+    servo, q, trace = run_kinematic_loop(kin, cfg, goal)
     assert servo.log.status == CONVERGED, servo.log
     assert np.linalg.norm(kin.pose(q)[0] - goal) < 2e-4
     speeds = np.linalg.norm(np.diff(trace, axis=0), axis=1) * cfg.control_hz
@@ -125,7 +124,7 @@ def test_workspace_box_is_never_left(kin):
     cfg = ControlConfig(workspace_half_size=0.01, workspace_floor=0.002)
     p0, _ = kin.pose(Q0)
     goal = p0 + np.array([0.05, 0.0, -0.05])  # outside the 1 cm box around p0, and below its 2 mm floor
-    servo, q, trace = run_kinematic_loop(kin, cfg, goal, OracleEstimator(), seconds=3.0, center=p0)
+    servo, q, trace = run_kinematic_loop(kin, cfg, goal, seconds=3.0, center=p0)
     assert np.all(np.abs(trace - p0)[:, :2] <= 0.01 + 1e-12)
     assert np.all(trace[:, 2] >= p0[2] - 0.002 - 1e-12)
     assert trace[-1, 2] == pytest.approx(p0[2] - 0.002, abs=1e-4)  # it went down to the floor, not past it
@@ -139,17 +138,11 @@ def test_safety_helpers():
     np.testing.assert_allclose(step, [0.1, -0.05])
 
 
-def test_oracle_noise_has_its_size_and_seed():
-    truth = np.zeros((20000, 3))
-    noisy = OracleEstimator(noise=0.001, seed=3)(None, None, None, truth)
-    assert abs(noisy.std() - 0.001) < 3e-5
-    np.testing.assert_array_equal(noisy, OracleEstimator(noise=0.001, seed=3)(None, None, None, truth))
-    np.testing.assert_array_equal(OracleEstimator()(None, None, None, truth + 1), truth + 1)
-
-
 @pytest.mark.parametrize("override, key", [("control.control_hz=33", "control.control_hz"),
                                            ("control.reference=vision", "control.reference"),
-                                           ("control.physics_dt=0.003", "control.physics_dt")])
+                                           ("control.physics_dt=0.003", "control.physics_dt"),
+                                           ("control.converge_threshold=0.2", "control.converge_threshold"),
+                                           ("control.converge_ticks=150", "control.converge_ticks")])
 def test_bad_control_config_names_the_key(override, key):
     from research.config import ConfigError, load_config
 

@@ -1,5 +1,7 @@
 """Evaluation: engagement geometry, statistics, and closed-loop oracle trials on the simulated humanoid."""
 
+import csv
+import math
 import sys
 import types
 
@@ -7,11 +9,12 @@ import numpy as np
 import pytest
 
 from research.config import load_config
-from research.control.estimators import NetworkEstimator
+from research.control.servo import CONVERGED, STOPPED, TIMEOUT, ServoLog
 from research.evaluate import stats
 from research.evaluate.engagement import Bit, LateralOffset, engages, lateral_offset
+from research.evaluate.estimators import Estimate, NetworkEstimator, OracleEstimator, head_columns
 from research.evaluate.runner import evaluate, run_trials, estimator_factory
-from research.evaluate.trial import bit_for, trial_specs
+from research.evaluate.trial import TrialSpec, bit_for, judge, rejudge, trial_specs
 
 M6 = Bit(slot_width=1.6e-3, head_diameter=10e-3, blade_thickness=1.28e-3, blade_width=8e-3)
 
@@ -58,28 +61,110 @@ def test_wilson_interval_known_values():
         stats.wilson_interval(11, 10)
 
 
-def test_table_and_curve():
-    rows = [{"model": "det_mph", "screw": s, "success": k % 4 != 0, "success_strict": False, "ce_mm": 1.0 + k / 10,
-             "radial_mm": k / 10, "reason": "converged"} for s in (4, 8) for k in range(8)]
-    summary = stats.summarize(rows)
-    assert [s["screw"] for s in summary] == ["M4", "M8"] and summary[0]["sr"] == 0.75
-    table = stats.table_markdown(summary)
-    assert table.splitlines()[0].index("M8") < table.splitlines()[0].index("M4")  # paper's column order
-    assert "75% [" in table and "± " in table
-    np.testing.assert_allclose(stats.success_curve(rows, np.array([0.0, 0.35, 1.0])), [0.125, 0.5, 1.0])
+def test_a_trial_succeeds_only_if_the_servo_converged_and_the_blade_engages():
+    bit, on_slot, beside = bit_for(6, load_config().eval), LateralOffset(0.0, 0.0, 0.0, 0.0), LateralOffset(0, 0.003, 0, 0)
+    judged = {(status, reason, name): judge("m", TrialSpec(6, 1), offset, 0.0, 0.05, ServoLog(status, reason), 1.0,
+                                            bit, 0.07)
+              for status, reason in ((CONVERGED, ""), (STOPPED, TIMEOUT), (STOPPED, "estimate_nan"))
+              for name, offset in (("on", on_slot), ("beside", beside))}
+    assert {key: (r.success, r.success_strict, r.reason) for key, r in judged.items()} == {
+        (CONVERGED, "", "on"): (True, True, "converged"), (CONVERGED, "", "beside"): (False, False, "converged"),
+        (STOPPED, TIMEOUT, "on"): (False, False, "timeout"), (STOPPED, TIMEOUT, "beside"): (False, False, "timeout"),
+        (STOPPED, "estimate_nan", "on"): (False, False, "estimate_nan"),
+        (STOPPED, "estimate_nan", "beside"): (False, False, "estimate_nan")}
 
 
-def test_network_estimator_adapts_the_predictor(monkeypatch):
+def test_rejudging_rows_fails_timeouts_and_checks_the_bit():
+    """Rows judged by the old rule (a timeout was pushed down where it stopped) are judged again from their
+    geometry: the timeout that engaged fails, the converged rows keep their outcome; a converged row whose
+    recorded success disagrees with the config's bit is refused."""
+    cfg = load_config().eval
+    row = {"model": "m", "screw": 6, "seed": "1", "along_mm": "0.1", "perpendicular_mm": "0.2", "height_mm": "0.0",
+           "tilt_deg": "1.0"}
+    rows = [{**row, "reason": "converged", "success": True, "success_strict": False},
+            {**row, "reason": "converged", "success": False, "success_strict": False, "perpendicular_mm": "2.0"},
+            {**row, "reason": "timeout", "success": True, "success_strict": False}]
+    assert [(r["success"], r["success_strict"]) for r in rejudge(rows, cfg)] == [(True, False), (False, False),
+                                                                                 (False, False)]
+    with pytest.raises(ValueError, match="eval.blade_thickness_ratio"):
+        rejudge(rows, load_config(overrides=["eval.blade_thickness_ratio=0.1"]).eval)
+
+
+def summary_rows():
+    """det_mph: 8 of 10 on M4, a baseline: 2 of 10 (same seeds); one timeout and one safety stop each."""
+    ends = ["converged"] * 8 + ["timeout", "estimate_nan"]
+    return [{"model": m, "screw": 4, "seed": k, "success": k < wins, "success_strict": k < 1, "reason": ends[k],
+             "ce_mm": 1.0 + k / 10, "radial_mm": k / 10} for m, wins in (("det_mph", 8), ("base", 2)) for k in range(10)]
+
+
+def test_fisher_exact_against_a_hand_computed_case():
+    """8/10 against 2/10: the tables as or less likely than the observed one under the hypergeometric null
+    (margins 10/10/10/10) are k = 0, 1, 2, 8, 9, 10 successes of the first row: C(10,k) C(10,10-k) / C(20,10)."""
+    hand = sum(math.comb(10, k) * math.comb(10, 10 - k) for k in (0, 1, 2, 8, 9, 10)) / math.comb(20, 10)
+    assert hand == pytest.approx(4252 / 184756)
+    assert stats.fisher_exact(8, 10, 2, 10) == pytest.approx(hand, rel=1e-9)
+    assert stats.fisher_exact(5, 10, 5, 10) == pytest.approx(1.0)
+    ref, base = sorted(stats.against(stats.summarize(summary_rows()), summary_rows(), "det_mph"),
+                       key=lambda s: s["model"] != "det_mph")
+    assert ref["p_fisher"] == ref["p_mcnemar"] == "" and ref["reference"] == ""
+    assert base["reference"] == "det_mph" and base["p_fisher"] == pytest.approx(hand)
+    assert base["p_mcnemar"] == pytest.approx(stats.mcnemar_exact(6, 0))
+
+
+def test_table_columns_and_curve():
+    summary = stats.against(stats.summarize(summary_rows()), summary_rows(), "det_mph")
+    ref = next(s for s in summary if s["model"] == "det_mph")
+    assert (ref["trials"], ref["successes"], ref["sr"], ref["converged"], ref["timeouts"], ref["safety_stops"],
+            ref["sr_strict"]) == (10, 8, 0.8, 8, 1, 1, 0.1)
+    table = stats.table_markdown(summary, stats.comparison_columns("det_mph")).splitlines()
+    assert [c.strip() for c in table[0].strip("|").split("|")] == [
+        "model", "screw", "trials", "SR [95% CI]", "converged", "timeout", "safety stop", "strict SR", "CE (mm)",
+        "p vs det_mph (Fisher)", "p vs det_mph (McNemar, paired)"]
+    assert table[2].startswith("| base | M4 | 10 | 20% [") and "| 8 | 1 | 1 | 10% |" in table[2]
+    assert table[3].endswith("| - | - |")  # the reference is not tested against itself
+    # SR at a radial tolerance: the converged trials within it (the timeout at 0.8 mm counts at no tolerance)
+    np.testing.assert_allclose(stats.success_curve(summary_rows()[:10], np.array([0.0, 0.35, 0.75, 1.0])),
+                               [0.1, 0.4, 0.8, 0.8])
+
+
+def test_the_paper_tolerance_is_read_from_its_table():
+    from research import paper
+    from scipy.stats import norm
+
+    assert paper.implied_tolerance_mm("det_mph", "M4") == pytest.approx(0.8 + 0.5 * norm.ppf(0.93))
+    assert paper.implied_tolerance_mm("det_mph", "M8") is None and paper.implied_tolerance_mm("oracle", "M4") is None
+
+
+def test_network_estimator_reports_every_head(monkeypatch):
     class FakePredictor:
         @staticmethod
         def load(run_dir):
             assert run_dir == "runs/x"
-            return lambda head, torso, angles: np.full((len(head), 3), 0.01, np.float32)
+            return FakePredictor()
+
+        def predict_full(self, head, torso, angles):
+            heads = np.array([[[0.01, 0, 0], [0.002, 0, 0]]] * len(head), np.float32)
+            return {"offset": heads[:, 1], "offset_heads": heads, "head": np.ones(len(head), np.int32),
+                    "confidence": np.array([[0.3, 0.7]] * len(head), np.float32)}
 
     monkeypatch.setitem(sys.modules, "research.train.predictor", types.SimpleNamespace(Predictor=FakePredictor))
-    est = NetworkEstimator("runs/x")
-    out = est(np.zeros((2, 4, 4, 3), np.uint8), np.zeros((2, 4, 4, 3), np.uint8), np.zeros((2, 2)), None)
-    assert out.shape == (2, 3) and out.dtype == np.float64
+    est = NetworkEstimator("runs/x")(np.zeros((2, 4, 4, 3), np.uint8), np.zeros((2, 4, 4, 3), np.uint8),
+                                     np.zeros((2, 2)), None)
+    assert est.offset.shape == (2, 3) and est.offset.dtype == np.float64
+    assert head_columns(est.trial(1)) == pytest.approx({
+        "chosen_head": 2, "confidence_h1": 0.3, "confidence_h2": 0.7, "offset_h1_x_mm": 10.0, "offset_h1_y_mm": 0.0,
+        "offset_h1_z_mm": 0.0, "offset_h2_x_mm": 2.0, "offset_h2_y_mm": 0.0, "offset_h2_z_mm": 0.0})
+    assert head_columns(Estimate(np.zeros(3))) == {"chosen_head": ""}  # the oracle has no heads
+    with pytest.raises(ValueError, match="offset_heads"):
+        Estimate(np.zeros((2, 3)), np.zeros(2), np.zeros((2, 2)), np.zeros((2, 3, 3))).check(2)
+
+
+def test_oracle_noise_has_its_size_and_seed():
+    truth = np.zeros((20000, 3))
+    noisy = OracleEstimator(noise=0.001, seed=3)(None, None, None, truth).offset
+    assert abs(noisy.std() - 0.001) < 3e-5
+    np.testing.assert_array_equal(noisy, OracleEstimator(noise=0.001, seed=3)(None, None, None, truth).offset)
+    np.testing.assert_array_equal(OracleEstimator()(None, None, None, truth + 1).offset, truth + 1)
 
 
 def oracle_config(noise=0.0, trials=2, **extra):
@@ -112,7 +197,7 @@ class PushingOracle:
         pass
 
     def __call__(self, head, torso, head_angles, true_offset):
-        return np.asarray(true_offset) + [0.0, 0.0, 0.004]
+        return Estimate(np.asarray(true_offset) + [0.0, 0.0, 0.004])
 
 
 @pytest.mark.parametrize("contacts", [True, False])
@@ -164,7 +249,7 @@ def test_oracle_noise_grows_the_error_as_expected():
     assert all(r["reason"] == "timeout" for r in rows)
 
 
-def test_evaluate_writes_rows_table_and_figure(tmp_path):
+def test_evaluate_writes_rows_trajectories_and_table_but_no_figure(tmp_path):
     config = oracle_config(trials=1, **{"scene.screws": "[6]"})
     result = evaluate(config, None, tmp_path)
     assert result["trials"] == 1 and result["summary"][0]["sr"] == 1.0
@@ -172,8 +257,11 @@ def test_evaluate_writes_rows_table_and_figure(tmp_path):
     for key in ("model", "screw", "seed", "success", "success_strict", "ce_mm", "perpendicular_mm", "along_mm",
                 "steps", "time_s", "reason"):
         assert key in header
-    assert "| oracle |" in (tmp_path / "table.md").read_text()
-    assert (tmp_path / "engagement.png").stat().st_size > 1000
+    with open(tmp_path / "trajectories.csv", newline="") as f:
+        trajectory = list(csv.DictReader(f))
+    assert list(trajectory[0])[-1] == "chosen_head" and {t["chosen_head"] for t in trajectory} == {""}  # no heads
+    assert "| oracle | M6 | 1 | 100% [" in (tmp_path / "table.md").read_text()
+    assert not list(tmp_path.glob("*.png"))  # figures are the jobs' and plots', from these files
     assert not (tmp_path / "partial").exists()  # the per-batch rows go once the whole run is written
 
 
@@ -200,7 +288,7 @@ class ImageCheckingOracle:
 
     def __call__(self, head, torso, head_angles, true_offset):
         self.calls.append((head.shape, torso.shape, head.dtype, head_angles.dtype, len(true_offset)))
-        return np.asarray(true_offset)
+        return Estimate(np.asarray(true_offset))
 
 
 def test_the_loop_hands_an_image_estimator_batched_views(tmp_path):
@@ -222,7 +310,7 @@ class NaNEstimator:
         pass
 
     def __call__(self, head, torso, head_angles, true_offset):
-        return np.full((len(true_offset), 3), np.nan)
+        return Estimate(np.full((len(true_offset), 3), np.nan))
 
 
 def test_a_nan_estimate_stops_the_trial_and_fails_it():

@@ -5,14 +5,16 @@ that every stage hands the next what it needs, that finished points are skipped,
 reproduce job writes its table and figures.
 """
 
+import csv
 import json
+import shutil
 
 import pytest
 
 from research.config import ConfigError, load_config
 from research.model.config import TINY
 from research.pipeline import dataset_key, point_dir, run_point, stage_done, stage_key
-from research.reproduce import reproduce
+from research.reproduce import TABLES, remake_tables, reproduce
 from research.sweep import sweep_configs
 
 SCALE = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=6",
@@ -43,12 +45,73 @@ def test_reproduce_writes_table_figures_and_manifest(tiny_sweep):
     _, _, out = tiny_sweep
     for name in ("table2.md", "table2.csv", "trials.csv", "fig5_gcw.png", "fig6_training.png",
                  "error_vs_distance.png", "servo_trajectories.png", "engagement.png", "README.md", "predictions_det_mph.csv",
-                 "estimation_error.md", "fig_open_vs_closed_loop.png"):
+                 "estimation_error.md", "fig_open_vs_closed_loop.png", "sr_tolerance.png", "sr_tolerance.pdf"):
         assert (out / name).exists(), name
     table = (out / "table2.md").read_text()
     assert "det_mph" in table and "det_sph" in table and "paper SR" in table
+    assert "| timeout |" in table and "| p vs det_mph (Fisher) |" in table
+    assert "< 0.5 mm for 5 consecutive 10 Hz estimates" in table  # the stopping rule, stated
+    header = (out / "table2.csv").read_text().splitlines()[0].split(",")
+    assert {"converged", "timeouts", "safety_stops", "p_fisher", "p_mcnemar", "paper_sr", "converge_threshold_mm",
+            "converge_ticks", "time_limit_s"} <= set(header)
+    assert f"{TABLES}: made by `python experiments/reproduce.py" in (out / "README.md").read_text()
     summary = (out / "training_summary.md").read_text()  # the close-range error beside predicting zero's
     assert "predicting zero" in summary and "not logged" not in summary
+
+
+def read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.parametrize("point, heads", [("det_mph", 4), ("det_sph", 1)])
+def test_every_estimate_records_the_chosen_head_and_every_head(tiny_sweep, point, heads):
+    """trajectories.csv: per 10 Hz estimate the chosen head (1-based), every head's confidence (summing to 1)
+    and offset; the offset the servo followed is the chosen head's."""
+    config, overrides, _ = tiny_sweep
+    (_, point_config), = sweep_configs(config, overrides, only=[point])
+    rows = read(point_dir(point_config) / "eval" / "trajectories.csv")
+    assert rows and not any(f"confidence_h{heads + 1}" in key for key in rows[0])
+    for r in rows:
+        chosen = int(r["chosen_head"])
+        confidence = [float(r[f"confidence_h{k}"]) for k in range(1, heads + 1)]
+        assert 1 <= chosen <= heads and sum(confidence) == pytest.approx(1.0, abs=1e-5)
+        assert confidence[chosen - 1] == max(confidence)
+        for a in "xyz":
+            assert float(r[f"est_{a}_mm"]) == pytest.approx(float(r[f"offset_h{chosen}_{a}_mm"]), abs=1e-6)
+
+
+def test_tables_are_remade_from_trials_alone_under_the_current_rule(tiny_sweep, tmp_path, monkeypatch):
+    """--tables-only reads results/<name>/trials.csv, judges a timeout that engaged (the old rule's success) a
+    failure, re-makes the table and the tolerance figure, and names its command in README.md."""
+    config, overrides, out = tiny_sweep
+    results = tmp_path / "results"
+    shutil.copytree(out, results)
+    rows = read(results / "trials.csv")
+    rows[0].update(reason="timeout", success="True", success_strict="True", along_mm="0.0", perpendicular_mm="0.0",
+                   tilt_deg="0.0")
+    with open(results / "trials.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    (results / "sr_tolerance.png").unlink()
+    monkeypatch.setattr("research.pipeline.ensure_dataset", lambda *a, **k: pytest.fail("ran a point"))
+    remake_tables(config, [*overrides, f"results_dir={results}"])
+    assert read(results / "trials.csv")[0]["success"] == "False"
+    assert (results / "sr_tolerance.png").exists()
+    summary = {(r["model"], r["screw"]): r for r in read(results / "table2.csv")}
+    assert int(summary[(rows[0]["model"], f"M{rows[0]['screw']}")]["timeouts"]) >= 1
+    readme = (results / "README.md").read_text()
+    assert readme.count(TABLES) == 1 and "--tables-only` from trials.csv" in readme
+    assert readme.startswith("# tiny: how these files were made")  # the rest of the manifest stays
+
+
+def test_points_with_different_stopping_rules_fail_before_any_work(tmp_path):
+    config = tmp_path / "rules.yaml"
+    config.write_text("name: rules\nsweep:\n  a: []\n  b: [control.converge_ticks=3]\n")
+    with pytest.raises(ConfigError, match="control.converge_ticks"):
+        reproduce(config, [f"run_root={tmp_path}"])
+    assert not any(tmp_path.glob("rules-*"))
 
 
 def test_finished_points_are_skipped(tiny_sweep, monkeypatch):

@@ -11,7 +11,9 @@ An estimate that is NaN or longer than `max_estimate` (outside the trained range
 inside the workspace box; IK (orientation held at the start) gives q, whose change per tick is
 clipped to `max_joint_speed` dt and to the joint limits; q is the joint command.
 
-Convergence: |d| below `converge_threshold` for `converge_ticks` consecutive estimates.
+Stopping rule: converged once |d| is below `converge_threshold` for `converge_ticks` consecutive estimates;
+still running at `time_limit`: stopped with reason 'timeout'. (An evaluation judges only a converged trial
+a success, so these three settings are the protocol's, the same for every model of a table.)
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from research.control.config import ControlConfig
 from research.control.ik import IKSolver
 
 RUNNING, CONVERGED, STOPPED = "running", "converged", "stopped"
+TIMEOUT = "timeout"  # the reason of a stop at control.time_limit
 
 
 @dataclass
@@ -97,7 +100,7 @@ class Servo:
     def time_out(self) -> None:
         """The time limit passed while still running."""
         if self.active:
-            self._stop("timeout")
+            self._stop(TIMEOUT)
 
     def _stop(self, reason: str) -> None:
         self.target = self.command.copy()

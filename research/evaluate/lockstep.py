@@ -21,8 +21,8 @@ from typing import Callable, Protocol, Sequence
 import numpy as np
 
 from research.control.config import ControlConfig
-from research.control.estimators import Estimator
 from research.control.servo import Servo
+from research.evaluate.estimators import Estimate, Estimator
 
 
 class Plant(Protocol):
@@ -47,11 +47,11 @@ class Pending:
 
     due: int
     index: int
-    offset: np.ndarray
+    estimate: Estimate  # this trial's (`Estimate.trial`): the offset (3,) m, and its heads' outputs if any
     reference: np.ndarray
 
 
-Trace = Callable[[int, int, np.ndarray, np.ndarray], None]
+Trace = Callable[[int, int, Estimate, np.ndarray], None]
 
 
 def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Estimator, cfg: ControlConfig,
@@ -60,7 +60,8 @@ def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Es
     """Step all trials until each has converged or stopped; returns each trial's elapsed time (s).
 
     `on_frame(index, tick, head, torso)` is called with every rendered pair (for the GIF);
-    `on_estimate(index, tick, estimate, true_offset)` with every estimate (m), for trajectories.
+    `on_estimate(index, tick, estimate, true_offset)` with every estimate (one trial's `Estimate`: the offset
+    and, for a network with heads, every head's confidence and offset) and the true offset (m), for trajectories.
     """
     per_estimate = round(cfg.control_hz / cfg.estimator_hz)
     latency_ticks = math.ceil(cfg.inference_latency * cfg.control_hz - 1e-9)
@@ -76,10 +77,10 @@ def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Es
             new = _estimate(plants, servos, running, estimator, tick + latency_ticks, tick, on_frame)
             if on_estimate:
                 for item in new:
-                    on_estimate(item.index, tick, item.offset, plants[item.index].true_offset())
+                    on_estimate(item.index, tick, item.estimate, plants[item.index].true_offset())
             pending += new
         for item in [p for p in pending if p.due == tick]:
-            servos[item.index].on_estimate(item.offset, item.reference)
+            servos[item.index].on_estimate(item.estimate.offset, item.reference)
         pending = [p for p in pending if p.due > tick]
         for i in running:
             if servos[i].active:  # may have converged or stopped on this tick's estimate
@@ -105,8 +106,7 @@ def _estimate(plants, servos, running, estimator, due, tick, on_frame) -> list[P
         angles, truth = angles[rows], truth[rows]
     else:
         head = torso = np.zeros((len(running), 0, 0, 3), np.uint8)
-    offsets = np.asarray(estimator(head, torso, angles, truth), dtype=float)
-    if offsets.shape != (len(head), 3):
-        raise ValueError(f"estimator returned shape {offsets.shape}, expected ({len(head)}, 3)")
-    return [Pending(due, i, offsets[k], servos[i].reference(plants[i].arm_encoders()))
+    estimate = estimator(head, torso, angles, truth)
+    estimate.check(len(head))
+    return [Pending(due, i, estimate.trial(k), servos[i].reference(plants[i].arm_encoders()))
             for k, i in enumerate(running)]

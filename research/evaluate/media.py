@@ -13,7 +13,7 @@ import imageio.v2 as imageio
 import numpy as np
 
 from research.config import Config
-from research.control.estimators import Estimator
+from research.evaluate.estimators import Estimator
 from research.control.kinematics import Kinematics
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.plant import setup_trial, trial_world

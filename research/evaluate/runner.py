@@ -1,4 +1,4 @@
-"""The evaluation job: closed-loop trials per screw for one estimator, then the table, figure and GIF.
+"""The evaluation job: closed-loop trials per screw for one estimator, then the table and the GIF.
 
     evaluate(config, source, out_dir) -> summary dict
 
@@ -8,8 +8,10 @@ estimator factory (a picklable callable of the worker index returning an estimat
 
 Trials are split round-robin over `eval.workers` processes; each worker builds its estimator once and
 steps its trials in lockstep batches of `eval.batch`, calling the estimator once per 10 Hz tick on
-the stacked observations. Outputs in `out_dir`: trials.csv (one row per trial), summary.csv and
-table.md (Table II layout), engagement.png, trials.gif, summary.json, config.yaml, provenance.json.
+the stacked observations. Outputs in `out_dir`: trials.csv (one row per trial), trajectories.csv (one row
+per 10 Hz estimate: estimated and true offset, and for a network every head's confidence and offset),
+summary.csv and table.md (Table II layout), trials.gif, summary.json, config.yaml, provenance.json. Figures
+are drawn from these files by the jobs (`experiments/evaluate.py`, `research.reproduce`).
 """
 
 from __future__ import annotations
@@ -27,10 +29,10 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Sequence
 
 from research.config import Config, to_yaml
-from research.control.estimators import EstimatorFactory, make_network, make_oracle
 from research.control.kinematics import Kinematics
 from research.env import configure
 from research.evaluate import stats
+from research.evaluate.estimators import Estimate, EstimatorFactory, head_columns, make_network, make_oracle
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
 from research.evaluate.plant import setup_trial, trial_world
@@ -58,10 +60,6 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     (out_dir / "trials.csv").write_text(stats.to_csv(rows))
     (out_dir / "summary.csv").write_text(stats.to_csv(summary))
     (out_dir / "table.md").write_text(stats.table_markdown(summary))
-    from research.plots.engagement import plot_engagement
-
-    bits = {size: bit_for(size, config.eval) for size in config.scene.screws}
-    plot_engagement(rows, bits, out_dir / "engagement.png", source="research.evaluate.runner.evaluate")
     if config.eval.gif_trials:
         per_screw = [[s for s in specs if s.screw == size] for size in config.scene.screws]
         gif_specs = [s for group in zip(*per_screw) for s in group][: config.eval.gif_trials]  # screws take turns
@@ -94,7 +92,8 @@ def model_label(config: Config) -> str:
 def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
                partial: pathlib.Path | None = None) -> tuple[list[dict], list[dict]]:
     """All trial rows, in `specs` order, and the 10 Hz trajectory rows of every trial (screw, seed, time,
-    estimated and true offset in mm); over `eval.workers` processes when more than one. With `partial`,
+    estimated and true offset in mm, torso frame, then `estimators.head_columns`: the chosen head, every head's
+    confidence and offset; empty for the oracle); over `eval.workers` processes when more than one. With `partial`,
     each worker keeps `partial/trials_worker<w>.csv` up to date after every lockstep batch, so that a run
     stopped early leaves the trials it finished (`experiments/eval_table.py` reads them)."""
     workers = min(config.eval.workers, len(specs))
@@ -130,11 +129,12 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
         batch = specs[first:first + config.eval.batch]
         trials = [setup_trial(scene, config, spec, kin) for spec in batch]
 
-        def trace(index: int, tick: int, estimate: np.ndarray, truth: np.ndarray, batch=batch) -> None:
+        def trace(index: int, tick: int, estimate: Estimate, truth: np.ndarray, batch=batch) -> None:
             spec = batch[index]
             traces.append({"model": label, "screw": spec.screw, "seed": spec.seed, "time_s": round(tick * period, 4),
-                           **{f"est_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", estimate)},
-                           **{f"true_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", truth)}})
+                           **{f"est_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", estimate.offset)},
+                           **{f"true_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", truth)},
+                           **head_columns(estimate)})
 
         elapsed = run_lockstep([t.plant for t in trials], [t.servo for t in trials], estimator, config.control,
                                on_estimate=trace)

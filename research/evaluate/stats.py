@@ -1,7 +1,9 @@
 """SR/CE statistics over trial rows, and the paper's Table II as CSV and Markdown.
 
 A row is one trial's dict (see `research.evaluate.trial.TrialResult.row`); the keys used here are
-model, screw, success, success_strict, ce_mm, radial_mm.
+model, screw, seed, success, success_strict, reason, ce_mm, radial_mm. Success is the protocol's
+(`research.evaluate.trial.succeeded`: converged, then the blade engages); a timeout is a failure, counted
+in its own column.
 """
 
 from __future__ import annotations
@@ -10,9 +12,13 @@ import csv
 import io
 import math
 import pathlib
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
+from scipy import stats as scipy_stats
+
+from research.control.servo import CONVERGED, TIMEOUT
+from research.evaluate.trial import succeeded
 
 Z95 = 1.959963984540054  # two-sided 95% normal quantile
 
@@ -33,7 +39,8 @@ def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float,
 
 
 def summarize(rows: Sequence[dict]) -> list[dict]:
-    """One summary per (model, screw): n, SR and its 95% Wilson interval, strict SR, CE mean/std (mm)."""
+    """One summary per (model, screw): trials, successes, SR and its 95% Wilson interval, how the trials ended
+    (converged, timeouts, safety stops: counts), strict SR, CE mean/std over all trials (mm)."""
     out = []
     for model, screw in sorted({(r["model"], int(r["screw"])) for r in rows}):
         group = [r for r in rows if r["model"] == model and int(r["screw"]) == screw]
@@ -41,10 +48,37 @@ def summarize(rows: Sequence[dict]) -> list[dict]:
         wins = sum(bool(r["success"]) for r in group)
         lo, hi = wilson_interval(wins, n)
         ce = np.array([float(r["ce_mm"]) for r in group])
-        out.append({"model": model, "screw": f"M{screw}", "trials": n, "sr": wins / n, "sr_lo": lo, "sr_hi": hi,
+        converged = sum(r["reason"] == CONVERGED for r in group)
+        timeouts = sum(r["reason"] == TIMEOUT for r in group)
+        out.append({"model": model, "screw": f"M{screw}", "trials": n, "successes": wins, "sr": wins / n,
+                    "sr_lo": lo, "sr_hi": hi, "converged": converged, "timeouts": timeouts,
+                    "safety_stops": n - converged - timeouts,
                     "sr_strict": sum(bool(r["success_strict"]) for r in group) / n,
-                    "ce_mean_mm": float(ce.mean()), "ce_std_mm": float(ce.std(ddof=1)) if n > 1 else 0.0,
-                    "converged": sum(r["reason"] == "converged" for r in group) / n})
+                    "ce_mean_mm": float(ce.mean()), "ce_std_mm": float(ce.std(ddof=1)) if n > 1 else 0.0})
+    return out
+
+
+def fisher_exact(wins_a: int, n_a: int, wins_b: int, n_b: int) -> float:
+    """Two-sided Fisher exact p-value of equal success rates, wins_a of n_a against wins_b of n_b trials."""
+    table = [[wins_a, n_a - wins_a], [wins_b, n_b - wins_b]]
+    return float(scipy_stats.fisher_exact(table, alternative="two-sided").pvalue)
+
+
+def against(summary: Sequence[dict], rows: Sequence[dict], reference: str) -> list[dict]:
+    """`summary` rows with a comparison to model `reference` on the same screw: `reference`, `p_fisher` (two-sided
+    Fisher exact test of the two SRs) and `p_mcnemar` (exact McNemar test over the seeds both ran: the trials
+    are paired). Empty for the reference's own rows and where the reference has no trials on that screw."""
+    ref = {s["screw"]: s for s in summary if s["model"] == reference}
+    out = []
+    for s in summary:
+        r = ref.get(s["screw"]) if s["model"] != reference else None
+        if r is None:
+            out.append({**s, "reference": "", "p_fisher": "", "p_mcnemar": ""})
+            continue
+        paired = {c["screw"]: c["p_mcnemar"] for c in paired_comparison(rows, reference, s["model"])}
+        out.append({**s, "reference": reference,
+                    "p_fisher": fisher_exact(r["successes"], r["trials"], s["successes"], s["trials"]),
+                    "p_mcnemar": paired.get(s["screw"], "")})
     return out
 
 
@@ -75,9 +109,12 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
 
 
 def success_curve(rows: Iterable[dict], tolerances_mm: np.ndarray) -> np.ndarray:
-    """SR (fraction) at each radial tolerance: radial lateral offset <= tolerance (mm)."""
+    """SR (fraction) at each radial tolerance r (mm): the protocol's rule with "the radial lateral offset
+    sqrt(along^2 + across^2) <= r" in place of the capture region (a timeout or a safety stop fails at any r)."""
+    rows = list(rows)
     radial = np.array([float(r["radial_mm"]) for r in rows])
-    return (radial[None, :] <= np.asarray(tolerances_mm)[:, None]).mean(axis=1)
+    converged = np.array([succeeded(r["reason"], True) for r in rows])
+    return (converged[None, :] & (radial[None, :] <= np.asarray(tolerances_mm)[:, None])).mean(axis=1)
 
 
 def read_rows(paths: Iterable[str | pathlib.Path]) -> list[dict]:
@@ -102,20 +139,29 @@ def to_csv(rows: Sequence[dict]) -> str:
     return buf.getvalue()
 
 
-def table_markdown(summary: Sequence[dict]) -> str:
-    """Table II layout: one row per model, per screw 'SR [95% CI]' and 'CE (mm) mean +- std'."""
-    screws = sorted({s["screw"] for s in summary}, key=lambda name: -int(name[1:]))  # M8, M6, M4 like the paper
-    models = list(dict.fromkeys(s["model"] for s in summary))
-    cells = {(s["model"], s["screw"]): s for s in summary}
-    head = "| model | " + " | ".join(f"{m} SR [95% CI] | {m} strict SR | {m} CE (mm)" for m in screws) + " |"
-    rule = "|---|" + "---|---|---|" * len(screws)
-    lines = [head, rule]
-    for model in models:
-        parts = []
-        for screw in screws:
-            s = cells.get((model, screw))
-            parts += (["", "", ""] if s is None else
-                      [f"{100 * s['sr']:.0f}% [{100 * s['sr_lo']:.0f}-{100 * s['sr_hi']:.0f}] (n={s['trials']})",
-                       f"{100 * s['sr_strict']:.0f}%", f"{s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f}"])
-        lines.append(f"| {model} | " + " | ".join(parts) + " |")
+Column = tuple[str, Callable[[dict], str]]  # a Markdown column: its header and its cell of one summary row
+
+MEASURED: list[Column] = [
+    ("trials", lambda s: str(s["trials"])),
+    ("SR [95% CI]", lambda s: f"{100 * s['sr']:.0f}% [{100 * s['sr_lo']:.0f}-{100 * s['sr_hi']:.0f}]"),
+    ("converged", lambda s: str(s["converged"])),
+    ("timeout", lambda s: str(s["timeouts"])),
+    ("safety stop", lambda s: str(s["safety_stops"])),
+    ("strict SR", lambda s: f"{100 * s['sr_strict']:.0f}%"),
+    ("CE (mm)", lambda s: f"{s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f}"),
+]
+
+
+def comparison_columns(reference: str) -> list[Column]:
+    """The p-value columns of `against(..., reference)` rows ('-' where there is no comparison)."""
+    cell = (lambda key: lambda s: "-" if s[key] == "" else f"{s[key]:.2g}")
+    return [(f"p vs {reference} (Fisher)", cell("p_fisher")), (f"p vs {reference} (McNemar, paired)", cell("p_mcnemar"))]
+
+
+def table_markdown(summary: Sequence[dict], columns: Sequence[Column] = (), before: Sequence[Column] = ()) -> str:
+    """Table II, one row per summary row: `before`, model, screw, `MEASURED`, then `columns` (e.g.
+    `comparison_columns`, the paper's)."""
+    columns = [*before, ("model", lambda s: s["model"]), ("screw", lambda s: s["screw"]), *MEASURED, *columns]
+    lines = ["| " + " | ".join(name for name, _ in columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(cell(s) for _, cell in columns) + " |" for s in summary]
     return "\n".join(lines) + "\n"

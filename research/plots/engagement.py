@@ -1,9 +1,13 @@
-"""Engagement figure: where each trial's bit tip ended on the screw head, and SR vs tolerance.
+"""Engagement figures: where each trial's bit tip ended on the screw head, and SR vs tolerance.
 
-Top row, per screw: final tip offsets across the slot (x) and along it (y), mm, coloured by success,
-with the tolerant capture region (blade overlaps the slot) and the strict one (blade fits between the
-slot edges). Bottom row: SR as a function of a radial tolerance, per model, with the two
-across-the-slot bounds marked. Reads the trial rows that `research.evaluate.runner` wrote.
+`plot_engagement`: top row, per screw: final tip offsets across the slot (x) and along it (y), mm, coloured
+by success, with the tolerant capture region (blade overlaps the slot) and the strict one (blade fits between
+the slot edges). Bottom row: SR as a function of a radial tolerance, per model, with the two
+across-the-slot bounds marked.
+`sr_vs_tolerance`: one panel per model, SR against the radial lateral tolerance per screw, with the capture
+bound (n + b)/2 and, where the paper's SR is below 100%, the tolerance its Table II implies.
+Both read the trial rows that `research.evaluate.runner` wrote (a trial that did not converge fails at any
+tolerance, `research.evaluate.stats.success_curve`).
 """
 
 from __future__ import annotations
@@ -12,8 +16,10 @@ import pathlib
 from typing import Sequence
 
 import numpy as np
+from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
+from research import paper
 from research.evaluate.engagement import Bit
 from research.evaluate.stats import success_curve
 from research.plots import style
@@ -61,3 +67,32 @@ def _curve_panel(ax, rows: Sequence[dict], bit: Bit, models: Sequence[str]) -> N
     ax.axvline(bit.perpendicular_bound * 1e3, color="#1b6ca8", ls="--", lw=0.8)
     ax.axvline(bit.strict_bound * 1e3, color="#b2403a", ls="--", lw=0.8)
     ax.set(xlabel="radial tolerance (mm)", ylabel="SR (%)", ylim=(-2, 102))
+
+
+def sr_vs_tolerance(rows: Sequence[dict], bits: dict[int, Bit], path: str | pathlib.Path, source: str,
+                    max_tolerance_mm: float = 5.0) -> pathlib.Path:
+    """Write `path` (.png and .pdf): per model, SR (%) against the radial lateral tolerance (mm) per screw; dashed:
+    the capture bound across the slot (n + b)/2; a diamond at the paper's SR and the tolerance on its CE that SR
+    implies if the CE were normal (`paper.implied_tolerance_mm`; none where the paper's SR is 100%)."""
+    models = list(dict.fromkeys(r["model"] for r in rows))
+    screws = sorted(bits, reverse=True)  # M8, M6, M4 as in the paper
+    colours = {size: style.HEAD_COLOURS[i] for i, size in enumerate(screws)}
+    fig, axes = style.figure(height=2.5, width=max(len(models), 2) * style.COLUMN_WIDTH * 0.6, ncols=len(models))
+    axes = np.atleast_1d(axes)
+    tolerances = np.linspace(0.0, max_tolerance_mm, 501)
+    for ax, model in zip(axes, models):
+        for size in screws:
+            mine = [r for r in rows if r["model"] == model and int(r["screw"]) == size]
+            if mine:
+                ax.plot(tolerances, 100 * success_curve(mine, tolerances), color=colours[size])
+            ax.axvline(bits[size].perpendicular_bound * 1e3, color=colours[size], ls="--", lw=0.8)
+            implied = paper.implied_tolerance_mm(model, f"M{size}")
+            if implied is not None:
+                ax.plot([implied], [paper.TABLE2[model][f"M{size}"][0]], marker="D", ms=4, color=colours[size])
+        ax.set(xlabel="radial lateral tolerance (mm)", ylabel="SR (%)", ylim=(-2, 102), xlim=(0, max_tolerance_mm),
+               title=style.MODEL_LABELS.get(model, model))
+    handles = [Line2D([], [], color=colours[size], label=f"M{size}") for size in screws] + [
+        Line2D([], [], color="0.4", ls="--", lw=0.8, label="capture bound (n+b)/2"),
+        Line2D([], [], color="0.4", marker="D", ms=4, ls="none", label="paper SR at its implied tolerance (CE ~ normal)")]
+    fig.legend(handles=handles, loc="outside upper center", ncols=len(handles), fontsize=6)
+    return style.save(fig, path, source)
