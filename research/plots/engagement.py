@@ -94,5 +94,5 @@ def sr_vs_tolerance(rows: Sequence[dict], bits: dict[int, Bit], path: str | path
     handles = [Line2D([], [], color=colours[size], label=f"M{size}") for size in screws] + [
         Line2D([], [], color="0.4", ls="--", lw=0.8, label="capture bound (n+b)/2"),
         Line2D([], [], color="0.4", marker="D", ms=4, ls="none", label="paper SR at its implied tolerance (CE ~ normal)")]
-    fig.legend(handles=handles, loc="outside upper center", ncols=len(handles), fontsize=6)
+    fig.legend(handles=handles, loc="outside upper center", ncols=len(handles) if len(models) >= 3 else 2, fontsize=6)
     return style.save(fig, path, source)
