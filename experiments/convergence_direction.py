@@ -24,6 +24,7 @@ import sys  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from research import cli  # noqa: E402
 from research.config import load_config  # noqa: E402
 from research.evaluate import estimation_error  # noqa: E402
 from research.pipeline import point_dir  # noqa: E402
@@ -76,7 +77,9 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("config", nargs="?", default="configs/paper.yaml")
     p.add_argument("--out", default=None, help="default: results/<config name>/convergence_direction.md")
+    cli.add_traceback_flag(p)
     args = p.parse_args()
+    cli.one_line_refusals(args)
     base = load_config(args.config)
     rays = lines_of_sight(base)
     rows, missing = [], []

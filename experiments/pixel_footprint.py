@@ -23,6 +23,7 @@ import sys  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from research import cli  # noqa: E402
 from research.config import load_config  # noqa: E402
 from research.data.generate import Generator  # noqa: E402
 from research.sim import cameras, world  # noqa: E402
@@ -71,7 +72,9 @@ def main() -> None:
     p.add_argument("--groups", type=int, default=60)
     p.add_argument("--scales", type=float, nargs="+", default=[0.25, 0.5, 1.0])
     p.add_argument("--out", default="results/pixel_footprint.md")
+    cli.add_traceback_flag(p)
     args = p.parse_args()
+    cli.one_line_refusals(args)
     if args.groups < 1:
         sys.exit(f"error: --groups must be at least 1, got {args.groups}")
     table = footprint_table(slot_depths(args.config, args.overrides, args.groups), args.scales)

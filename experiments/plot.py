@@ -19,6 +19,7 @@ import pathlib  # noqa: E402
 import shlex  # noqa: E402
 import sys  # noqa: E402
 
+from research import cli  # noqa: E402
 from research.config import load_config  # noqa: E402
 from research.evaluate import estimation_error  # noqa: E402
 from research.plots import figures  # noqa: E402
@@ -32,7 +33,9 @@ def main() -> None:
     p.add_argument("figure", choices=["fig5", "ablation", "dataset", "training"])
     p.add_argument("config", nargs="?", default=None)
     p.add_argument("overrides", nargs="*")
+    cli.add_traceback_flag(p)
     args = p.parse_args()
+    cli.one_line_refusals(args)
     source = "python experiments/plot.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     if args.figure == "fig5":
         config = load_config(args.config, args.overrides)

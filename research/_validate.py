@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from research.errors import Refusal
 
-class ConfigError(ValueError):
+
+class ConfigError(Refusal, ValueError):
     """A config value is missing, misspelt, of the wrong type or out of range."""
 
 

@@ -5,13 +5,18 @@ from __future__ import annotations
 import argparse
 import contextlib
 import datetime
+import os
 import pathlib
 import re
 import shlex
 import sys
+from types import TracebackType
 from typing import Iterator
 
-from research.config import Config, ConfigError, load_config
+from research.config import Config, load_config
+from research.errors import Refusal
+
+TRACEBACK_VARIABLE = "RESEARCH_TRACEBACK"
 
 
 def parser(description: str) -> argparse.ArgumentParser:
@@ -19,20 +24,41 @@ def parser(description: str) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=description)
     p.add_argument("config", nargs="?", default=None, help="config file (configs/*.yaml); defaults if omitted")
     p.add_argument("overrides", nargs="*", help="dotted overrides, e.g. train.epochs=3 model.name=det_sph")
+    add_traceback_flag(p)
     return p
 
 
+def add_traceback_flag(p: argparse.ArgumentParser) -> None:
+    """The --traceback flag that `one_line_refusals` reads (every entry point that loads a config has it)."""
+    p.add_argument("--traceback", action="store_true",
+                   help="on a refusal (a bad config key, dataset, run directory or checkpoint, a non-finite loss) "
+                        "show the full traceback, not only the one line that names the cause; "
+                        f"{TRACEBACK_VARIABLE}=1 does the same")
+
+
+def one_line_refusals(args: argparse.Namespace) -> None:
+    """From here on a refusal (`research.errors.Refusal`) that reaches the top ends the job with its one-line
+    message and exit status 1, unless --traceback or RESEARCH_TRACEBACK=1 asks for the traceback."""
+    if not (args.traceback or os.environ.get(TRACEBACK_VARIABLE, "") not in ("", "0")):
+        sys.excepthook = refusal_in_one_line
+
+
 def parse(p: argparse.ArgumentParser, argv: list[str] | None = None) -> tuple[argparse.Namespace, Config]:
-    """Parse flags, load and validate the config; exit with the config error's message on bad input."""
+    """Parse flags (refusals in one line from here on: `one_line_refusals`), load and validate the config."""
     args = p.parse_args(argv)
+    one_line_refusals(args)
     if args.config is not None and "=" in args.config:  # no file given, only overrides
         args.overrides.insert(0, args.config)
         args.config = None
-    try:
-        config = load_config(args.config, args.overrides)
-    except ConfigError as err:
-        sys.exit(f"error: {err}")
-    return args, config
+    return args, load_config(args.config, args.overrides)
+
+
+def refusal_in_one_line(kind: type[BaseException], err: BaseException, tb: TracebackType | None) -> None:
+    """`sys.excepthook`: 'error: <message>' on stderr for a refusal, the usual traceback for anything else."""
+    if isinstance(err, Refusal):
+        print(f"error: {err}", file=sys.stderr)
+    else:
+        sys.__excepthook__(kind, err, tb)
 
 
 def image_size(text: str) -> tuple[int, int]:
