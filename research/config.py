@@ -12,11 +12,12 @@ before any work starts.
 
 from __future__ import annotations
 
+import math
 import pathlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any, Sequence
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from research._validate import ConfigError, require
@@ -49,6 +50,18 @@ class Config:
         require(self.data.pipeline != "device" or self.scene.camera_noise_sampler == "normal",
                 "scene.camera_noise_sampler", "the device pipeline draws its camera noise with jax.random.normal: "
                 "set it to 'normal'")
+        _require_finite(self)
+
+
+def _require_finite(section: Any, prefix: str = "") -> None:
+    """Every number of the config is finite: no entry means 'unbounded' by inf, and NaN or inf where a length,
+    rate or weight is meant would pass a range check (inf > 0) and fail later or quietly change the result."""
+    for f in fields(section):
+        value, key = getattr(section, f.name), f"{prefix}{f.name}"
+        if is_dataclass(value):
+            _require_finite(value, f"{key}.")
+        for number in value if isinstance(value, list) else [value]:
+            require(not isinstance(number, float) or math.isfinite(number), key, f"must be finite, got {value}")
 
 
 RESERVED_FILE_KEYS = ("base", "sweep")
@@ -57,6 +70,8 @@ RESERVED_FILE_KEYS = ("base", "sweep")
 def _read_file(path: pathlib.Path, seen: tuple[pathlib.Path, ...] = ()) -> DictConfig:
     """Read one YAML config file with its `base:` files merged underneath; drop reserved keys."""
     path = path.resolve()
+    if path.is_dir():
+        raise ConfigError(f"config file {path} is a directory: give a YAML file (e.g. configs/cpu_default.yaml)")
     if not path.is_file():
         raise ConfigError(f"config file not found: {path}")
     if path in seen:
@@ -68,7 +83,9 @@ def _read_file(path: pathlib.Path, seen: tuple[pathlib.Path, ...] = ()) -> DictC
     if not isinstance(raw, DictConfig):
         raise ConfigError(f"config file {path} must hold a mapping at top level")
     bases = raw.get("base", [])
-    bases = [bases] if isinstance(bases, str) else list(bases)
+    bases = [bases] if isinstance(bases, str) else bases
+    if not (isinstance(bases, (list, ListConfig)) and all(isinstance(b, str) for b in bases)):
+        raise ConfigError(f"'base' in {path} must be a file name or a list of file names, got {bases!r}")
     merged = OmegaConf.create()
     for base in bases:
         merged = OmegaConf.merge(merged, _read_file((path.parent / base), seen + (path,)))

@@ -60,3 +60,25 @@ def test_seed_streams_are_reproducible_and_independent():
     assert stream(3, "data", 5).random() == stream(3, "data", 5).random()
     assert stream(3, "data", 5).random() != stream(3, "data", 6).random()
     assert stream(3, "data").random() != stream(3, "eval").random()
+
+
+@pytest.mark.parametrize("override, key", [
+    ("train.loss_k=inf", "train.loss_k"),  # passed 'must be > 0', gave a NaN loss later
+    ("data.max_distance=inf", "data.max_distance"),  # passed 'must be >= the last band edge', fewer samples
+    ("model.head_mu=[0.008,inf,0.048,0.096]", "model.head_mu"),
+    ("control.max_estimate=inf", "control.max_estimate"),
+])
+def test_non_finite_numbers_are_refused(override, key):
+    with pytest.raises(ConfigError, match=f"'{key}': must be finite"):
+        load_config(overrides=[override])
+
+
+def test_a_base_that_is_not_a_file_name_is_named(tmp_path):
+    (tmp_path / "bad.yaml").write_text("base: 3\n")
+    with pytest.raises(ConfigError, match="'base' in .*bad.yaml must be a file name or a list of file names, got 3"):
+        load_config(tmp_path / "bad.yaml")
+
+
+def test_a_config_path_that_is_a_directory_says_so(tmp_path):
+    with pytest.raises(ConfigError, match="is a directory"):
+        load_config(tmp_path)
