@@ -14,10 +14,11 @@ import shutil
 from omegaconf import OmegaConf
 
 from research.config import Config, to_yaml
+from research.data.config import SPEED_ONLY
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 # Config entries that change how fast or how often things are done, not what a stage produces.
-NOT_HASHED = {"data": ("render_batch", "workers", "image_compression"), "train": ("checkpoint_every",)}
+NOT_HASHED = {"data": SPEED_ONLY, "train": ("checkpoint_every",)}
 # Config entries added after results were made, with the value that gives the behaviour from before they
 # existed: at that value they are left out of the hash, so that those results keep their keys.
 ADDED_LATER = {"scene": {"other_screws": True, "camera_noise_sampler": "normal"},

@@ -129,3 +129,63 @@ def test_unknown_image_compression_is_refused_before_a_file_is_made(tmp_path):
     with pytest.raises(ValueError, match="image_compression"):
         DatasetWriter(tmp_path / "x.h5", 4, 5, {}, image_compression="zstd")
     assert not any(tmp_path.iterdir())
+
+
+def _begin(path, overrides, groups_done=1):
+    """A partial file begun with the generator's attributes for `overrides` (the config as the generator
+    stores it), `groups_done` of 4 groups written, as a killed generation leaves it."""
+    from research.config import load_config, to_yaml
+
+    config = load_config(None, overrides)
+    attrs = {"config_yaml": to_yaml(config), "seed": config.seed, "provenance_json": "{}", "nominal_mjcf": "",
+             "ee_frame": "ee", "preprocessing": "", "groups_total": 4}
+    writer = DatasetWriter(path, 4, 5, attrs)
+    for g in range(groups_done):
+        writer.append_group(_group(g))
+    writer.close()
+    return attrs
+
+
+def _group(g):
+    return {"images/head": np.full((3, 4, 5, 3), g), "images/torso": np.zeros((3, 4, 5, 3)),
+            "head_angles": np.zeros((3, 2)), "q_arm": np.zeros((3, 7)), "q_arm_bench": np.zeros((3, 7)),
+            "label": np.zeros((3, 3)), "true_offset": np.zeros((3, 3)), "screw": np.full(3, 4),
+            "split": np.zeros(3), "group": np.full(3, g)}
+
+
+def test_resume_refuses_a_partial_begun_with_another_config_and_leaves_it(tmp_path):
+    """A generation killed at seed 0 and resumed at seed 1 (or another data entry) would append the other
+    config's groups under the first one's attributes: refused, naming what differs; the partial is untouched."""
+    path = tmp_path / "d.h5"
+    _begin(path, ["seed=0"])
+    before = partial_path(path).read_bytes()
+    for overrides, named in ((["seed=1"], "seed 0 -> 1"), (["data.groups=8"], "data.groups 120 -> 8"),
+                             (["scene.image_scale=0.5"], "scene.image_scale 0.25 -> 0.5")):
+        attrs = _begin(tmp_path / "new.h5", overrides)  # the attributes a generator of that config writes
+        with pytest.raises(DatasetError, match=f"begun with another config \\({named}\\).*delete it"):
+            DatasetWriter(path, 4, 5, attrs, resume=True)
+        assert partial_path(path).read_bytes() == before
+
+
+def test_resume_takes_a_partial_whose_config_differs_only_in_speed_path_or_other_stages(tmp_path):
+    path = tmp_path / "d.h5"
+    _begin(path, ["seed=0"], groups_done=2)
+    attrs = _begin(tmp_path / "new.h5", ["data.workers=2", "data.render_batch=8", "data.image_compression=gzip",
+                                         "data.path=elsewhere.h5", "train.lr=0.001", "model.name=det_sph",
+                                         "name=other"])
+    writer = DatasetWriter(path, 4, 5, attrs, resume=True)
+    assert writer.groups_done == 2
+    writer.close()
+
+
+def test_a_directory_as_the_dataset_path_is_refused_before_any_work(tmp_path):
+    with pytest.raises(DatasetError, match="is a directory: give a file name"):
+        DatasetWriter(tmp_path, 4, 5, {})
+    assert not partial_path(tmp_path).exists()
+
+
+def test_fingerprint_follows_the_arrays_not_the_file(tmp_path):
+    a = Dataset.open(write_synthetic(tmp_path / "a.h5", seed=0))
+    same = Dataset.open(write_synthetic(tmp_path / "same.h5", seed=0))
+    other = Dataset.open(write_synthetic(tmp_path / "other.h5", seed=1))
+    assert a.fingerprint() == same.fingerprint() != other.fingerprint()

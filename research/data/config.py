@@ -9,6 +9,9 @@ from research._validate import require
 # How the batched IK computes its residual's Jacobian (`data.ik_jacobian`, research.data.batched_ik): here, not
 # there, so that checking a config does not import JAX.
 JACOBIANS = ("autodiff", "analytic")
+# Entries that change how fast a dataset is made, not the arrays it holds: the datasets' keys leave them out
+# (research.pipeline), and an unfinished file may be resumed with them changed (research.data.dataset).
+SPEED_ONLY = ("render_batch", "workers", "image_compression")
 
 
 @dataclass

@@ -1,30 +1,35 @@
 """Reading and writing dataset files (schema in `research.data.schema`), and seeded batches.
 
 Writing is atomic: samples go to `<path>.partial`, which is renamed to `<path>` only once complete;
-an interrupted writer leaves only the `.partial` file, which `DatasetWriter(resume=True)` continues.
+an interrupted writer leaves only the `.partial` file, which `DatasetWriter(resume=True)` continues when
+it was begun with the same config (seed, scene and data entries but those of `SPEED_ONLY` and the path).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import pathlib
 import queue
 import threading
-from typing import Iterator
+from typing import Any, Iterator
 
 import h5py
 import numpy as np
+from omegaconf import OmegaConf
 
 try:  # registers HDF5's Bitshuffle filter (`data.image_compression: bitshuffle`) with h5py
     import hdf5plugin
 except ImportError:  # e.g. the GPU machine's staged packages: 'bitshuffle' files can then not be made or read
     hdf5plugin = None
 
+from research.data.config import SPEED_ONLY
 from research.data.schema import ATTRS, DATASETS, SCHEMA_VERSION, SPLITS, trailing_shape
+from research.errors import Refusal
 
 
-class DatasetError(RuntimeError):
+class DatasetError(Refusal, RuntimeError):
     """A dataset file is missing, truncated, incomplete or not in our format."""
 
 
@@ -60,10 +65,10 @@ class DatasetWriter:
         self.image_compression = image_compression
         self.path = pathlib.Path(path)
         self.tmp = partial_path(self.path)
+        check_writable(self.path, attrs if resume else None)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if resume and self.tmp.exists():
             self.file = h5py.File(self.tmp, "a")
-            _check_schema(self.file, self.tmp, require_complete=False)
             self._truncate_to_done_groups()
         else:
             self.file = h5py.File(self.tmp, "w")
@@ -117,6 +122,47 @@ class DatasetWriter:
     def close(self) -> None:
         if self.file.id.valid:
             self.file.close()
+
+
+CONTENT = ("scene", "data")  # the sections of a dataset's config (attribute config_yaml) its arrays depend on,
+#                               with the seed (attribute seed)
+
+
+def content_entries(config_yaml: str) -> dict[str, Any]:
+    """The dotted entries of a stored config that determine a dataset's arrays besides the seed (`CONTENT`,
+    less the data entries of `SPEED_ONLY` and the file's path), as plain values."""
+    tree = OmegaConf.to_container(OmegaConf.create(config_yaml or "{}"))
+    sections = {part: tree.get(part) or {} for part in CONTENT} if isinstance(tree, dict) else {}
+    return {f"{part}.{k}": v for part, section in sections.items() for k, v in section.items()
+            if not (part == "data" and k in (*SPEED_ONLY, "path"))}
+
+
+def check_writable(path: str | os.PathLike, resume_attrs: dict | None = None) -> None:
+    """Raise `DatasetError` unless a dataset can be written to `path` (not a directory) and, when
+    `resume_attrs` (the new file's attributes: config_yaml and seed) are given, an existing `.partial` file
+    there was begun with the same config: what `DatasetWriter` checks first, callable before the work that
+    makes the samples."""
+    path = pathlib.Path(path)
+    if path.is_dir():
+        raise DatasetError(f"dataset path {path} is a directory: give a file name (e.g. {path / 'data.h5'})")
+    if resume_attrs is not None and partial_path(path).exists():
+        with h5py.File(partial_path(path), "r") as begun:
+            _check_schema(begun, partial_path(path), require_complete=False)
+            _check_same_content(begun.attrs, resume_attrs, partial_path(path))
+
+
+def _check_same_content(begun: h5py.AttributeManager, attrs: dict, path: pathlib.Path) -> None:
+    """Refuse to resume `path` with a config (`attrs`) other than the one it was begun with, naming the
+    first entries that differ."""
+    old = {"seed": begun["seed"].item(), **content_entries(str(begun["config_yaml"]))}
+    new = {"seed": attrs["seed"], **content_entries(str(attrs["config_yaml"]))}
+    differ = [f"{key} {old.get(key, '(absent)')} -> {new.get(key, '(absent)')}" for key in {**old, **new}
+              if old.get(key) != new.get(key)]
+    if differ:
+        more = f" and {len(differ) - 5} more" if len(differ) > 5 else ""
+        raise DatasetError(f"{path} ({int(begun['groups_done'])}/{int(begun['groups_total'])} groups) was begun "
+                           f"with another config ({', '.join(differ[:5])}{more}): resume it with the config it was "
+                           "begun with, or delete it (generate.py --fresh) to start afresh")
 
 
 def filter_ids(ds: h5py.Dataset) -> list[int]:
@@ -180,6 +226,17 @@ class Dataset:
 
     def __len__(self) -> int:
         return len(self.split)
+
+    def fingerprint(self) -> str:
+        """A short hash of the file's arrays: the image size, every array but the images, and the images of
+        the first and the last sample. Two files of one config and seed made on one machine share it; any
+        other config or seed changes the draws (labels, joint angles) or every image's look, and so it."""
+        digest = hashlib.sha1(repr(self.image_shape).encode())
+        for name in DATASETS:
+            data = self._file[name]
+            for part in (data[:1], data[-1:]) if name.startswith("images/") else (data[:],):
+                digest.update(np.ascontiguousarray(part).tobytes())
+        return digest.hexdigest()[:16]
 
     def indices(self, split: str) -> np.ndarray:
         """Sample indices of one split ('train', 'val' or 'test'), sorted."""
