@@ -2,7 +2,9 @@
 
     python experiments/train.py [CONFIG.yaml] [dotted.key=value ...] --dataset PATH
 
-Writes runs/<name>/: config.yaml, train_provenance.json, train.log, metrics.jsonl, checkpoints/{latest,best}.
+Writes runs/<name>/: config.yaml, train_provenance.json, dataset.json, train.log, metrics.jsonl,
+checkpoints/{latest,best}. A run directory holding a training of another config or dataset is refused
+(train under another name= or delete it to start afresh).
 """
 
 from research.env import configure

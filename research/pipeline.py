@@ -158,7 +158,8 @@ def finished_twin(config: Config, stage: str) -> pathlib.Path | None:
     return None
 
 
-TWIN_FILES = {"train": ("checkpoints", "metrics.jsonl", "train.log", "train_provenance.json"), "eval": ("eval",)}
+TWIN_FILES = {"train": ("checkpoints", "metrics.jsonl", "train.log", "train_provenance.json", "dataset.json"),
+              "eval": ("eval",)}  # dataset.json: research.runs.DATASET_FILE, the dataset the training is bound to
 
 
 def adopt(config: Config, stage: str, twin: pathlib.Path) -> dict:

@@ -133,12 +133,13 @@ def measured_cells(s: dict) -> str:
 
 
 def _machine(path: pathlib.Path) -> str:
-    """Host, devices and commit from a provenance file."""
+    """Host, processor, devices and commit from a provenance file."""
     if not path.exists():
         return "unknown"
     prov = json.loads(path.read_text())
     m = prov["machine"]
-    return f"{m.get('host')} ({m.get('cpus')} CPUs, {m.get('jax_devices')}), commit {prov['git_commit'][:12]}"
+    return (f"{m.get('host')} ({m.get('cpus')} CPUs, {m.get('cpu_model', 'CPU model not recorded')}, "
+            f"{m.get('jax_devices')}), commit {prov['git_commit'][:12]}")
 
 
 def manifest(base: Config, points: list[tuple[str, Config]], command: str, seconds: float,

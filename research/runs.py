@@ -1,4 +1,10 @@
-"""Run directories: `runs/<name>/` holding the resolved config, the machine record, logs and metrics."""
+"""Run directories: `runs/<name>/` holding the resolved config, the machine record, logs and metrics.
+
+A run directory that holds a training (checkpoints or metrics) belongs to the config it was trained with
+(its `config.yaml`, up to entries that do not change the training: `research.pipeline.stage_key`) and to
+one dataset (`dataset.json`: its path and `Dataset.fingerprint`). `claim` refuses to train in it with
+anything else; to start afresh, train under another `name` or delete the directory.
+"""
 
 from __future__ import annotations
 
@@ -10,8 +16,15 @@ import platform
 import subprocess
 import sys
 from importlib import metadata
+from typing import Any
 
-from research.config import Config, to_yaml
+from omegaconf import OmegaConf
+
+from research.config import Config, ConfigError, load_config, to_yaml
+from research.data.dataset import Dataset, DatasetError
+from research.errors import Refusal
+from research.pipeline import stage_key
+from research.sim import cameras
 
 PACKAGES = ("jax", "jaxlib", "flax", "optax", "orbax-checkpoint", "mujoco", "mujoco-mjx", "warp-lang", "pin",
             "nlopt", "opencv-python-headless", "numpy", "h5py", "omegaconf")
@@ -41,9 +54,32 @@ def git_commit() -> str:
         return "unknown"
 
 
+def _cpuinfo(field: str) -> str | None:
+    """The first value of `field` in /proc/cpuinfo (Linux), or None."""
+    try:
+        lines = pathlib.Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return None
+    return next((line.split(":", 1)[1].strip() for line in lines if line.split(":")[0].strip() == field), None)
+
+
+def cpu_model() -> str:
+    """The processor's model name. XLA compiles its CPU code for the processor it runs on, so float results
+    can differ in their last bits between processors."""
+    return _cpuinfo("model name") or platform.processor() or "unknown"
+
+
+def cpu_vector_extensions() -> str:
+    """The processor's vector instruction sets (SSE4, AVX, AVX2, FMA, AVX-512, AMX), which XLA's CPU code is
+    compiled for: a virtual machine's model name may not tell them apart ('unknown' off Linux)."""
+    flags = _cpuinfo("flags")
+    return " ".join(f for f in flags.split() if f.startswith(("sse4", "avx", "fma", "amx"))) if flags else "unknown"
+
+
 def machine() -> dict[str, str]:
-    """What this ran on: host, processor, cores, accelerator devices."""
+    """What this ran on: host, processor model and vector extensions, cores, accelerator devices."""
     info = {"host": platform.node(), "platform": platform.platform(), "python": sys.version.split()[0],
+            "cpu_model": cpu_model(), "cpu_vector_extensions": cpu_vector_extensions(),
             "cpus": str(os.cpu_count())}
     try:
         import jax
@@ -66,7 +102,94 @@ def trained_on(run_dir: pathlib.Path) -> str:
     if not path.exists():
         return ""
     machine = json.loads(path.read_text())["machine"]
-    return f"{machine['host']}, {machine['cpus']} CPUs, jax on {machine['jax_devices']}"
+    return f"{machine['host']}, {machine['cpus']} CPUs ({machine.get('cpu_model', 'model not recorded')}), " \
+           f"jax on {machine['jax_devices']}"
+
+
+class RunMismatch(Refusal):
+    """A run directory holds a training of another config or another dataset."""
+
+
+DATASET_FILE = "dataset.json"  # in a run directory: the dataset its training is bound to
+
+
+def holds_training(path: pathlib.Path) -> bool:
+    """Whether a run directory holds (part of) a training that a `train` call would resume."""
+    return (path / "metrics.jsonl").exists() or (path / "checkpoints").exists()
+
+
+_AFRESH = "it is not resumed; train under another name (name=...) or delete {path} to start afresh"
+
+
+def claim(config: Config, dataset: Dataset) -> None:
+    """Make `runs/<name>/` ready for training `config` on `dataset`: created, and bound to this dataset
+    unless it holds a training of another one. Raises before anything in it is changed: `DatasetError` if
+    the dataset's images are not the size `scene.image_scale` gives (the trials render at that size),
+    `RunMismatch` naming what differs if the directory holds a training of another config (training stage
+    key) or dataset (fingerprint)."""
+    width, height = cameras.crop_size(config.scene.image_scale)
+    if dataset.image_shape != (height, width):
+        raise DatasetError(f"{dataset.path} holds {dataset.image_shape[0]}x{dataset.image_shape[1]} images, but "
+                           f"scene.image_scale={config.scene.image_scale} gives {height}x{width} (the size the "
+                           f"trials render at): train with the scale it was made with (scene.image_scale="
+                           f"{dataset.image_shape[1] / cameras.CROP[0]:g}) or generate a dataset at this scale")
+    path = pathlib.Path(config.run_root) / config.name
+    bound = path / DATASET_FILE
+    fingerprint = dataset.fingerprint()
+    if holds_training(path):
+        _check_config(path, config)
+        if bound.exists():
+            old = json.loads(bound.read_text())
+            if old["fingerprint"] != fingerprint:
+                raise RunMismatch(f"{path} holds a training on another dataset ({old['path']}, fingerprint "
+                                  f"{old['fingerprint']}; given {dataset.path}, fingerprint {fingerprint}): "
+                                  f"{_AFRESH.format(path=path)}")
+    path.mkdir(parents=True, exist_ok=True)
+    bound.write_text(json.dumps({"path": str(dataset.path), "fingerprint": fingerprint}, indent=2))
+
+
+def _check_config(path: pathlib.Path, config: Config) -> None:
+    """Refuse `config` for a run directory whose config.yaml has another training stage key."""
+    try:
+        old = load_config(path / "config.yaml")
+    except ConfigError as err:
+        raise RunMismatch(f"{path} holds a training whose config.yaml cannot be read ({err}): "
+                          f"{_AFRESH.format(path=path)}") from None
+    if stage_key(old, "train") == stage_key(config, "train"):
+        return
+    differ = _training_differences(old, config)
+    more = f" and {len(differ) - 5} more" if len(differ) > 5 else ""
+    raise RunMismatch(f"{path} holds a training of another config ({', '.join(differ[:5])}{more}): "
+                      f"{_AFRESH.format(path=path)}")
+
+
+def _training_differences(old: Config, new: Config) -> list[str]:
+    """'key old -> new' for each entry whose change alone changes the training stage key (every differing
+    entry if none does alone)."""
+    old_tree, new_tree = (OmegaConf.to_container(OmegaConf.structured(c)) for c in (old, new))
+    old_entries, new_entries = _flat(old_tree), _flat(new_tree)
+    differ = [k for k in old_entries if old_entries[k] != new_entries.get(k)]
+    key = stage_key(old, "train")
+
+    def matters(entry: str) -> bool:
+        tree = OmegaConf.create(old_tree)
+        OmegaConf.update(tree, entry, new_entries[entry], merge=False)
+        try:
+            changed = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), tree))
+            return stage_key(changed, "train") != key
+        except Exception:  # the entry alone makes no valid config (e.g. points_min > points_max): name it
+            return True
+
+    named = [k for k in differ if matters(k)] or differ
+    return [f"{k} {old_entries[k]} -> {new_entries[k]}" for k in named]
+
+
+def _flat(tree: dict, prefix: str = "") -> dict[str, Any]:
+    """A nested config tree as {dotted key: value}."""
+    out = {}
+    for k, v in tree.items():
+        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+    return out
 
 
 def run_dir(config: Config, job: str) -> pathlib.Path:

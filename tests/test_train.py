@@ -1,9 +1,13 @@
-"""The trainer: a tiny model overfits 32 samples; resume after an interrupt is bit-exact; a 4-device
-data-parallel step equals a 1-device step; a non-finite loss stops the run; the predictor loads a run."""
+"""The trainer: a tiny model overfits 32 samples; resume after an interrupt is bit-exact; a run directory
+refuses another config or dataset; a 4-device data-parallel step equals a 1-device step; a non-finite loss
+stops the run; a damaged checkpoint is named; the predictor loads a run."""
 
+import contextlib
 import json
 import os
+import pathlib
 import pickle
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -13,22 +17,24 @@ import numpy as np
 import pytest
 from flax import nnx
 
-from research.config import load_config
-from research.data.dataset import Dataset, write_synthetic
+from research.config import ConfigError, load_config
+from research.data.dataset import Dataset, DatasetError, write_synthetic
+from research.evaluate.runner import evaluate
 from research.loss import head_spec
 from research.model import registry
 from research.model.config import TINY
+from research.runs import RunMismatch
 from research.seeding import jax_key
 from research.train import metrics, step as step_module
-from research.train.checkpoints import restore_params
+from research.train.checkpoints import CheckpointError, Checkpoints, restore_params
 from research.train.optimizer import learning_rate, make_optimizer
 from research.train.predictor import Predictor
 from research.train.step import Steps, data_mesh
 from research.train.trainer import NonFiniteLoss, padded, train
 
 H, W = 24, 32
-SMALL = [*TINY, "model.stage_sizes=[1]", "model.enc_layers=0", "train.batch_size=8", "train.lr=3e-3",
-         "train.augment=false"]
+SMALL = [*TINY, "scene.image_scale=0.05", "model.stage_sizes=[1]", "model.enc_layers=0", "train.batch_size=8",
+         "train.lr=3e-3", "train.augment=false"]  # image_scale 0.05: the 24x32 images of the synthetic data
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -44,8 +50,44 @@ def dataset(tmp_path_factory):
     return write_synthetic(tmp_path_factory.mktemp("data") / "tiny.h5", groups=6, points=8, height=H, width=W, seed=0)
 
 
+@pytest.fixture(scope="module")
+def finished(dataset, tmp_path_factory):
+    """A run 'r' trained 1 epoch on `dataset`; tests that change it work on a copy (`copy_of`)."""
+    return train(config(tmp_path_factory.mktemp("finished"), "r", "train.epochs=1"), dataset)
+
+
+def copy_of(run, tmp_path):
+    shutil.copytree(run, tmp_path / run.name)
+    return tmp_path / run.name
+
+
 def config(tmp_path, name, *overrides):
     return load_config(None, [*SMALL, f"name={name}", f"run_root={tmp_path}", *overrides])
+
+
+class Killed(Exception):
+    """Stands for the training process being killed."""
+
+
+@contextlib.contextmanager
+def killed_before_checkpoint(epoch):
+    """The train() call inside is killed just before it saves the checkpoint of `epoch` (that epoch's metrics
+    line is written by then, as in a run killed between the two)."""
+    real = Checkpoints.save
+
+    def save(self, params, opt_state, meta, best=None):
+        if meta["epoch"] == epoch:
+            raise Killed
+        real(self, params, opt_state, meta, best)
+
+    with pytest.MonkeyPatch.context() as patch, pytest.raises(Killed):
+        patch.setattr(Checkpoints, "save", save)
+        yield
+
+
+def files(run) -> dict:
+    """Every file of a run directory and its bytes."""
+    return {str(p.relative_to(run)): p.read_bytes() for p in sorted(run.rglob("*")) if p.is_file()}
 
 
 def make_steps(cfg, mesh, tx=None):
@@ -99,9 +141,9 @@ def test_tiny_model_overfits_32_samples(dataset, tmp_path):
 def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
     noisy = ["train.augment=true", "train.shift_pixels=2", "model.dropout=0.2"]  # their keys must resume too
     whole = train(config(tmp_path, "whole", "train.epochs=3", *noisy), dataset)
-    interrupted = train(config(tmp_path, "parts", "train.epochs=1", *noisy), dataset)
-    with (interrupted / "metrics.jsonl").open("a") as file:  # an epoch logged but killed before its checkpoint
-        file.write(json.dumps({"epoch": 2, "train/loss": 0.0}) + "\n")
+    with killed_before_checkpoint(2):  # epoch 2 logged, its checkpoint not written
+        train(config(tmp_path, "parts", "train.epochs=3", *noisy), dataset)
+    assert len((tmp_path / "parts" / "metrics.jsonl").read_text().splitlines()) == 2
     resumed = train(config(tmp_path, "parts", "train.epochs=3", *noisy), dataset)
     _, shapes = nnx.split(nnx.eval_shape(lambda: registry.build(config(tmp_path, "x").model, (H, W),
                                                                 registry.init_rngs(0))))
@@ -118,6 +160,81 @@ def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
                 "train/err_mm_close", "val/loss", "val/err_mm", "val/err_mm_close", "val/zero_err_mm_close"):
         assert key in lines[-1]
     assert (whole / "checkpoints" / "best").is_dir()
+
+
+def test_a_finished_run_refuses_another_dataset_and_keeps_its_files(dataset, finished, tmp_path):
+    """A run directory is bound to its dataset: the same config and name on a regenerated dataset of other
+    content (another seed here) is refused, naming both files, and nothing of the old run changes."""
+    run = copy_of(finished, tmp_path)
+    before = files(run)
+    other = write_synthetic(tmp_path / "other.h5", groups=6, points=8, height=H, width=W, seed=1)
+    with pytest.raises(RunMismatch, match=f"another dataset \\({dataset}.*given {other}.*delete {run}"):
+        train(config(tmp_path, "r", "train.epochs=1"), other)
+    assert files(run) == before
+
+
+def test_an_unfinished_run_refuses_another_config_and_keeps_its_files(dataset, tmp_path):
+    """A killed run resumed with another learning rate, or with another image size (and its dataset), is
+    refused naming the entries that differ, before config.yaml, the provenance or a checkpoint change."""
+    with killed_before_checkpoint(2):
+        train(config(tmp_path, "r", "train.epochs=3"), dataset)
+    run = tmp_path / "r"
+    before = files(run)
+    with pytest.raises(RunMismatch, match="another config \\(train.lr 0.003 -> 0.001\\).*name=.*delete"):
+        train(config(tmp_path, "r", "train.epochs=3", "train.lr=1e-3"), dataset)
+    bigger = write_synthetic(tmp_path / "bigger.h5", groups=6, points=8, height=60, width=80, seed=0)
+    with pytest.raises(RunMismatch, match="scene.image_scale 0.05 -> 0.125"):
+        train(config(tmp_path, "r", "train.epochs=3", "scene.image_scale=0.125"), bigger)
+    with pytest.raises(RunMismatch, match="train.epochs 3 -> 5"):  # more epochs: another schedule, another run
+        train(config(tmp_path, "r", "train.epochs=5"), dataset)
+    assert files(run) == before
+
+
+def test_a_run_resumes_from_a_copy_of_its_dataset_and_with_entries_that_change_no_result(dataset, tmp_path):
+    with killed_before_checkpoint(2):
+        train(config(tmp_path, "r", "train.epochs=2"), dataset)
+    copy = tmp_path / "copy.h5"
+    copy.write_bytes(pathlib.Path(dataset).read_bytes())
+    run = train(config(tmp_path, "r", "train.epochs=2", "train.checkpoint_every=2", "eval.trials=3"), copy)
+    assert json.loads((run / "dataset.json").read_text())["path"] == str(copy)
+    assert [json.loads(line)["epoch"] for line in (run / "metrics.jsonl").read_text().splitlines()] == [1, 2]
+
+
+def test_a_dataset_of_another_image_size_than_the_scene_scale_is_refused(dataset, tmp_path):
+    with pytest.raises(DatasetError, match="24x32 images, but scene.image_scale=0.25 gives 120x160.*0.05"):
+        train(config(tmp_path, "r", "scene.image_scale=0.25"), dataset)
+    assert not (tmp_path / "r").exists()
+
+
+def test_evaluation_refuses_a_network_of_another_image_size_and_a_missing_run(finished, tmp_path):
+    run = copy_of(finished, tmp_path)
+    with pytest.raises(ConfigError, match="scene.image_scale.*120x160.*trained on 24x32"):
+        evaluate(config(tmp_path, "r", "scene.image_scale=0.25"), run, run / "eval")
+    for source, problem in ((tmp_path / "missing", "does not exist"), (tmp_path / "empty", "no best checkpoint"),
+                            (tmp_path / "file", "is a file")):
+        if source.name == "empty":
+            source.mkdir()
+        elif source.name == "file":
+            source.write_text("")
+        with pytest.raises(CheckpointError, match=problem):
+            evaluate(config(tmp_path, "r"), source, tmp_path / "out")
+    assert not (run / "eval").exists() and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("damage", ["meta", "arrays"])
+def test_a_damaged_checkpoint_is_named_with_the_way_on(dataset, finished, tmp_path, damage):
+    run = copy_of(finished, tmp_path)
+    for which in ("latest", "best"):
+        step = run / "checkpoints" / which / "1"
+        if damage == "meta":
+            (step / "meta" / "metadata").write_text("{not json")
+        else:
+            for chunk in (step / "params" / "ocdbt.process_0" / "d").iterdir():
+                chunk.write_bytes(b"damaged")
+    with pytest.raises(CheckpointError, match=f"best checkpoint of {run} \\(epoch 1.*Predictor.load\\(run_dir, 'lat"):
+        Predictor.load(run)
+    with pytest.raises(CheckpointError, match=f"latest checkpoint of {run} \\(epoch 1.*start afresh \\(delete {run}"):
+        train(config(tmp_path, "r", "train.epochs=1"), dataset)
 
 
 def test_sparse_checkpoints_keep_training_and_the_best_epoch(dataset, tmp_path):
@@ -138,7 +255,8 @@ def test_sparse_checkpoints_keep_training_and_the_best_epoch(dataset, tmp_path):
     scores = scores if all(np.isfinite(scores)) else [line["val/err_mm"] for line in lines]
     _, best_meta = restore_params(sparse, shapes, "best")
     assert best_meta["epoch"] == 1 + int(np.argmin(scores))
-    resumed = train(config(tmp_path, "sparse_parts", "train.epochs=2", "train.checkpoint_every=2"), dataset)
+    with killed_before_checkpoint(3):
+        train(config(tmp_path, "sparse_parts", "train.epochs=3", "train.checkpoint_every=2"), dataset)
     resumed = train(config(tmp_path, "sparse_parts", "train.epochs=3", "train.checkpoint_every=2"), dataset)
     c, _ = restore_params(resumed, shapes, "latest")
     for x, y in zip(jax.tree.leaves(b), jax.tree.leaves(c)):  # resumed from epoch 2's checkpoint: exact
@@ -163,8 +281,10 @@ def test_predictor_loads_a_run_and_pickles(dataset, tmp_path):
 
 
 def test_nonfinite_loss_stops_and_keeps_last_checkpoint(dataset, tmp_path, monkeypatch):
-    cfg = config(tmp_path, "nan", "train.epochs=1")
-    run = train(cfg, dataset)
+    cfg = config(tmp_path, "nan", "train.epochs=2")
+    with killed_before_checkpoint(2):
+        train(cfg, dataset)
+    run = tmp_path / "nan"
     real = step_module.mph_loss
 
     def poisoned(*args, **kwargs):
@@ -173,7 +293,7 @@ def test_nonfinite_loss_stops_and_keeps_last_checkpoint(dataset, tmp_path, monke
 
     monkeypatch.setattr(step_module, "mph_loss", poisoned)
     with pytest.raises(NonFiniteLoss, match="epoch 2.*last good checkpoint \\(epoch 1\\)"):
-        train(config(tmp_path, "nan", "train.epochs=2"), dataset)
+        train(cfg, dataset)
     _, shapes = nnx.split(nnx.eval_shape(lambda: registry.build(cfg.model, (H, W), registry.init_rngs(0))))
     params, meta = restore_params(run, shapes, "latest")
     assert meta["epoch"] == 1 and all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(params))

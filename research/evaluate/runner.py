@@ -26,7 +26,7 @@ import numpy as np
 from concurrent.futures import ProcessPoolExecutor
 from typing import Sequence
 
-from research.config import Config, to_yaml
+from research.config import Config, ConfigError, to_yaml
 from research.control.estimators import EstimatorFactory, make_network, make_oracle
 from research.control.kinematics import Kinematics
 from research.env import configure
@@ -37,16 +37,16 @@ from research.evaluate.plant import setup_trial, trial_world
 from research.evaluate.trial import TrialSpec, bit_for, judge, trial_specs
 from research.runs import provenance
 from research.seeding import stream
-from research.sim import world
+from research.sim import cameras, world
 
 
 def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_dir: str | pathlib.Path) -> dict:
     """Run every trial, write the outputs into `out_dir`, return the summary (JSON-serialisable)."""
+    factory = estimator_factory(config, source)  # checks the run directory before anything is written
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.yaml").write_text(to_yaml(config))
     (out_dir / "provenance.json").write_text(json.dumps(provenance(), indent=2))
-    factory = estimator_factory(config, source)
     label = model_label(config)
     specs = trial_specs(config.eval, list(config.scene.screws))
     start = time.perf_counter()
@@ -74,12 +74,22 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
 
 
 def estimator_factory(config: Config, source: str | pathlib.Path | EstimatorFactory) -> EstimatorFactory:
-    """The factory each worker calls once: oracle (seeded from the run seed) or the network of `source`."""
+    """The factory each worker calls once: oracle (seeded from the run seed) or the network of `source`, a run
+    directory whose best checkpoint must exist and take the images the trials render
+    (`CheckpointError`, `ConfigError` otherwise)."""
     if config.eval.estimator == "oracle":
         seed = int(stream(config.seed, "noise", config.eval.seed_offset).integers(2**31))
         return functools.partial(make_oracle, config.eval.oracle_noise, seed)
     if callable(source):
         return source
+    from research.train.checkpoints import read_meta  # imports jax and orbax: only when a network is used
+
+    trained = tuple(read_meta(pathlib.Path(source))["image_shape"])
+    width, height = cameras.crop_size(config.scene.image_scale)
+    if trained != (height, width):
+        raise ConfigError(f"config key 'scene.image_scale': {config.scene.image_scale} renders {height}x{width} "
+                          f"images, but the network of {source} was trained on {trained[0]}x{trained[1]}: evaluate "
+                          f"it at its own scale (scene.image_scale={trained[1] / cameras.CROP[0]:g})")
     return functools.partial(make_network, str(source))
 
 

@@ -3,7 +3,8 @@ for resume) and `<run_dir>/checkpoints/best/<epoch>/` (parameters, meta; for the
 
 `meta` (JSON): epoch (epochs completed), step (optimiser steps done), best_score (mm, lower is better),
 image_shape [H, W]. Orbax writes each checkpoint to a temporary folder and renames it when complete, so a
-run killed mid-save keeps its previous checkpoint.
+run killed mid-save keeps its previous checkpoint. A checkpoint that is missing or cannot be read (damaged
+on disk) raises `CheckpointError`, naming its folder and epoch and the way to go on.
 """
 
 from __future__ import annotations
@@ -13,6 +14,12 @@ from typing import Any
 
 import jax
 import orbax.checkpoint as ocp
+
+from research.errors import Refusal
+
+
+class CheckpointError(Refusal, OSError):
+    """A run directory's checkpoint is missing or cannot be read."""
 
 
 def _manager(run_dir: pathlib.Path, which: str, create: bool = True) -> ocp.CheckpointManager:
@@ -29,6 +36,7 @@ class Checkpoints:
     """The latest and best checkpoints of one run directory."""
 
     def __init__(self, run_dir: pathlib.Path):
+        self.run_dir = run_dir
         self.latest = _manager(run_dir, "latest")
         self.best = _manager(run_dir, "best")
 
@@ -48,7 +56,7 @@ class Checkpoints:
         epoch = self.latest.latest_step()
         if epoch is None:
             return None
-        got = self.latest.restore(epoch, args=ocp.args.Composite(
+        got = _restore(self.latest, self.run_dir, "latest", epoch, ocp.args.Composite(
             params=ocp.args.StandardRestore(abstract(params)), opt_state=ocp.args.StandardRestore(abstract(opt_state)),
             meta=ocp.args.JsonRestore()))
         return got["params"], got["opt_state"], dict(got["meta"])
@@ -60,14 +68,51 @@ class Checkpoints:
             manager.close()
 
 
+def _restore(manager: ocp.CheckpointManager, run_dir: pathlib.Path, which: str, epoch: int, args: Any) -> Any:
+    """`manager.restore(epoch, args)`, or `CheckpointError` saying which checkpoint is damaged and what to do."""
+    try:
+        return manager.restore(epoch, args=args)
+    except Exception as err:  # orbax, tensorstore and json each raise their own kinds for a damaged file
+        afresh = f"delete {run_dir} or train under another name="
+        if which == "latest":
+            way = f"a resume needs it, so start afresh ({afresh}); its best checkpoint may still be evaluated"
+        else:
+            way = (f"its latest checkpoint may still be read (Predictor.load(run_dir, 'latest')), or train afresh "
+                   f"({afresh})")
+        detail = (str(err).splitlines() or [""])[0][:160]
+        folder = run_dir / "checkpoints" / which / str(epoch)
+        raise CheckpointError(f"the {which} checkpoint of {run_dir} (epoch {epoch}, {folder}) cannot be read "
+                              f"({type(err).__name__}: {detail}): {way}") from err
+
+
+def _saved_epoch(run_dir: pathlib.Path, which: str) -> int:
+    """The epoch of a run's `which` checkpoint; `CheckpointError` if the run directory or checkpoint is missing."""
+    run_dir = pathlib.Path(run_dir)
+    if not run_dir.is_dir():
+        raise CheckpointError(f"run directory {run_dir} " + ("is a file, not a directory" if run_dir.exists() else
+                                                             "does not exist"))
+    folder = run_dir / "checkpoints" / which
+    epoch = _manager(run_dir, which, create=False).latest_step() if folder.is_dir() else None
+    if epoch is None:
+        raise CheckpointError(f"no {which} checkpoint under {folder}: {run_dir} holds no trained network "
+                              "(train it first: experiments/train.py)")
+    return epoch
+
+
+def read_meta(run_dir: pathlib.Path, which: str = "best") -> dict:
+    """The meta of a run's `which` checkpoint, read without its parameters (e.g. its image_shape [H, W])."""
+    epoch = _saved_epoch(run_dir, which)
+    manager = _manager(pathlib.Path(run_dir), which, create=False)
+    got = _restore(manager, pathlib.Path(run_dir), which, epoch, ocp.args.Composite(meta=ocp.args.JsonRestore()))
+    manager.close()
+    return dict(got["meta"])
+
+
 def restore_params(run_dir: pathlib.Path, params: Any, which: str = "best") -> tuple[Any, dict]:
     """(params, meta) of a run's `which` ('best' or 'latest') checkpoint, shaped like `params`."""
-    folder = pathlib.Path(run_dir) / "checkpoints" / which
-    epoch = _manager(pathlib.Path(run_dir), which, create=False).latest_step() if folder.is_dir() else None
-    if epoch is None:
-        raise FileNotFoundError(f"no {which} checkpoint under {folder}")
+    epoch = _saved_epoch(run_dir, which)
     manager = _manager(pathlib.Path(run_dir), which, create=False)
-    got = manager.restore(epoch, args=ocp.args.Composite(params=ocp.args.StandardRestore(abstract(params)),
-                                                         meta=ocp.args.JsonRestore()))
+    got = _restore(manager, pathlib.Path(run_dir), which, epoch, ocp.args.Composite(
+        params=ocp.args.StandardRestore(abstract(params)), meta=ocp.args.JsonRestore()))
     manager.close()
     return got["params"], dict(got["meta"])

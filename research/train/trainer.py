@@ -6,9 +6,10 @@ one line of metrics appended to `<run_dir>/metrics.jsonl` (keys in `research.tra
 checkpoint (`research.train.checkpoints`) every `train.checkpoint_every` epochs and after the last: the latest
 state, and the best parameters so far by validation close-range error (|d| < 16 mm; overall error if no val
 sample is that close; the train metric if there is no val split), which are held on the device between
-checkpoints. Calling `train` again with the same config resumes from the latest checkpoint and gives
-bit-identical parameters to an uninterrupted run (epochs after that checkpoint are trained again). A
-non-finite loss stops the run before its epoch is saved.
+checkpoints. Calling `train` again with the same config and dataset resumes from the latest checkpoint and
+gives bit-identical parameters to an uninterrupted run (epochs after that checkpoint are trained again);
+with another config or dataset it is refused (`research.runs.claim`). A non-finite loss stops the run
+before its epoch is saved.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ from flax import nnx
 from tqdm import tqdm
 
 from research import runs
-from research.config import Config
+from research.config import Config, ConfigError
 from research.data.dataset import Dataset, prefetch
+from research.errors import Refusal
 from research.loss import head_spec
 from research.model import registry
 from research.seeding import jax_key
@@ -36,7 +38,7 @@ from research.train.optimizer import make_optimizer
 from research.train.step import Steps, data_mesh
 
 
-class NonFiniteLoss(FloatingPointError):
+class NonFiniteLoss(Refusal, FloatingPointError):
     """The training loss became NaN or inf."""
 
 
@@ -105,11 +107,13 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
     ds = Dataset.open(dataset_path)
     mesh = data_mesh()
     if cfg.batch_size % mesh.size:
-        raise ValueError(f"train.batch_size={cfg.batch_size} must be a multiple of the {mesh.size} devices")
+        raise ConfigError(f"config key 'train.batch_size': {cfg.batch_size} must be a multiple of the {mesh.size} "
+                          "devices")
     steps_per_epoch = len(ds.indices("train")) // cfg.batch_size
     if steps_per_epoch == 0:
-        raise ValueError(f"train split of {dataset_path} has {len(ds.indices('train'))} samples, "
-                         f"fewer than train.batch_size={cfg.batch_size}")
+        raise ConfigError(f"config key 'train.batch_size': the train split of {dataset_path} has "
+                          f"{len(ds.indices('train'))} samples, fewer than train.batch_size={cfg.batch_size}")
+    runs.claim(config, ds)  # refuses a run directory of another config or dataset, before anything is written
     run_dir = runs.run_dir(config, "train")
     log = runs.job_logger(run_dir, "train")
     graphdef, params = nnx.split(registry.build(config.model, ds.image_shape, registry.init_rngs(config.seed)))

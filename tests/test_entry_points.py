@@ -1,0 +1,80 @@
+"""The entry points as a user meets them: a refusal is one line 'error: ...' with exit status 1 (the
+traceback on request), and `generate.py` neither mixes nor silently discards an interrupted dataset."""
+
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+from research import cli
+from research.config import ConfigError, load_config, to_yaml
+from research.data.dataset import DatasetWriter, partial_path
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+TINY_DATA = ["data.groups=4", "data.points_min=2", "data.points_max=2", "data.batch_groups=2",
+             "scene.image_scale=0.125"]
+
+
+def run(script, *args):
+    return subprocess.run([sys.executable, str(ROOT / "experiments" / script), *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_a_refusal_is_one_line_and_its_traceback_comes_on_request(tmp_path):
+    missing = tmp_path / "no_run"
+    done = run("evaluate.py", "--run", missing)
+    assert done.returncode == 1 and done.stdout == ""
+    assert done.stderr.strip().splitlines() == [f"error: run directory {missing} does not exist"]
+    assert not missing.exists()  # no eval/ folder left behind
+    asked = run("evaluate.py", "--run", missing, "--traceback")
+    assert asked.returncode == 1 and asked.stderr.startswith("Traceback")
+    assert asked.stderr.strip().splitlines()[-1].endswith(f"CheckpointError: run directory {missing} does not exist")
+
+
+def test_the_traceback_variable_keeps_tracebacks_and_other_errors_keep_theirs(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "excepthook", sys.__excepthook__)
+    monkeypatch.setenv("RESEARCH_TRACEBACK", "1")
+    cli.parse(cli.parser("test"), [])
+    assert sys.excepthook is sys.__excepthook__
+    monkeypatch.delenv("RESEARCH_TRACEBACK")
+    cli.parse(cli.parser("test"), [])
+    assert sys.excepthook is cli.refusal_in_one_line
+    cli.refusal_in_one_line(ConfigError, ConfigError("config key 'x': bad"), None)
+    assert capsys.readouterr().err == "error: config key 'x': bad\n"
+    try:
+        raise KeyError("a bug")
+    except KeyError as err:
+        cli.refusal_in_one_line(KeyError, err, err.__traceback__)
+    assert capsys.readouterr().err.startswith("Traceback")
+
+
+def _partial(path, overrides):
+    """The partial file a generation of `overrides` killed after one of its groups leaves (its attributes
+    as the generator writes them)."""
+    config = load_config(None, overrides)
+    attrs = {"config_yaml": to_yaml(config), "seed": config.seed, "provenance_json": "{}", "nominal_mjcf": "",
+             "ee_frame": "ee", "preprocessing": "", "groups_total": config.data.groups}
+    writer = DatasetWriter(path, 60, 80, attrs)
+    writer.close()
+
+
+def test_generate_neither_resumes_another_configs_partial_nor_discards_one_unasked(tmp_path):
+    out = tmp_path / "d.h5"
+    _partial(out, [*TINY_DATA, "seed=0"])
+    before = partial_path(out).read_bytes()
+    unasked = run("generate.py", *TINY_DATA, "seed=0", "--out", out)
+    assert unasked.returncode == 1 and unasked.stderr.strip().splitlines() == [
+        f"error: {partial_path(out)} holds an interrupted generation: continue it with --resume, or discard it "
+        "with --fresh"]
+    other = run("generate.py", *TINY_DATA, "seed=1", "--out", out, "--resume")
+    assert other.returncode == 1 and other.stderr.strip().splitlines() == [
+        f"error: {partial_path(out)} (0/4 groups) was begun with another config (seed 0 -> 1): resume it with "
+        "the config it was begun with, or delete it (generate.py --fresh) to start afresh"]
+    assert partial_path(out).read_bytes() == before and not out.exists()
+
+
+def test_generate_into_a_directory_is_refused_before_any_group_is_made(tmp_path):
+    done = run("generate.py", *TINY_DATA, "--out", tmp_path)
+    assert done.returncode == 1 and done.stderr.strip().splitlines() == [
+        f"error: dataset path {tmp_path} is a directory: give a file name (e.g. {tmp_path / 'data.h5'})"]
