@@ -13,7 +13,7 @@ from research.control.config import ControlConfig
 from research.control.estimators import OracleEstimator
 from research.control.ik import IKSolver
 from research.control.kinematics import Kinematics
-from research.control.servo import CONVERGED, STOPPED, Servo
+from research.control.servo import CONVERGED, PINNED, RUNNING, STOPPED, Servo
 
 JOINTS = [f"j{i}" for i in range(7)]
 Q0 = np.array([0.3, 0.5, -0.2, 1.0, 0.1, 0.4, -0.3])
@@ -129,6 +129,23 @@ def test_workspace_box_is_never_left(kin):
     assert np.all(np.abs(trace - p0)[:, :2] <= 0.01 + 1e-12)
     assert np.all(trace[:, 2] >= p0[2] - 0.002 - 1e-12)
     assert trace[-1, 2] == pytest.approx(p0[2] - 0.002, abs=1e-4)  # it went down to the floor, not past it
+
+
+def test_a_constant_wrong_estimate_stops_at_the_box_edge_instead_of_timing_out(kin):
+    """Each target is taken from the command, so an estimate stuck at 2 cm walks the tool to the box's side and
+    holds it there: the servo stops with a reason that says so. Pushed down onto the floor it keeps going
+    (that is how the tool presses onto the slot)."""
+    cfg = ControlConfig(workspace_half_size=0.01, workspace_floor=0.002)
+    p0, _ = kin.pose(Q0)
+
+    def stuck(offset):
+        return lambda head, torso, angles, truth: np.array([offset])
+
+    servo, _, trace = run_kinematic_loop(kin, cfg, p0, stuck([0.02, 0.0, 0.0]), seconds=5.0)
+    assert servo.log.status == STOPPED and servo.log.reason == PINNED, servo.log
+    assert trace[-1, 0] == pytest.approx(p0[0] - 0.01, abs=1e-3) and servo.log.estimates < 50
+    servo, _, trace = run_kinematic_loop(kin, cfg, p0, stuck([0.0, 0.0, 0.02]), seconds=5.0)
+    assert servo.log.status == RUNNING and trace[-1, 2] == pytest.approx(p0[2] - 0.002, abs=1e-4)
 
 
 def test_safety_helpers():

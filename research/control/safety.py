@@ -1,7 +1,8 @@
 """Safety limits of the servo, each enforced by construction (clip) rather than checked afterwards.
 
 - an estimate that is NaN/inf or longer than the trained range is refused (the servo stops),
-- the end-effector target and command stay inside a box around the screw,
+- the end-effector target and command stay inside a box around the screw, and estimates that keep asking to
+  leave it through a side or the top while the command is already there stop the servo (`pinned_at_box`),
 - the end-effector speed and each joint's speed stay below their limits,
 - joint commands stay inside the joint limits.
 """
@@ -27,6 +28,21 @@ def clamp_to_box(point: np.ndarray, center: np.ndarray, half_size: float, floor:
     """`point` (3,) clipped into the axis-aligned box around `center` (m): half side `half_size`, except
     that its bottom lies only `floor` below `center` (the tool may not go down into the fixture)."""
     return np.clip(point, center - np.array([half_size, half_size, floor]), center + half_size)
+
+
+def pinned_at_box(wanted: np.ndarray, command: np.ndarray, center: np.ndarray, half_size: float,
+                  tolerance: float) -> bool:
+    """Whether `wanted` (3,), a target before `clamp_to_box`, lies beyond one of the box's four sides or its
+    top and `command` (3,) is already on that face, within `tolerance` (m): the box then holds the arm where
+    it is, as far from the screw as it may go. The floor does not count: held on it, the tool presses down,
+    as it should on the slot."""
+    low, high = center - half_size, center + half_size
+    for axis in range(3):
+        if wanted[axis] > high[axis] and command[axis] >= high[axis] - tolerance:
+            return True
+        if axis < 2 and wanted[axis] < low[axis] and command[axis] <= low[axis] + tolerance:
+            return True
+    return False
 
 
 def limit_norm(vector: np.ndarray, max_norm: float) -> np.ndarray:

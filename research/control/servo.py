@@ -5,7 +5,10 @@ end-effector target  x* = x_ref - d, where x_ref is the end effector when the im
 By default x_ref is the *commanded* end effector (the intermediate target) rather than the
 encoder FK: then the loop settles exactly where the estimate is zero, whatever the tracking error
 of the finite-stiffness joints (with encoder FK it would settle with d equal to that lag).
-An estimate that is NaN or longer than `max_estimate` (outside the trained range) stops the motion.
+An estimate that is NaN or longer than `max_estimate` (outside the trained range) stops the motion, and so
+do `EDGE_ESTIMATES` estimates in a row that ask to leave the workspace box through a side or the top while
+the command is already there (reason 'pinned_at_workspace_edge': a constant wrong estimate does this, since
+each target is taken from where the last one led).
 
 50 Hz (`step`): v = gain (x* - y), clipped to `max_speed`; the intermediate target y += v dt is kept
 inside the workspace box; IK (orientation held at the start) gives q, whose change per tick is
@@ -25,6 +28,9 @@ from research.control.config import ControlConfig
 from research.control.ik import IKSolver
 
 RUNNING, CONVERGED, STOPPED = "running", "converged", "stopped"
+PINNED = "pinned_at_workspace_edge"  # the stop's reason when the estimates hold the tool at the box's edge
+EDGE_ESTIMATES = 10  # estimates in a row (1 s at 10 Hz) asking beyond the box while the command is on its edge
+EDGE_TOLERANCE = 0.001  # how close to the box's face the command counts as on it, m
 
 
 @dataclass
@@ -50,6 +56,7 @@ class Servo:
         self.target = self.command.copy()
         self.box_center = np.asarray(workspace_center, dtype=float)
         self.below = 0
+        self.pinned = 0  # estimates in a row asking beyond the box's side or top with the command on that face
         self.log = ServoLog()
 
     @property
@@ -71,8 +78,15 @@ class Servo:
         if problem:
             self._stop(problem)
             return
-        self.target = safety.clamp_to_box(reference - offset, self.box_center, self.cfg.workspace_half_size,
+        wanted = reference - offset
+        self.target = safety.clamp_to_box(wanted, self.box_center, self.cfg.workspace_half_size,
                                           self.cfg.workspace_floor)
+        pinned = safety.pinned_at_box(wanted, self.command, self.box_center, self.cfg.workspace_half_size,
+                                      EDGE_TOLERANCE)
+        self.pinned = self.pinned + 1 if pinned else 0
+        if self.pinned >= EDGE_ESTIMATES:
+            self._stop(PINNED)
+            return
         self.below = self.below + 1 if np.linalg.norm(offset) < self.cfg.converge_threshold else 0
         if self.below >= self.cfg.converge_ticks:
             self.log.status = CONVERGED
