@@ -76,9 +76,9 @@ def test_ik_respects_joint_limits_for_an_unreachable_target(kin):
     assert np.all(result.q >= kin.lower) and np.all(result.q <= kin.upper)
 
 
-def run_kinematic_loop(kin, cfg, goal, seconds=10.0, center=None):
-    """The servo on a perfect position-controlled arm (q = command), fed the true offset; `goal` is where the
-    ee should go, `center` the workspace box centre (default: the goal)."""
+def run_kinematic_loop(kin, cfg, goal, seconds=10.0, center=None, estimate=None):
+    """The servo on a perfect position-controlled arm (q = command), fed the true offset (or `estimate(true
+    offset)`); `goal` is where the ee should go, `center` the workspace box centre (default: the goal)."""
     center = goal if center is None else center
     servo = Servo(cfg, IKSolver(kin, tolerance=cfg.ik_tolerance), Q0, workspace_center=center)
     per_tick = round(cfg.control_hz / cfg.estimator_hz)
@@ -87,7 +87,7 @@ def run_kinematic_loop(kin, cfg, goal, seconds=10.0, center=None):
     for step in range(int(seconds * cfg.control_hz)):
         if step % per_tick == 0:
             ee = kin.pose(q)[0]
-            servo.on_estimate(ee - goal, servo.reference(q))
+            servo.on_estimate(ee - goal if estimate is None else estimate(ee - goal), servo.reference(q))
         if not servo.active:
             break
         q_new = servo.step()
@@ -138,12 +138,12 @@ def test_a_constant_wrong_estimate_stops_at_the_box_edge_instead_of_timing_out(k
     p0, _ = kin.pose(Q0)
 
     def stuck(offset):
-        return lambda head, torso, angles, truth: np.array([offset])
+        return lambda truth: np.array(offset)
 
-    servo, _, trace = run_kinematic_loop(kin, cfg, p0, stuck([0.02, 0.0, 0.0]), seconds=5.0)
+    servo, _, trace = run_kinematic_loop(kin, cfg, p0, seconds=5.0, estimate=stuck([0.02, 0.0, 0.0]))
     assert servo.log.status == STOPPED and servo.log.reason == PINNED, servo.log
     assert trace[-1, 0] == pytest.approx(p0[0] - 0.01, abs=1e-3) and servo.log.estimates < 50
-    servo, _, trace = run_kinematic_loop(kin, cfg, p0, stuck([0.0, 0.0, 0.02]), seconds=5.0)
+    servo, _, trace = run_kinematic_loop(kin, cfg, p0, seconds=5.0, estimate=stuck([0.0, 0.0, 0.02]))
     assert servo.log.status == RUNNING and trace[-1, 2] == pytest.approx(p0[2] - 0.002, abs=1e-4)
 
 
