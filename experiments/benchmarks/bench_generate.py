@@ -1,7 +1,7 @@
 """Benchmark data generation: samples/s end to end (IK + render + preprocess + write) and without the write.
 
-    python experiments/bench_generate.py [CONFIG] [key=value ...] [--groups 48] [--scales 0.25 0.5 1.0]
-                                         [--workers 1 2] [--variants "key=value ..." ...] [--end-to-end-only]
+    python experiments/benchmarks/bench_generate.py [CONFIG] [key=value ...] [--groups 48]
+        [--scales 0.25 0.5 1.0] [--workers 1 2] [--variants "key=value ..." ...] [--end-to-end-only] [--out FILE.md]
 
 Prints a Markdown table (machine, resolution, renderer, samples/s with and without writing). The first
 batch of each resolution is a warm-up (it compiles the batched IK) and is not timed. With --workers, a
@@ -20,16 +20,16 @@ import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
+from common import machine_line, table_header, table_row  # noqa: E402
 from research import cli  # noqa: E402
 from research.config import Config, replace  # noqa: E402
 from research.data.dataset import Dataset, DatasetWriter  # noqa: E402
 from research.data.device import DeviceSamples  # noqa: E402
 from research.data.generate import Generator, generate  # noqa: E402
-from research.runs import machine  # noqa: E402
 from research.sim.cameras import crop_size  # noqa: E402
 
 
-def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, float, float]:
+def bench(config: Config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, float, float]:
     """(samples, s without writing, s with writing) for `groups` groups after one warm-up batch. With
     `data.pipeline=device` "without writing" ends with the samples in device memory (block_until_ready);
     writing then includes the copy to the host; and one more batch, timed stage by stage, fills
@@ -88,8 +88,7 @@ def main() -> None:
 
 
 def _run(args: argparse.Namespace, config: Config) -> None:
-    m = machine()
-    print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}")
+    print(machine_line())
     if not args.end_to_end_only:
         _batches_table(args, config)
     if args.workers:
@@ -97,9 +96,8 @@ def _run(args: argparse.Namespace, config: Config) -> None:
 
 
 def _batches_table(args: argparse.Namespace, config: Config) -> None:
-    print("\n| resolution | renderer | pipeline | images | groups | samples | samples/s (no write) "
-          "| samples/s (with write) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("\n" + table_header("resolution", "renderer", "pipeline", "images", "groups", "samples",
+                              "samples/s (no write)", "samples/s (with write)"))
     stages = []  # the device pipeline's stage timings, printed under the table (and to stderr at once)
     for scale in args.scales:
         size = min(args.groups, config.data.batch_groups)  # the warm-up batch comes first: groups + size in all
@@ -108,8 +106,8 @@ def _batches_table(args: argparse.Namespace, config: Config) -> None:
         seconds = {}
         n, compute, total = bench(cfg, args.groups, seconds)
         w, h = crop_size(scale)
-        print(f"| {w}x{h} | {cfg.data.renderer} | {cfg.data.pipeline} | {cfg.data.image_compression} | {args.groups} "
-              f"| {n} | {n / compute:.0f} | {n / total:.0f} |", flush=True)
+        print(table_row(f"{w}x{h}", cfg.data.renderer, cfg.data.pipeline, cfg.data.image_compression, args.groups,
+                        n, f"{n / compute:.0f}", f"{n / total:.0f}"), flush=True)
         if seconds:
             stages.append(f"{w}x{h}, one batch of the device pipeline stage by stage (each waiting for the device): "
                           + ", ".join(f"{stage} {s:.2f} s" for stage, s in seconds.items()))
@@ -119,17 +117,16 @@ def _batches_table(args: argparse.Namespace, config: Config) -> None:
 
 
 def _end_to_end_table(args: argparse.Namespace, config: Config) -> None:
-    print("\n| resolution | renderer | overrides | workers | groups | samples "
-          "| samples/s, generate() start to finished file |")
-    print("|---|---|---|---|---|---|---|")
+    print("\n" + table_header("resolution", "renderer", "overrides", "workers", "groups", "samples",
+                              "samples/s, generate() start to finished file"))
     for scale in args.scales:
         for variant in args.variants:
             for workers in args.workers:
                 cfg = replace(config, [f"scene.image_scale={scale}", *variant.split()])
                 n, seconds = bench_end_to_end(cfg, args.groups, workers)
                 w, h = crop_size(scale)
-                print(f"| {w}x{h} | {cfg.data.renderer} | {variant or '-'} | {workers} | {args.groups} | {n} "
-                      f"| {n / seconds:.0f} |", flush=True)
+                print(table_row(f"{w}x{h}", cfg.data.renderer, variant or "-", workers, args.groups, n,
+                                f"{n / seconds:.0f}"), flush=True)
 
 
 if __name__ == "__main__":

@@ -1,18 +1,16 @@
 """Benchmark the network of a config: train-step throughput and batch-1 inference latency per resolution.
 
-    python experiments/bench_train.py [CONFIG.yaml] [dotted.key=value ...] [--resolutions 240x320 480x640]
-                                      [--batch 32] [--steps 10]
+    python experiments/benchmarks/bench_train.py [CONFIG.yaml] [dotted.key=value ...]
+        [--resolutions 240x320 480x640] [--batch 32] [--steps 10] [--out FILE.md]
 
-Random images and labels; the train step is the trainer's own (data-parallel over all local devices,
-AdamW, the MPH loss, the config's augmentation and image shifts; tables before session 11 ran without the
-shifts). Prints a Markdown table: samples/s of the train step (mean step time of `--steps`
-steps dispatched back to back, as the trainer runs them, after one compiling step; `--steps 0` times
-inference only), batch-1 inference latency of the deployed Predictor's forward pass (median of 20 calls,
-numpy images in, numpy offsets out, ms), the same fused for inference (`jit_forward(fuse=True)`: both
-cameras through one block-diagonal backbone, one matmul per attention's projections; timed alternately with the
-first, so that both see the same machine), and compile times. GPU tables before session 8's end waited for
-every step (median of blocking steps). On this 2-core CPU use few steps and small batches; the GPU target is >= 4,000 samples/s at
-240x320 and < 3 ms batch-1 (H100, model.compute_dtype=bfloat16).
+Random images and labels; the train step is the trainer's own (`common.TrainSteps`: data-parallel over all
+local devices, AdamW, the MPH loss, the config's augmentation and image shifts). Prints a Markdown table:
+samples/s of the train step (mean step time of `--steps` steps dispatched back to back, as the trainer runs
+them, after one compiling step; `--steps 0` times inference only), batch-1 inference latency of the deployed
+Predictor's forward pass (median of 20 calls, numpy images in, numpy offsets out, ms), the same fused for
+inference (`jit_forward(fuse=True)`: both cameras through one block-diagonal backbone, one matmul per
+attention's projections; timed alternately with the first, so that both see the same machine), and compile
+times. On a 2-core CPU use few steps and small batches.
 """
 
 from research.env import configure
@@ -24,23 +22,11 @@ import time  # noqa: E402
 
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
-from flax import nnx  # noqa: E402
 
+from common import TrainSteps, random_batch, table_header, table_row  # noqa: E402
 from research import cli  # noqa: E402
 from research.config import Config  # noqa: E402
-from research.loss import head_spec  # noqa: E402
-from research.model import registry  # noqa: E402
-from research.seeding import jax_key  # noqa: E402
-from research.train.optimizer import make_optimizer  # noqa: E402
 from research.train.predictor import jit_forward  # noqa: E402
-from research.train.step import Steps, data_mesh  # noqa: E402
-
-
-def random_batch(batch: int, shape: tuple[int, int], rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """Uint8 images, angles (rad) and labels (m) of the trainer's batch layout."""
-    image = lambda: rng.integers(0, 256, (batch, *shape, 3), dtype=np.uint8)  # noqa: E731
-    return {"head": image(), "torso": image(), "head_angles": rng.normal(0, 0.2, (batch, 2)).astype(np.float32),
-            "label": rng.normal(0, 0.03, (batch, 3)).astype(np.float32), "weight": np.ones(batch, np.float32)}
 
 
 def timed(fn, repeats: int) -> tuple[float, float]:
@@ -57,34 +43,7 @@ def timed(fn, repeats: int) -> tuple[float, float]:
     return first, float(np.median(times)) if times else float("nan")
 
 
-class TrainSteps:
-    """The trainer's jitted step for `config` at image size `shape` (H, W) on one random batch, ready to run."""
-
-    def __init__(self, config, shape: tuple[int, int], batch: int):
-        net = registry.build(config.model, shape, registry.init_rngs(config.seed))
-        self.graphdef, params = nnx.split(net)
-        self.spec = head_spec(config.model)
-        tx = make_optimizer(config.train, 1000)
-        self.steps = Steps(self.graphdef, self.spec, tx, config.train.loss_k, config.train.augment,
-                           jax_key(config.seed, "noise"), data_mesh(jax.local_devices()),
-                           config.train.shift_pixels)
-        self.state = {"params": self.steps.replicate(params), "opt": self.steps.replicate(tx.init(params))}
-        self.data = self.steps.shard_batch(random_batch(batch, shape, np.random.default_rng(0)))
-
-    def run(self, count: int) -> None:
-        """`count` steps dispatched back to back, as the trainer runs them, then one wait for the last."""
-        for _ in range(count):
-            self.state["params"], self.state["opt"], sums = self.steps.train(self.state["params"], self.state["opt"],
-                                                                            self.data, np.int32(0))
-        jax.block_until_ready(sums)
-
-    def compiled_text(self) -> str:
-        """The optimised HLO of the train step (instruction names as profiles show them)."""
-        return self.steps.train.lower(self.state["params"], self.state["opt"], self.data,
-                                      np.int32(0)).compile().as_text()
-
-
-def bench(config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, float]:
+def bench(config: Config, shape: tuple[int, int], batch: int, steps: int) -> dict[str, float]:
     """Train-step and inference timings of `config.model` at image size `shape` (H, W)."""
     train = TrainSteps(config, shape, batch)
     compile_train, step_s = float("nan"), float("nan")
@@ -116,7 +75,8 @@ def main() -> None:
     p.add_argument("--resolutions", nargs="+", type=cli.image_size, default=[(240, 320), (480, 640)],
                    help="HxW image sizes")
     p.add_argument("--batch", type=int, default=32, help="global train batch (a multiple of the device count)")
-    p.add_argument("--steps", type=int, default=10, help="timed train steps after the compiling one (0: inference only)")
+    p.add_argument("--steps", type=int, default=10,
+                   help="timed train steps after the compiling one (0: inference only)")
     p.add_argument("--out", default=None, help="also write the table to this file (e.g. results/bench/...md)")
     args, config = cli.parse(p)
     if args.steps < 0:
@@ -130,14 +90,13 @@ def _run(args: argparse.Namespace, config: Config) -> None:
     print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}, train.shift_pixels "
           f"{config.train.shift_pixels}, {len(devices)} x {devices[0].device_kind}, batch {args.batch}, "
           f"{args.steps} timed steps")
-    print("| resolution | train samples/s | train step s | batch-1 inference ms | same, fused for inference | "
-          "compile train s | compile infer s |")
-    print("|---|---|---|---|---|---|---|")
+    print(table_header("resolution", "train samples/s", "train step s", "batch-1 inference ms",
+                       "same, fused for inference", "compile train s", "compile infer s"))
     for h, w in args.resolutions:
         r = bench(config, (h, w), args.batch, args.steps)
         cell = lambda key, digits: "-" if np.isnan(r[key]) else f"{r[key]:.{digits}f}"  # noqa: E731
-        print(f"| {h}x{w} | {cell('samples_per_s', 1)} | {cell('step_s', 3)} | {cell('infer_ms', 1)} | "
-              f"{cell('infer_fused_ms', 1)} | {cell('compile_train_s', 1)} | {cell('compile_infer_s', 1)} |", flush=True)
+        print(table_row(f"{h}x{w}", cell("samples_per_s", 1), cell("step_s", 3), cell("infer_ms", 1),
+                        cell("infer_fused_ms", 1), cell("compile_train_s", 1), cell("compile_infer_s", 1)), flush=True)
 
 
 if __name__ == "__main__":

@@ -3,25 +3,30 @@ filter (`research.data.dataset.IMAGE_COMPRESSION`, as `DatasetWriter` stores the
 of an existing dataset file saves on its images; given one, also its first images written again with each of
 those filters and gzip level 4 with the byte shuffle: seconds and size.
 
-    python experiments/bench_write.py [--dataset runs/datasets/<key>.h5] [--groups 30] [--points 20] [--out FILE]
+    python experiments/benchmarks/bench_write.py [--dataset runs/datasets/<key>.h5] [--groups 30] [--points 20]
+        [--out FILE.md]
 
 The timed images are a grey level of 128 plus Gaussian noise of the scene's default camera_noise_std, which
 is what defeats LZF on rendered views too. Prints Markdown tables.
 """
 
-import argparse
-import pathlib
-import tempfile
-import time
+from research.env import configure
 
-import h5py
-import numpy as np
+configure()
 
-from research.cli import tee
-from research.data.dataset import IMAGE_COMPRESSION, filter_ids
-from research.runs import machine
-from research.sim.cameras import crop_size
-from research.sim.config import SceneConfig
+import argparse  # noqa: E402
+import pathlib  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+
+import h5py  # noqa: E402
+import numpy as np  # noqa: E402
+
+from common import machine_line, table_header, table_row  # noqa: E402
+from research.cli import tee  # noqa: E402
+from research.data.dataset import IMAGE_COMPRESSION, filter_ids  # noqa: E402
+from research.sim.cameras import crop_size  # noqa: E402
+from research.sim.config import SceneConfig  # noqa: E402
 
 
 def ms_per_group(height: int, width: int, compression: str, groups: int, points: int) -> float:
@@ -73,25 +78,23 @@ def main() -> None:
 
 
 def _run(args: argparse.Namespace) -> None:
-    m = machine()
-    print(f"machine: {m['host']}, {m['cpus']} CPUs\n")
-    print(f"| resolution | images | ms per group of {args.points} samples |")
-    print("|---|---|---|")
+    print(machine_line() + "\n")
+    print(table_header("resolution", "images", f"ms per group of {args.points} samples"))
     for scale in (0.25, 0.5, 1.0):
         width, height = crop_size(scale)
         for compression in IMAGE_COMPRESSION:
             ms = ms_per_group(height, width, compression, args.groups, args.points)
-            print(f"| {width}x{height} | {compression} | {ms:.1f} |", flush=True)
+            print(table_row(f"{width}x{height}", compression, f"{ms:.1f}"), flush=True)
     if args.dataset:
         with h5py.File(args.dataset, "r") as file:
             views = file["images/head"][:args.groups * args.points]
         print(f"\n{len(views)} head views of {args.dataset}, written again:\n")
-        print("| filter | ms per view, write | ms per view, read | size / raw |")
-        print("|---|---|---|---|")
-        filters = {**IMAGE_COMPRESSION, "gzip 4 + shuffle": {"compression": "gzip", "compression_opts": 4, "shuffle": True}}
+        print(table_header("filter", "ms per view, write", "ms per view, read", "size / raw"))
+        gzip_shuffle = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+        filters = {**IMAGE_COMPRESSION, "gzip 4 + shuffle": gzip_shuffle}
         for name, filter_args in filters.items():
             write, read, ratio = rewrite(views, filter_args)
-            print(f"| {name} | {write:.2f} | {read:.2f} | {ratio:.1%} |", flush=True)
+            print(table_row(name, f"{write:.2f}", f"{read:.2f}", f"{ratio:.1%}"), flush=True)
         with h5py.File(args.dataset, "r") as file:
             for name in ("images/head", "images/torso"):
                 ds = file[name]

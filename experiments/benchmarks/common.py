@@ -1,17 +1,104 @@
-"""Reading `jax.profiler` traces: which kernels ran on the device, for how long, and where in the network
-their source was (through the compiled HLO's op metadata and the model's `jax.named_scope`s). Used by
-`profile_train_step.py`, `profile_inference.py` and `profile_device_samples.py`."""
+"""What the benchmarks share: timing, random batches of the trainer's layout, the trainer's own step ready to
+time, Markdown tables, the machine line, and reading `jax.profiler` traces (which kernels ran on the device, for
+how long, and where in the network their source was, through the compiled HLO's op metadata and the model's
+`jax.named_scope`s).
+
+Imported by the scripts beside it, which call `research.env.configure()` before importing it (it imports jax).
+"""
 
 import contextlib
 import glob
 import re
+import statistics
 import tempfile
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import jax
+import numpy as np
+from flax import nnx
 from jax.profiler import ProfileData
 
+from research.config import Config
+from research.loss import head_spec
+from research.model import registry
+from research.runs import machine
+from research.seeding import jax_key
+from research.train.optimizer import make_optimizer
+from research.train.step import Steps, data_mesh
+
+
+def median_ms(fn: Callable[[], object], repeats: int) -> float:
+    """Median wall milliseconds of `repeats` calls of `fn`, each waited for on the device
+    (`jax.block_until_ready` of its result), after one untimed call (which compiles)."""
+    jax.block_until_ready(fn())
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        jax.block_until_ready(fn())
+        times.append((time.perf_counter() - start) * 1e3)
+    return statistics.median(times)
+
+
+def random_batch(batch: int, shape: tuple[int, int], rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """A batch of the trainer's layout: uint8 images (batch, H, W, 3) of both cameras, head angles (rad),
+    labels (m, the tool-to-slot offset) and unit weights."""
+    image = lambda: rng.integers(0, 256, (batch, *shape, 3), dtype=np.uint8)  # noqa: E731
+    return {"head": image(), "torso": image(), "head_angles": rng.normal(0, 0.2, (batch, 2)).astype(np.float32),
+            "label": rng.normal(0, 0.03, (batch, 3)).astype(np.float32), "weight": np.ones(batch, np.float32)}
+
+
+class TrainSteps:
+    """The trainer's jitted step for `config` (AdamW, the MPH loss, the config's augmentation and image shifts,
+    data-parallel over all local devices) at image size `shape` (H, W) on one random batch, ready to run."""
+
+    def __init__(self, config: Config, shape: tuple[int, int], batch: int):
+        net = registry.build(config.model, shape, registry.init_rngs(config.seed))
+        self.graphdef, params = nnx.split(net)
+        self.spec = head_spec(config.model)
+        tx = make_optimizer(config.train, 1000)
+        self.steps = Steps(self.graphdef, self.spec, tx, config.train.loss_k, config.train.augment,
+                           jax_key(config.seed, "noise"), data_mesh(jax.local_devices()),
+                           config.train.shift_pixels)
+        self.state = {"params": self.steps.replicate(params), "opt": self.steps.replicate(tx.init(params))}
+        self.data = self.steps.shard_batch(random_batch(batch, shape, np.random.default_rng(0)))
+
+    def run(self, count: int) -> None:
+        """`count` steps dispatched back to back, as the trainer runs them, then one wait for the last."""
+        for _ in range(count):
+            self.state["params"], self.state["opt"], sums = self.steps.train(self.state["params"], self.state["opt"],
+                                                                            self.data, np.int32(0))
+        jax.block_until_ready(sums)
+
+    def compiled_text(self) -> str:
+        """The optimised HLO of the train step (instruction names as profiles show them)."""
+        return self.steps.train.lower(self.state["params"], self.state["opt"], self.data,
+                                      np.int32(0)).compile().as_text()
+
+
+def table_header(*names: str) -> str:
+    """The first two lines of a Markdown table."""
+    return "| " + " | ".join(names) + " |\n|" + "---|" * len(names)
+
+
+def table_row(*cells: object) -> str:
+    """One line of a Markdown table (printed as soon as it is measured, so that a run cut off keeps it)."""
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def table(rows: Sequence[Sequence[object]], header: Sequence[str]) -> str:
+    """A whole Markdown table."""
+    return "\n".join([table_header(*header), *(table_row(*row) for row in rows)])
+
+
+def machine_line() -> str:
+    """What the numbers below it were measured on: host, CPU cores, jax's devices."""
+    m = machine()
+    return f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}"
+
+
+# Reading jax.profiler traces.
 SCOPES = ("augment", "loss", "optimizer", "encoder", "decoder", "heads")
 # `name = shape opcode(...)`, where the shape may be a tuple with spaces: `(bf16[2,3]{1,0}, u8[0]{0})`.
 INSTRUCTION = re.compile(r"^\s*(?:ROOT\s+)?%?([\w.\-]+)\s*=\s*(?:\([^=]*?\)|\S+)\s+([\w\-]+)\(")
@@ -120,10 +207,3 @@ def part_of(op_name: str) -> tuple[str, str]:
         if seg in SCOPES:
             return seg, "update" if seg == "optimizer" else direction
     return "other", direction
-
-
-def table(rows: list[tuple], header: tuple[str, ...]) -> str:
-    """A Markdown table."""
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)

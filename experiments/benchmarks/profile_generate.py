@@ -1,11 +1,11 @@
 """Where the data generator spends its time: cProfile of one batch of groups after a warm-up batch.
 
-    python experiments/profile_generate.py [CONFIG] [key=value ...] [--top 15]
+    python experiments/benchmarks/profile_generate.py [CONFIG] [key=value ...] [--top 15]
 
 Prints the config's resolution, the samples made, and the functions with the most cumulative time
 (`pstats`, sorted by cumulative time), so that rendering, sensor noise, the batched IK and placement checks
-can be compared. One process (`data.workers` is ignored). Machine: any; on this 2-core CPU one batch of
-the CPU default takes ~10 s.
+can be compared. One process (`data.workers` is ignored). Machine: any; on 2 CPU cores one batch of the CPU
+default takes ~10 s.
 """
 
 from research.env import configure

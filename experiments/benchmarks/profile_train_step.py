@@ -1,43 +1,32 @@
-"""Where one train step of the network spends its time (issue #5: 3,728-3,991 samples/s on an H100 at 240x320,
-batch 256, against a target of 4,000; with model.stem=space_to_depth 4,150-4,240).
+"""Where one train step of the network spends its time.
 
-    python experiments/profile_train_step.py [CONFIG] [key=value ...] [--resolution 240x320] [--batch 256]
-                                             [--steps 10] [--rounds 3] [--top 15] [--out FILE.md]
+    python experiments/benchmarks/profile_train_step.py [CONFIG] [key=value ...] [--resolution 240x320]
+        [--batch 256] [--steps 10] [--rounds 3] [--top 15] [--out FILE.md]
 
-Builds the trainer's own jitted step (`bench_train.TrainSteps`: AdamW, the MPH loss, the config's
-augmentation and image shifts) on one random batch, compiles it, times `--rounds` rounds of `--steps` steps
-dispatched back to back (samples/s of each round), then records `--steps` steps with `jax.profiler` and adds
-up the device time of every XLA op. Each op is attributed, through the compiled HLO's metadata, to the part of
-the network its source ran in (the named scopes: backbone_head/stem, .../stage0-3, encoder, decoder, heads,
-loss, augment, optimizer) and to forward or backward (ops under a JAX transpose). Prints Markdown: the
-rounds, ms per step by part and direction, by kind of op, and the slowest ops. On the GPU, after staging:
-
-    run(command="bash .device/stage5/stage.sh && source experiments/gpu/env.sh &&
-        XLA_FLAGS=--xla_gpu_enable_command_buffer= python3 experiments/profile_train_step.py configs/paper.yaml
-        --batch 256", carry=[".device/stage5", ".gl"])
-
-The XLA flag turns off CUDA graphs (command buffers): inside one, the trace names only the graph, not its ops
-(the step's speed is the same without them). Session 11's H100 profile is results/bench/gpu_profile_train.md:
-the GPU is busy 100% of the step, cuDNN convolutions take 31% of it, the memory-bound fusions around them
-(GroupNorm, ReLU, max-pool and their gradients) most of the rest, the stem alone 24% (max-pool's gradient,
-select_and_scatter, 4.6 ms of 61.7).
-
-On this CPU use a tiny network (`research.model.config.TINY`) and a small batch; CPU ops run on several
-threads, so the summed op time there can exceed the wall time.
+Builds the trainer's own jitted step (`common.TrainSteps`: AdamW, the MPH loss, the config's augmentation and
+image shifts) on one random batch, compiles it, times `--rounds` rounds of `--steps` steps dispatched back to
+back (samples/s of each round), then records `--steps` steps with `jax.profiler` and adds up the device time of
+every XLA op. Each op is attributed, through the compiled HLO's metadata, to the part of the network its source
+ran in (the named scopes: backbone_head/stem, .../stage0-3, encoder, decoder, heads, loss, augment, optimizer)
+and to forward or backward (ops under a JAX transpose). Prints Markdown: the rounds, ms per step by part and
+direction, by kind of op, and the slowest ops. On a GPU run it with `XLA_FLAGS=--xla_gpu_enable_command_buffer=`:
+inside a CUDA graph (command buffer) the trace names only the graph, not its ops (the step's speed is the same
+without them). On a CPU use a tiny network (`research.model.config.TINY`) and a small batch; CPU ops run on
+several threads, so the summed op time there can exceed the wall time.
 """
 
 from research.env import configure
 
 configure()
 
+import argparse  # noqa: E402
 import collections  # noqa: E402
 import os  # noqa: E402
 import time  # noqa: E402
 
-from bench_train import TrainSteps  # noqa: E402
-from device_trace import hlo_index, part_of, table, traced, xla_op_events  # noqa: E402
+from common import TrainSteps, hlo_index, machine_line, part_of, table, traced, xla_op_events  # noqa: E402
 from research import cli  # noqa: E402
-from research.runs import machine  # noqa: E402
+from research.config import Config  # noqa: E402
 
 
 def main() -> None:
@@ -55,7 +44,7 @@ def main() -> None:
         profile(config, args.resolution, args)
 
 
-def profile(config, shape: tuple[int, int], args) -> None:
+def profile(config: Config, shape: tuple[int, int], args: argparse.Namespace) -> None:
     train = TrainSteps(config, shape, args.batch)
     start = time.perf_counter()
     train.run(1)
@@ -71,11 +60,11 @@ def profile(config, shape: tuple[int, int], args) -> None:
         train.run(args.steps)
         traced_s = (time.perf_counter() - start) / args.steps
     events = [(ev.hlo_op, ev.seconds) for ev in xla_op_events(planes, "train")]
-    m = machine()
     print(f"XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}")
+    print(machine_line())
     print(f"{config.model.name}, {config.model.compute_dtype}, model.stem {config.model.stem}, "
           f"{shape[0]}x{shape[1]}, batch {args.batch}, train.augment {config.train.augment}, "
-          f"train.shift_pixels {config.train.shift_pixels}; {m['jax_devices']} on {m['host']} ({m['cpus']} CPUs)\n")
+          f"train.shift_pixels {config.train.shift_pixels}\n")
     print(f"compile + first step {compile_s:.1f} s; rounds of {args.steps} steps: "
           + ", ".join(f"{r:.0f}" for r in rates) + " samples/s"
           + f"; traced round {traced_s * 1e3:.1f} ms per step\n")

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# GPU benchmarks of the data generator and the network (issues #4 and #5), one device call:
+# GPU benchmarks of the data generator and the network (experiments/benchmarks/), one device call:
 #
 #   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/bench_run.sh",
 #       carry=[".device/stage5", ".gl"], timeout_s=600)
@@ -25,28 +25,28 @@ header() { echo "Machine: $gpu, $(nproc) CPU cores; $(date -u +%F); XLA_FLAGS=\"
 parts=" ${PARTS:-train generate} "; groups=${BENCH_GROUPS:-120}
 
 textra=${TRAIN_OVERRIDES:-}
-[[ "$parts" == *" train "* ]] && { header "python3 experiments/bench_train.py configs/paper.yaml $textra --resolutions R --batch B --steps S (most wanted first)"
+[[ "$parts" == *" train "* ]] && { header "python3 experiments/benchmarks/bench_train.py configs/paper.yaml $textra --resolutions R --batch B --steps S (most wanted first)"
   for run in ${TRAIN_RUNS:-240x320:32:20 240x320:128:10 480x640:32:10}; do
     IFS=: read -r res batch steps <<< "$run"
     [ "$(left)" -gt 20 ] || break
     # shellcheck disable=SC2086  # the overrides are a list
-    timeout "$(left)" python3 experiments/bench_train.py configs/paper.yaml $textra --resolutions "$res" --batch "$batch" --steps "$steps"
+    timeout "$(left)" python3 experiments/benchmarks/bench_train.py configs/paper.yaml $textra --resolutions "$res" --batch "$batch" --steps "$steps"
     echo
   done
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_train.md"
 if [ "$(left)" -gt 30 ] && [[ "$parts" == *" device "* ]]; then
   dgroups=${DEVICE_GROUPS:-256}; dscales=${DEVICE_SCALES:-0.5 1.0}; dextra=${DEVICE_OVERRIDES:-}
-  { header "python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp data.pipeline=device data.batch_groups=$dgroups data.render_batch=1024 $dextra --groups $((2 * dgroups)) --scales $dscales"
+  { header "python3 experiments/benchmarks/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp data.pipeline=device data.batch_groups=$dgroups data.render_batch=1024 $dextra --groups $((2 * dgroups)) --scales $dscales"
     # shellcheck disable=SC2086  # the overrides and scales are lists
-    timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp \
+    timeout "$(left)" python3 experiments/benchmarks/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp \
       data.pipeline=device "data.batch_groups=$dgroups" data.render_batch=1024 $dextra --groups $((2 * dgroups)) \
       --scales $dscales
   } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_generate_device.md"
 fi
 [ "$(left)" -gt 30 ] && [[ "$parts" == *" generate "* ]] || exit 0
-{ header "python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 [data.renderer=warp data.render_batch=1024] --groups $groups --scales 0.5 1.0"
-  timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 --groups "$groups" --scales 0.5 1.0
+{ header "python3 experiments/benchmarks/bench_generate.py configs/paper.yaml data.workers=1 [data.renderer=warp data.render_batch=1024] --groups $groups --scales 0.5 1.0"
+  timeout "$(left)" python3 experiments/benchmarks/bench_generate.py configs/paper.yaml data.workers=1 --groups "$groups" --scales 0.5 1.0
   echo
-  timeout "$(left)" python3 experiments/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp \
+  timeout "$(left)" python3 experiments/benchmarks/bench_generate.py configs/paper.yaml data.workers=1 data.renderer=warp \
     data.render_batch=1024 --groups "$groups" --scales 0.5 1.0
 } 2>&1 | grep -v -E "[0-9]+/[0-9]+ \[[0-9:]+<" | tee "$OUT/bench_generate.md"

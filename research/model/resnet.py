@@ -135,7 +135,7 @@ class ResNet(nnx.Module):
 
     def __call__(self, images: jax.Array) -> jax.Array:
         """uint8 (B, H, W, 3 * cameras) -> feature map (B, h, w, cameras * out_channels)."""
-        with jax.named_scope("stem"):  # scopes name the ops in profiles (experiments/profile_train_step.py)
+        with jax.named_scope("stem"):  # scopes name the ops in profiles (experiments/benchmarks/)
             x = normalize_images(images, self.dtype)
             if self.stem_impl == "space_to_depth":
                 x = space_to_depth_conv(x, self.stem.kernel[...], self.cameras)

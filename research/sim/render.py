@@ -156,7 +156,7 @@ class WarpRenderer:
     def __init__(self, model: mujoco.MjModel, batch_size: int, segmentation: bool = False,
                  context_options: dict | None = None):
         """`context_options`: further arguments of MuJoCo Warp's `create_render_context` (e.g.
-        enable_emission=False), for profiling (experiments/profile_device_samples.py)."""
+        enable_emission=False), for profiling (experiments/benchmarks/profile_device_samples.py)."""
         from mujoco import mjx
 
         if np.any(model.light_bodyid != 0):

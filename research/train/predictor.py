@@ -36,7 +36,8 @@ def jit_forward(graphdef: nnx.GraphDef, params: nnx.State, spec, fuse: bool = Fa
 
     The parameters go in as a flat tuple of arrays, not as the nnx State: jax flattens a State in Python at
     every call, a tuple in C++ (for DET-MPH's 295 arrays 0.32 against 0.06 ms a call on the 2-core CPU,
-    `experiments/bench_dispatch.py` -> results/bench/cpu_dispatch.md; a batch-1 call takes ~3 ms on an H100)."""
+    `experiments/benchmarks/bench_dispatch.py` -> results/bench/cpu_dispatch.md; a batch-1 call takes ~3 ms on an
+    H100)."""
     if fuse:
         net = nnx.merge(graphdef, params)
         net.fuse_for_inference()
@@ -49,7 +50,7 @@ def jit_forward(graphdef: nnx.GraphDef, params: nnx.State, spec, fuse: bool = Fa
                 "confidence": jax.nn.softmax(out["logits"], axis=-1), "head": jax.numpy.argmax(out["logits"], -1)}
 
     # A partial, not a lambda: `.func` is the jitted function and `.args` the parameters, for profiling
-    # (experiments/profile_inference.py lowers it to read the compiled HLO).
+    # (experiments/benchmarks/profile_inference.py lowers it to read the compiled HLO).
     return functools.partial(jax.jit(forward), tuple(leaves))
 
 

@@ -85,7 +85,7 @@ class Steps:
                  torso: jax.Array):
         rngs = None if dropout_key is None else nnx.Rngs(dropout=dropout_key)
         out = nnx.merge(self._graphdef, params)(head, torso, batch["head_angles"], rngs=rngs)
-        with jax.named_scope("loss"):  # scopes name the ops in profiles (experiments/profile_train_step.py)
+        with jax.named_scope("loss"):  # scopes name the ops in profiles (experiments/benchmarks/)
             loss, terms = mph_loss(out, batch["label"], self._spec, self._k, weight=batch["weight"])
         return loss, (out, terms)
 
