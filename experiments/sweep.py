@@ -1,9 +1,13 @@
-"""Run every point of a config's `sweep:` (or one with --only) and collect a summary table.
+"""Run every point of a config's `sweep:` (or some with --only) and collect a summary table.
 
     python experiments/sweep.py configs/ablation_heads.yaml [key=value ...] [--only P ...] [--force] [--parallel N]
 
-Each point runs dataset -> train -> evaluate into runs/<name>-<point>/; finished points are skipped.
-The summary goes to runs/<name>/sweep_summary.{csv,md}.
+Each point runs dataset -> train -> evaluate into runs/<name>-<point>/ (research/sweep.py): finished stages
+are skipped and an interrupted dataset or training resumes, so a sweep that was stopped is finished by the
+same command. `--parallel N` runs N points at a time in separate processes, on a CPU's cores or side by side
+on one GPU where they fit in its memory. The summary of the finished points goes to
+runs/<name>/sweep_summary.{csv,md}; `python experiments/plot.py ablation CONFIG` then draws the figure and
+writes the table under results/. Exits with status 1, naming them, if any point failed.
 """
 
 from research.env import configure
@@ -11,6 +15,7 @@ from research.env import configure
 configure()
 
 import pathlib  # noqa: E402
+import sys  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.sweep import run_sweep, write_table  # noqa: E402
@@ -22,10 +27,15 @@ def main() -> None:
     p.add_argument("--force", action="store_true", help="re-run finished points")
     p.add_argument("--parallel", type=int, default=1, help="points run at once, in separate processes")
     args, config = cli.parse(p)
-    rows = run_sweep(args.config, args.overrides, force=args.force, parallel=args.parallel, only=args.only)
+    if args.parallel < 1:
+        p.error(f"--parallel must be >= 1, got {args.parallel}")
+    result = run_sweep(args.config, args.overrides, force=args.force, parallel=args.parallel, only=args.only)
     out = pathlib.Path(config.run_root) / config.name / "sweep_summary.csv"
-    write_table(rows, out)
-    print(out.with_suffix(".md").read_text() if rows else "no rows")
+    write_table(result.rows, out)
+    print(out.with_suffix(".md").read_text() if result.rows else "no finished point")
+    if result.failed:
+        sys.exit("error: points failed (run the same command again to retry them): "
+                 + "; ".join(f"{name}: {error}" for name, error in result.failed.items()))
 
 
 if __name__ == "__main__":

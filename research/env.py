@@ -31,6 +31,9 @@ def configure(host_devices: int = 0) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
     os.environ.setdefault("WARP_CACHE_PATH", str(pathlib.Path.home() / ".cache" / "warp"))
+    # A job's processes share one GPU (data and evaluation workers, sweep points run side by side): none takes
+    # 75% of its memory up front, each grows its pool as it needs (no effect on a CPU).
+    os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
     # Compiled XLA programs are cached across processes (the batched IK takes ~20 s to compile on CPU).
     os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", str(pathlib.Path.home() / ".cache" / "jax"))
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "2")

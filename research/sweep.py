@@ -1,14 +1,24 @@
 """Sweeps: a config file's `sweep:` points (lists of overrides), each run into its own run directory.
 
-A point named P of a config named N runs as config name `N-P` (so `runs/N-P/`). Finished points are
-skipped unless forced; the rows of every point's evaluation summary are collected into one table.
+A point named P of a config named N runs as config name `N-P` (so `runs/N-P/`). Each point runs
+dataset -> train -> evaluate (`research.pipeline.run_point`): finished stages are skipped unless forced, an
+interrupted dataset or training resumes, and a point whose training equals a finished one's adopts it. So a
+sweep that was stopped is finished by running it again. Points run one after the other in this process, or
+`parallel` at a time in fresh processes: then the datasets are made first (points share them, and one file
+is written by one process), and points that would train the same network wait for the first of them.
+A point that fails does not stop the others; the rows of every finished point's evaluation summary are
+collected into one table.
 """
 
 from __future__ import annotations
 
 import csv
+import multiprocessing
 import pathlib
+import sys
+import traceback
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 from typing import Sequence
 
 from research.config import Config, ConfigError, load_config, read_sweep
@@ -30,31 +40,90 @@ def sweep_configs(path: str | pathlib.Path, overrides: Sequence[str] = (),
     return out
 
 
-def _run(item: tuple[str, Config, bool]) -> tuple[str, dict]:
-    from research.env import configure
-
-    configure()
-    from research.pipeline import run_point
-
-    name, config, force = item
-    return name, run_point(config, force=force)
+@dataclass
+class SweepResult:
+    """What a sweep left: one row per finished point and screw, and the points that failed (name: error)."""
+    rows: list[dict] = field(default_factory=list)
+    failed: dict[str, str] = field(default_factory=dict)
 
 
 def run_sweep(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bool = False,
-              parallel: int = 1, only: Sequence[str] = ()) -> list[dict]:
-    """Run every point (in `parallel` processes); returns one row per point and screw."""
-    configs = sweep_configs(path, overrides, only)
-    items = [(name, config, force) for name, config in configs]
-    if parallel > 1:
-        with ProcessPoolExecutor(parallel) as pool:
-            results = list(pool.map(_run, items))
+              parallel: int = 1, only: Sequence[str] = ()) -> SweepResult:
+    """Run every point (or `only`), one after the other or `parallel` at a time; see the module's docstring."""
+    if parallel < 1:
+        raise ValueError(f"parallel={parallel}: must be >= 1")
+    points = sweep_configs(path, overrides, only)
+    if parallel == 1:
+        outcomes = {name: _run_point(config, force) for name, config in points}
     else:
-        results = [_run(item) for item in items]
-    rows = []
-    for name, summary in results:
-        for row in summary.get("summary", []):
-            rows.append({"point": name, **row})
-    return rows
+        outcomes = _run_in_processes(points, force, parallel)
+    result = SweepResult()
+    for name, _ in points:  # in the file's order
+        summary, error = outcomes[name]
+        if error:
+            result.failed[name] = error
+        else:
+            result.rows += [{"point": name, **row} for row in summary.get("summary", [])]
+    return result
+
+
+def _run_point(config: Config, force: bool, until: str = "eval") -> tuple[dict, str]:
+    """(summary, '') of one point run to stage `until`, or ({}, the error) if it failed (its traceback printed)."""
+    from research.pipeline import run_point
+
+    try:
+        return run_point(config, force=force, until=until), ""
+    except Exception as err:  # noqa: BLE001  (one failed point must not stop the others)
+        traceback.print_exc()
+        print(f"[sweep] {config.name} failed: {type(err).__name__}: {err}", file=sys.stderr, flush=True)
+        return {}, f"{type(err).__name__}: {err}"
+
+
+def _start_process() -> None:
+    """A point's process: the environment before jax is imported (no GPU memory taken up front: the points
+    share the GPU)."""
+    from research.env import configure
+
+    configure()
+
+
+def waves(points: list[tuple[str, Config]]) -> list[list[tuple[str, Config]]]:
+    """The points in rounds that may run at the same time: points that train the same network (same train
+    stage key) go into successive rounds, so that each later one adopts the first one's training."""
+    from research.pipeline import stage_key
+
+    seen: dict[str, int] = {}
+    rounds: list[list[tuple[str, Config]]] = []
+    for name, config in points:
+        key = stage_key(config, "train")
+        index = seen[key] = seen.get(key, -1) + 1
+        if index == len(rounds):
+            rounds.append([])
+        rounds[index].append((name, config))
+    return rounds
+
+
+def _run_in_processes(points: list[tuple[str, Config]], force: bool,
+                      parallel: int) -> dict[str, tuple[dict, str]]:
+    """Every point's (summary, error), `parallel` processes at a time: first the first point of each dataset
+    up to its dataset, then the points round by round (`waves`)."""
+    from research.pipeline import dataset_path
+
+    makers: dict[pathlib.Path, Config] = {}
+    for _, config in points:
+        makers.setdefault(dataset_path(config), config)
+    outcomes: dict[str, tuple[dict, str]] = {}
+    context = multiprocessing.get_context("spawn")  # never fork a process that may hold jax or GL state
+    with ProcessPoolExecutor(parallel, mp_context=context, initializer=_start_process) as pool:
+        made = {path: pool.submit(_run_point, config, force, "data") for path, config in makers.items()}
+        no_data = {path: error for path, future in made.items() if (error := future.result()[1])}
+        for name, config in points:
+            if dataset_path(config) in no_data:
+                outcomes[name] = ({}, f"no dataset ({dataset_path(config)}): {no_data[dataset_path(config)]}")
+        for wave in waves([(name, config) for name, config in points if name not in outcomes]):
+            running = {name: pool.submit(_run_point, config, force) for name, config in wave}
+            outcomes.update({name: future.result() for name, future in running.items()})
+    return outcomes
 
 
 def write_table(rows: list[dict], path: pathlib.Path, preamble: str = "") -> None:

@@ -1,8 +1,8 @@
 """The whole slice at a tiny scale: sweep points -> data -> train -> closed-loop evaluation -> results.
 
 One module-scoped run (a few groups at 80x60, a tiny network, one epoch, one trial per screw) checks
-that every stage hands the next what it needs, that finished points are skipped, and that the
-reproduce job writes its table and figures.
+that every stage hands the next what it needs, that finished points are skipped, that a sweep stopped
+part way is finished by a second call, and that the reproduce job writes its table and figures.
 """
 
 import json
@@ -11,9 +11,9 @@ import pytest
 
 from research.config import ConfigError, load_config
 from research.model.config import TINY
-from research.pipeline import dataset_key, point_dir, run_point, stage_done, stage_key
+from research.pipeline import dataset_key, dataset_path, point_dir, run_point, stage_done, stage_key
 from research.reproduce import reproduce
-from research.sweep import sweep_configs
+from research.sweep import run_sweep, sweep_configs
 
 SCALE = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=6",
          "data.val_fraction=0.2", "data.test_fraction=0.2", "scene.image_scale=0.125", *TINY,
@@ -57,6 +57,54 @@ def test_finished_points_are_skipped(tiny_sweep, monkeypatch):
     marker = json.loads((point_dir(point) / "eval_done.json").read_text())
     monkeypatch.setattr("research.pipeline.ensure_dataset", lambda *a, **k: pytest.fail("re-ran a finished point"))
     assert run_point(point) == marker
+
+
+def test_a_sweep_stopped_in_its_second_point_finishes_it_on_the_next_call(tiny_sweep, tmp_path, monkeypatch):
+    import research.evaluate.runner as runner
+    import research.train.trainer as trainer
+
+    config, overrides, _ = tiny_sweep
+    (_, made), _ = sweep_configs(config, overrides)
+    config = tmp_path / "resume.yaml"  # two trainings of one network that differ only in when they validate
+    config.write_text("name: resume\nsweep:\n  a: []\n  b: [train.eval_every=2]\n")
+    overrides = [*overrides, "train.epochs=2", f"data.path={dataset_path(made)}", f"run_root={tmp_path / 'runs'}"]
+    (_, a), (_, b) = sweep_configs(config, overrides)
+    trained, evaluated = [], []
+    train_epoch, evaluate = trainer._train_epoch, runner.evaluate
+
+    def epoch_or_stop(steps, params, opt_state, ds, cfg, epoch, step):
+        if stop_at == (cfg.name, epoch):
+            raise KeyboardInterrupt  # as a machine taken back: b's first epoch is checkpointed, its second not
+        trained.append((cfg.name, epoch))
+        return train_epoch(steps, params, opt_state, ds, cfg, epoch, step)
+
+    def counted_evaluate(cfg, *args, **kwargs):
+        evaluated.append(cfg.name)
+        return evaluate(cfg, *args, **kwargs)
+
+    monkeypatch.setattr(trainer, "_train_epoch", epoch_or_stop)
+    monkeypatch.setattr(runner, "evaluate", counted_evaluate)
+    stop_at = ("resume-b", 1)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(config, overrides)
+    assert trained == [("resume-a", 0), ("resume-a", 1), ("resume-b", 0)] and evaluated == ["resume-a"]
+    finished = (point_dir(a) / "eval_done.json").read_text()
+    assert not (point_dir(b) / "train_done.json").exists()
+
+    trained.clear()
+    evaluated.clear()
+    stop_at = None
+    result = run_sweep(config, overrides)
+    assert trained == [("resume-b", 1)]  # b resumed from its checkpoint; a was not touched
+    assert evaluated == ["resume-b"]
+    assert (point_dir(a) / "eval_done.json").read_text() == finished
+    epochs = [json.loads(line)["epoch"] for line in (point_dir(b) / "metrics.jsonl").read_text().splitlines()]
+    assert epochs == [1, 2]
+    assert not result.failed and [r["point"] for r in result.rows] == ["a"] * 3 + ["b"] * 3  # a row per screw
+
+    trained.clear()
+    evaluated.clear()
+    assert run_sweep(config, overrides).rows == result.rows and trained == [] and evaluated == []
 
 
 def test_reproduce_only_some_points_tabulates_them_and_names_the_rest(tiny_sweep, tmp_path, monkeypatch):
