@@ -2,8 +2,20 @@
 # One set-up for a fresh machine: the system libraries headless rendering needs, a virtual
 # environment in .venv, and the project installed into it with its pinned dependencies.
 # Safe to run again: each step is skipped when already done.
+#
+#   EXTRAS=cuda bash scripts/setup.sh     also jax's CUDA build (pyproject.toml's `cuda` extra), for a
+#                                         machine with an NVIDIA GPU and its driver
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+requested=${EXTRAS:-}
+known=$(sed -n '/^\[project.optional-dependencies\]/,/^\[/s/^\([a-z0-9_-]*\) = .*/\1/p' pyproject.toml)
+extras=dev
+for extra in ${requested//,/ }; do
+  grep -qx "$extra" <<< "$known" || {
+    echo "setup: EXTRAS=$requested: pyproject.toml has no extra '$extra' (it has: $(echo $known))" >&2; exit 2; }
+  [ "$extra" = dev ] || extras+=",$extra"
+done
 
 # Headless OpenGL for MuJoCo's classic renderer (EGL on Mesa; OSMesa as a fallback).
 need=()
@@ -24,10 +36,10 @@ command -v "$PYTHON" >/dev/null 2>&1 || PYTHON=python3
 if [ ! -x .venv/bin/python ]; then
   "$PYTHON" -m venv .venv
 fi
-stamp=.venv/.installed-$(sha1sum pyproject.toml | cut -c1-12)
+stamp=.venv/.installed-$( (cat pyproject.toml; echo "$extras") | sha1sum | cut -c1-12)
 if [ ! -f "$stamp" ]; then
   .venv/bin/python -m pip install -q --upgrade pip
-  .venv/bin/python -m pip install -q -e ".[dev]"
+  .venv/bin/python -m pip install -q -e ".[$extras]"
   touch "$stamp"
 fi
 echo "setup: ready (.venv, $(.venv/bin/python --version))"

@@ -46,7 +46,6 @@ mode=${1:?usage: paper_run.sh train|eval|all POINT [POINT ...]}; shift
 case "$mode" in train|eval|all) ;; *) echo "paper_run.sh: unknown mode $mode (train, eval or all)" >&2; exit 2;; esac
 config=${CONFIG:-configs/paper.yaml}; name=$(basename "$config" .yaml)
 source experiments/gpu/env.sh
-export XLA_PYTHON_CLIENT_PREALLOCATE=false   # several trainings or evaluation workers share the GPU
 read -r -a EXTRA <<< "${OVERRIDES:-}"
 deadline=$(( $(date +%s) + ${BUDGET_S:-540} ))
 logs=/tmp/paper_run_logs; mkdir -p "$logs"
