@@ -19,7 +19,7 @@ from flax import nnx  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.model import registry  # noqa: E402
-from research.runs import machine  # noqa: E402
+from research.provenance import machine  # noqa: E402
 
 
 def per_call_us(fn, args: tuple, calls: int) -> float:

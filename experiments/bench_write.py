@@ -19,7 +19,7 @@ import numpy as np
 
 from research.cli import tee
 from research.data.dataset import IMAGE_COMPRESSION, filter_ids
-from research.runs import machine
+from research.provenance import machine
 from research.sim.cameras import crop_size
 from research.sim.config import SceneConfig
 

@@ -43,7 +43,7 @@ from device_trace import busy_seconds, device_events, hlo_index, part_of, table,
 from research import cli  # noqa: E402
 from research.loss import head_spec  # noqa: E402
 from research.model import registry  # noqa: E402
-from research.runs import machine  # noqa: E402
+from research.provenance import machine  # noqa: E402
 from research.train.predictor import jit_forward  # noqa: E402
 
 

@@ -37,7 +37,7 @@ import time  # noqa: E402
 from bench_train import TrainSteps  # noqa: E402
 from device_trace import hlo_index, part_of, table, traced, xla_op_events  # noqa: E402
 from research import cli  # noqa: E402
-from research.runs import machine  # noqa: E402
+from research.provenance import machine  # noqa: E402
 
 
 def main() -> None:

@@ -24,7 +24,8 @@ from research.config import Config, load_config, read_sweep
 from research.evaluate import estimation_error, stats
 from research.pipeline import point_dir, run_point, stage_done
 from research.plots import figures
-from research.runs import provenance, trained_on
+from research.provenance import provenance
+from research.runs import trained_on
 from research.sweep import sweep_configs
 
 

@@ -35,7 +35,7 @@ from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
 from research.evaluate.plant import setup_trial, trial_world
 from research.evaluate.trial import TrialSpec, bit_for, judge, trial_specs
-from research.runs import provenance
+from research.provenance import provenance
 from research.seeding import stream
 from research.sim import world
 
