@@ -4,8 +4,8 @@ import h5py
 import numpy as np
 import pytest
 
-from research.data.dataset import (Dataset, DatasetError, DatasetWriter, filter_ids, partial_path, read_rows,
-                                   write_synthetic)
+from research.data.dataset import Dataset, DatasetError, DatasetWriter, filter_ids, partial_path, read_rows
+from synthetic import write_synthetic
 
 
 def test_synthetic_round_trip_and_splits(tmp_path):

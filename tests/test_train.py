@@ -14,7 +14,7 @@ import pytest
 from flax import nnx
 
 from research.config import load_config
-from research.data.dataset import Dataset, write_synthetic
+from research.data.dataset import Dataset
 from research.loss import head_spec
 from research.model import registry
 from research.model.config import TINY
@@ -25,6 +25,7 @@ from research.train.optimizer import learning_rate, make_optimizer
 from research.train.predictor import Predictor
 from research.train.step import Steps, data_mesh
 from research.train.trainer import NonFiniteLoss, padded, train
+from synthetic import write_synthetic
 
 H, W = 24, 32
 SMALL = [*TINY, "model.stage_sizes=[1]", "model.enc_layers=0", "train.batch_size=8", "train.lr=3e-3",
@@ -182,8 +183,10 @@ def test_nonfinite_loss_stops_and_keeps_last_checkpoint(dataset, tmp_path, monke
 DATA_PARALLEL = """
 from research.env import configure
 configure(host_devices=4)
+import sys
+sys.path.insert(0, "tests")  # as pytest puts it: test_train imports its neighbour synthetic.py
 import jax, numpy as np, optax
-from tests.test_train import H, W, SMALL, make_steps, padded
+from test_train import H, W, SMALL, make_steps, padded
 from research.config import load_config
 from research.data.dataset import Dataset
 from research.train.step import data_mesh
