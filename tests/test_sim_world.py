@@ -19,7 +19,7 @@ def test_names_of_the_interface(nominal):
     assert [m.joint(i).name for i in range(m.njnt)] == list(world.ROBOT_JOINTS)
     assert [m.actuator(i).name for i in range(m.nu)] == list(world.ROBOT_JOINTS)
     for site in (world.EE_SITE, world.TIP_SITE, world.HEAD_CAM_SITE, *map(world.slot_site, (4, 6, 8))):
-        assert m.site(site).id >= 0
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, site) >= 0, site  # -1 if the model lacks it
     assert {m.camera(i).name for i in range(m.ncam)} == set(world.CAMERAS)
     assert world.slot_site(4) == "slot_M4"
 
