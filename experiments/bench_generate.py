@@ -25,7 +25,7 @@ from research.config import Config, replace  # noqa: E402
 from research.data.dataset import Dataset, DatasetWriter  # noqa: E402
 from research.data.device import DeviceSamples  # noqa: E402
 from research.data.generate import Generator, generate  # noqa: E402
-from research.runs import machine  # noqa: E402
+from research.provenance import machine  # noqa: E402
 from research.sim.cameras import crop_size  # noqa: E402
 
 

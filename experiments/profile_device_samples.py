@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 from device_trace import Event, busy_seconds, device_events, table, traced  # noqa: E402
 from research import cli  # noqa: E402
 from research.data.generate import Generator  # noqa: E402
-from research.runs import machine  # noqa: E402
+from research.provenance import machine  # noqa: E402
 from research.sim import randomize  # noqa: E402
 from research.sim.render import WarpRenderer  # noqa: E402
 
