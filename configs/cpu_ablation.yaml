@@ -8,17 +8,7 @@
 # Expected result: at this scale the network beats predicting zero at close range only modestly (CPU default:
 # 4.9 vs 6.4 mm) and 30 trials per screw give SR intervals of about +-15 points, so an ablation shows large
 # effects only; the open-loop panel (test-split error) is the sharper measure.
-#
-# Session 9 made the CPU default draw its camera noise by quantiles and solve its IK in calls of one size (a
-# new dataset), session 10 gave its IK the analytic Jacobian (another); the three entries below keep the
-# generator the ablations' results were made with, so that their keys, cached datasets and results stay valid. Their unablated point is therefore the CPU default's
-# DET-MPH of sessions 6-8 (data key c87ad382eadf), not session 9's.
 base: cpu_default.yaml
-scene:
-  camera_noise_sampler: normal
-data:
-  ik_batch: 0
-  ik_jacobian: autodiff
 model:
   name: det_mph
 eval:

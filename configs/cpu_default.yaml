@@ -29,12 +29,9 @@ name: cpu_default
 seed: 0
 scene:
   image_scale: 0.25          # 160x120 network input (paper: 640x480)
-  camera_noise_sampler: quantile  # the same Gaussian noise, drawn ~3x faster (render.sensor_effects)
 data:
   groups: 960                # 320 per screw size, ~20 points each (paper: 40 groups per screw)
   batch_groups: 48
-  ik_batch: 48               # one IK program (the first layout traced and compiled three): 141 -> 158 samples/s
-  ik_jacobian: analytic      # the IK's geometric Jacobian, 3x faster than autodiff's: 177 -> 220 samples/s
   image_compression: bitshuffle  # Bitshuffle + LZ4 (hdf5plugin): 14% smaller than LZF, 7x faster to write: 220 -> 254
   workers: 2                 # generating processes (speed only, the file is the same): 4.4 -> 2.5 min
 model:                       # a slim DET: a three-stage ResNet with one block per stage, base width 8

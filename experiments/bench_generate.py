@@ -23,8 +23,8 @@ import time  # noqa: E402
 from research import cli  # noqa: E402
 from research.config import Config, replace  # noqa: E402
 from research.data.dataset import Dataset, DatasetWriter  # noqa: E402
-from research.data.device import DeviceSamples  # noqa: E402
-from research.data.generate import Generator, generate  # noqa: E402
+from research.data.device import DeviceExecutor  # noqa: E402
+from research.data.generate import attrs, executor, generate  # noqa: E402
 from research.provenance import machine  # noqa: E402
 from research.sim.cameras import crop_size  # noqa: E402
 
@@ -34,8 +34,9 @@ def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, fl
     `data.pipeline=device` "without writing" ends with the samples in device memory (block_until_ready);
     writing then includes the copy to the host; and one more batch, timed stage by stage, fills
     `stage_seconds`."""
-    gen = Generator(config)
-    make = (lambda a, b: gen.device.samples(a, b).block_until_ready()) if gen.device else gen.groups
+    run = executor(config.scene, config.data, config.seed)
+    device = isinstance(run, DeviceExecutor)
+    make = (lambda a, b: run.samples(a, b).block_until_ready()) if device else run.groups
     try:
         size = config.data.batch_groups
         make(0, size)  # warm-up: compiles
@@ -43,22 +44,22 @@ def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, fl
         batches = [make(first, min(first + size, size + groups)) for first in range(size, size + groups, size)]
         compute = time.perf_counter() - start
         with tempfile.TemporaryDirectory() as tmp:
-            writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs(),
+            writer = DatasetWriter(f"{tmp}/bench.h5", run.plan.height, run.plan.width, attrs(run.plan),
                                    image_compression=config.data.image_compression)
             start = time.perf_counter()
             samples = 0
             for batch in batches:
-                for group in (batch.to_groups() if isinstance(batch, DeviceSamples) else batch):
+                for group in (batch.to_groups() if device else batch):
                     writer.append_group(group)
                     samples += len(group["label"])
             writer.finish()
             write = time.perf_counter() - start
         del batches  # device memory: at 640x480 a batch of 256 groups holds ~12 GB of images
-        if gen.device:  # once more, each stage waiting for the device: where the time goes
-            gen.device.samples(size, min(2 * size, size + groups), stage_seconds)
+        if device:  # once more, each stage waiting for the device: where the time goes
+            run.samples(size, min(2 * size, size + groups), stage_seconds)
         return samples, compute, compute + write
     finally:
-        gen.renderer.close()
+        run.close()
 
 
 def bench_end_to_end(config: Config, groups: int, workers: int) -> tuple[int, float]:
@@ -66,7 +67,7 @@ def bench_end_to_end(config: Config, groups: int, workers: int) -> tuple[int, fl
     cfg = replace(config, [f"data.groups={groups}", f"data.workers={workers}"])
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        dataset = Dataset.open(generate(cfg, f"{tmp}/bench.h5", progress=False))
+        dataset = Dataset.open(generate(cfg.scene, cfg.data, cfg.seed, f"{tmp}/bench.h5", progress=False))
         seconds = time.perf_counter() - start
         samples = len(dataset)
         dataset.close()

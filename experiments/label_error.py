@@ -44,7 +44,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, overrides) in enumerate(SETTINGS.items()):
             cfg = replace(config, [*overrides, f"data.groups={args.groups}", f"data.batch_groups={args.groups}"])
-            ds = Dataset.open(generate(cfg, pathlib.Path(tmp) / f"{i}.h5", progress=False))
+            ds = Dataset.open(generate(cfg.scene, cfg.data, cfg.seed, pathlib.Path(tmp) / f"{i}.h5", progress=False))
             for subset, s in label_error_stats(ds).items():
                 rows.append({"setting": name, "subset": subset, "n": s["n"], "median_mm": s["median_mm"],
                              "p95_mm": s["p95_mm"], "max_mm": s["max_mm"]})

@@ -24,30 +24,29 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from research.config import load_config  # noqa: E402
-from research.data.generate import Generator  # noqa: E402
+from research.data.plan import Plan  # noqa: E402
 from research.sim import cameras, world  # noqa: E402
 
 
 def slot_depths(config_path: str, overrides: list[str], groups: int) -> dict[str, np.ndarray]:
     """Per camera, the slot's depth (m, along the viewing axis) with the head at each group's benchmark angles."""
-    gen = Generator(load_config(config_path, overrides))
-    try:
-        depths: dict[str, list[float]] = {cam: [] for cam in world.CAMERAS}
-        for index in range(groups):
-            g = gen.plan(index)
-            data = mujoco.MjData(g.model)
-            data.qpos[:] = gen.home
-            data.qpos[gen.head_adr] = g.head_q[0]
-            mujoco.mj_kinematics(g.model, data)
-            mujoco.mj_camlight(g.model, data)
-            slot = data.site(world.slot_site(g.screw)).xpos
-            for cam in world.CAMERAS:
-                cam_id = g.model.camera(cam).id
-                in_cam = data.cam_xmat[cam_id].reshape(3, 3).T @ (slot - data.cam_xpos[cam_id])
-                depths[cam].append(-in_cam[2])
-        return {cam: np.array(d) for cam, d in depths.items()}
-    finally:
-        gen.renderer.close()
+    config = load_config(config_path, overrides)
+    plan = Plan(config.scene, config.data, config.seed)
+    depths: dict[str, list[float]] = {cam: [] for cam in world.CAMERAS}
+    for index in range(groups):
+        draw = plan.draw(index)
+        model = plan.group_model(draw)
+        data = mujoco.MjData(model)
+        data.qpos[:] = plan.home
+        data.qpos[plan.head_adr] = draw.head_q[0]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_camlight(model, data)
+        slot = data.site(world.slot_site(draw.screw)).xpos
+        for cam in world.CAMERAS:
+            cam_id = model.camera(cam).id
+            in_cam = data.cam_xmat[cam_id].reshape(3, 3).T @ (slot - data.cam_xpos[cam_id])
+            depths[cam].append(-in_cam[2])
+    return {cam: np.array(d) for cam, d in depths.items()}
 
 
 def footprint_table(depths: dict[str, np.ndarray], scales: list[float]) -> str:

@@ -8,7 +8,7 @@ makes one batch (compiling), then times, on one render chunk of `data.render_bat
 each waiting for the device: the whole jitted chunk as the pipeline runs it (labels, renders, noise), the
 Warp render alone (`WarpRenderer.pixels`: kinematics, BVH refit, ray casting, unpacking), without the
 unpacking, with one model for all worlds, and with other render-context options (`RENDER_OPTIONS`); the
-labels alone and the sensor noise alone; and the whole stage (`DevicePipeline.samples` with timings). Prints a Markdown table
+labels alone and the sensor noise alone; and the whole stage (`DeviceExecutor.samples` with timings). Prints a Markdown table
 of median milliseconds per chunk, then the device's kernels during `--repeats` traced Warp renders (the render
 megakernel against kinematics, BVH refit and unpacking). On the GPU, from the repository root after staging:
 
@@ -32,7 +32,8 @@ import numpy as np  # noqa: E402
 
 from device_trace import Event, busy_seconds, device_events, table, traced  # noqa: E402
 from research import cli  # noqa: E402
-from research.data.generate import Generator  # noqa: E402
+from research.data.device import DeviceExecutor  # noqa: E402
+from research.data.plan import Plan  # noqa: E402
 from research.provenance import machine  # noqa: E402
 from research.sim import randomize  # noqa: E402
 from research.sim.render import WarpRenderer  # noqa: E402
@@ -70,8 +71,7 @@ def profile(args, config) -> None:
     if config.data.groups < 2 * config.data.batch_groups:
         raise SystemExit(f"error: data.groups ({config.data.groups}) must be at least twice data.batch_groups "
                          f"({config.data.batch_groups}): the second batch is the one timed")
-    gen = Generator(config)
-    pipe, size = gen.device, config.data.batch_groups
+    pipe, size = DeviceExecutor(Plan(config.scene, config.data, config.seed)), config.data.batch_groups
     pipe.samples(0, size).block_until_ready()  # compiles every step
     stages: dict[str, float] = {}
     batch = pipe.samples(size, 2 * size, stages)
@@ -80,32 +80,32 @@ def profile(args, config) -> None:
     rows = np.concatenate([rows, np.full(chunk - len(rows), rows[-1])])  # one full chunk of kept samples
     q_true = batch.arrays["q_true"][rows]
     owner = jnp.asarray(np.repeat(np.arange(len(batch.group_sizes)), batch.group_sizes)[rows])
-    draws = [gen.draw(i) for i in range(size, 2 * size)]
+    draws = [pipe.plan.draw(i) for i in range(size, 2 * size)]
     fields = {k: jnp.asarray(v)[owner] for k, v in
-              randomize.batch_fields(gen.render_model, [d.params for d in draws]).items()}
-    enc_bench = jnp.zeros((chunk, gen.model.nq), jnp.float32)
+              randomize.batch_fields(pipe.renderer.model, [d.params for d in draws]).items()}
+    enc_bench = jnp.zeros((chunk, pipe.model.nq), jnp.float32)
     nom_bench = jnp.zeros((chunk, 3), jnp.float32)
     seed = jnp.arange(chunk, dtype=jnp.int32)
     exposure = jnp.ones(chunk, jnp.float32)
-    views = gen.renderer.pixels(q_true, fields)["head"]
+    views = pipe.renderer.pixels(q_true, fields)["head"]
     keys = jax.vmap(jax.random.key)(seed)
-    labels = jax.jit(lambda q: pipe._labels(pipe._encoders(q), nom_bench))
+    labels = jax.jit(lambda q: pipe.plan.readings(q, enc_bench, nom_bench, jax.vmap(lambda e: pipe._ee_nominal(e)[0])))
     sensor = jax.jit(jax.vmap(pipe._sensor))
     parts = {
         "whole chunk (labels, both cameras' renders, noise)":
             lambda: pipe._chunk(q_true, enc_bench, nom_bench, fields, seed, jnp.asarray(rows), exposure),
-        "Warp render of both cameras (WarpRenderer.pixels)": lambda: gen.renderer.pixels(q_true, fields),
-        "Warp render, packed buffer (no unpacking to uint8 views)": lambda: gen.renderer._run(q_true, fields)[0],
-        "Warp render, one shared world (no per-sample fields)": lambda: gen.renderer.pixels(q_true),
+        "Warp render of both cameras (WarpRenderer.pixels)": lambda: pipe.renderer.pixels(q_true, fields),
+        "Warp render, packed buffer (no unpacking to uint8 views)": lambda: pipe.renderer._run(q_true, fields)[0],
+        "Warp render, one shared world (no per-sample fields)": lambda: pipe.renderer.pixels(q_true),
         "labels (encoders, nominal kinematics)": lambda: labels(q_true),
         "exposure, noise and rounding, one camera": lambda: sensor(views, keys, exposure),
     }
     for option in RENDER_OPTIONS:  # render context variants (images may differ: for where the time goes)
-        variant = WarpRenderer(gen.render_model, chunk, context_options=option)
+        variant = WarpRenderer(pipe.renderer.model, chunk, context_options=option)
         name = ", ".join(f"{k}={v}" for k, v in option.items())
         parts[f"Warp render with {name}"] = lambda variant=variant: variant.pixels(q_true, fields)
     m = machine()
-    w, h = gen.width, gen.height
+    w, h = pipe.plan.width, pipe.plan.height
     print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}; {w}x{h}, "
           f"{chunk} samples per render chunk, {args.repeats} timed repeats\n")
     print("| part | ms per chunk (median) |")
@@ -114,7 +114,7 @@ def profile(args, config) -> None:
         print(f"| {name} | {median_ms(fn, args.repeats):.1f} |", flush=True)
     with traced() as planes:
         for _ in range(args.repeats):
-            jax.block_until_ready(gen.renderer.pixels(q_true, fields))
+            jax.block_until_ready(pipe.renderer.pixels(q_true, fields))
     report_kernels(device_events(planes), args.repeats)
     print(f"\nOne batch of {size} groups ({int(np.sum(batch.group_sizes))} samples), stage by stage: "
           + ", ".join(f"{stage} {s:.3f} s" for stage, s in stages.items()))

@@ -16,24 +16,24 @@ import cProfile  # noqa: E402
 import pstats  # noqa: E402
 
 from research import cli  # noqa: E402
-from research.data.generate import Generator  # noqa: E402
+from research.data.generate import executor  # noqa: E402
 
 
 def main() -> None:
     p = cli.parser(__doc__)
     p.add_argument("--top", type=int, default=15, help="how many functions to list")
     args, config = cli.parse(p)
-    gen = Generator(config)
+    run = executor(config.scene, config.data, config.seed)
     try:
         size = config.data.batch_groups
-        gen.groups(0, size)  # warm-up: compiles the batched IK
+        run.groups(0, size)  # warm-up: compiles the batched IK
         profile = cProfile.Profile()
         profile.enable()
-        out = gen.groups(size, 2 * size)
+        out = run.groups(size, 2 * size)
         profile.disable()
     finally:
-        gen.renderer.close()
-    print(f"{gen.width}x{gen.height}, {size} groups, {sum(len(s['label']) for s in out)} samples")
+        run.close()
+    print(f"{run.plan.width}x{run.plan.height}, {size} groups, {sum(len(s['label']) for s in out)} samples")
     pstats.Stats(profile).sort_stats("cumulative").print_stats(args.top)
 
 

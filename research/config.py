@@ -46,9 +46,6 @@ class Config:
     def __post_init__(self) -> None:
         require(bool(self.name) and "/" not in self.name, "name", f"must be a non-empty file name, got {self.name!r}")
         require(self.seed >= 0, "seed", f"must be >= 0, got {self.seed}")
-        require(self.data.pipeline != "device" or self.scene.camera_noise_sampler == "normal",
-                "scene.camera_noise_sampler", "the device pipeline draws its camera noise with jax.random.normal: "
-                "set it to 'normal'")
 
 
 RESERVED_FILE_KEYS = ("base", "sweep")

@@ -18,36 +18,20 @@ from research.config import Config, to_yaml
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 # Config entries that change how fast or how often things are done, not what a stage produces.
 NOT_HASHED = {"data": ("render_batch", "workers", "image_compression"), "train": ("checkpoint_every",)}
-# Config entries added after results were made, with the value that gives the behaviour from before they
-# existed: at that value they are left out of the hash, so that those results keep their keys.
-ADDED_LATER = {"scene": {"other_screws": True, "camera_noise_sampler": "normal"},
-               "data": {"beside_head": False, "beside_head_clearance": 0.0005, "pipeline": "host", "ik_batch": 0,
-                        "ik_jacobian": "autodiff"},
-               "model": {"stem": "conv"},
-               "eval": {"start_in_view": False, "tool_contacts": False}}
-# Config entries removed after results were made, which never changed what a stage produced: their one value
-# goes back into the hash at their old place (after the named entry), so that those results keep their keys.
-REMOVED = {"data": {"min_height": ("max_distance", 0.0015)}}  # was never read by the generator
+# Part of every key: raised when the code changes what a stage makes from the same config (every dataset and
+# stage key then changes once, and cached results are made anew).
+KEY_VERSION = 2
 
 
 def _key(fields: dict) -> str:
+    fields = {"key_version": KEY_VERSION, **fields}
     text = OmegaConf.to_yaml(OmegaConf.create(OmegaConf.to_container(OmegaConf.structured(fields))))
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
 def _hashed(config: Config, section: str) -> dict:
-    """The entries of one config section that determine a stage's result (all but `NOT_HASHED`, and those of
-    `ADDED_LATER` that keep their old behaviour), with those of `REMOVED` back in their places."""
-    later = ADDED_LATER.get(section, {})
-    removed_after = {after: (name, value) for name, (after, value) in REMOVED.get(section, {}).items()}
-    hashed = {}
-    for k, v in vars(getattr(config, section)).items():
-        if k not in NOT_HASHED.get(section, ()) and not (k in later and v == later[k]):
-            hashed[k] = v
-        if k in removed_after:
-            name, value = removed_after[k]
-            hashed[name] = value
-    return hashed
+    """The entries of one config section that determine a stage's result (all but `NOT_HASHED`)."""
+    return {k: v for k, v in vars(getattr(config, section)).items() if k not in NOT_HASHED.get(section, ())}
 
 
 def dataset_key(config: Config) -> str:
@@ -82,7 +66,7 @@ def ensure_dataset(config: Config, force: bool = False) -> pathlib.Path:
     path = dataset_path(config)
     if path.exists() and not force:
         return path
-    return generate(config, path, resume=not force)
+    return generate(config.scene, config.data, config.seed, path, resume=not force)
 
 
 def stage_done(config: Config, stage: str) -> dict | None:

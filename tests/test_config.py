@@ -31,6 +31,7 @@ def test_every_committed_config_and_sweep_point_loads(path):
     ("scene.encoder_bits=2", "scene.encoder_bits"),
     ("data.renderer=vulkan", "data.renderer"),
     ("data.ik_jacobian=numeric", "data.ik_jacobian"),
+    ("data.ik_batch=0", "data.ik_batch"),
     ("data.image_compression=zstd", "data.image_compression"),
     ("eval.trials=0", "eval.trials"),
 ])

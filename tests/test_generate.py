@@ -1,5 +1,5 @@
 """Generated measurement groups: labels equal the nominal kinematics, same seed same bytes, clean splits,
-and every image shows both the tool tip and the screw."""
+every image shows both the tool tip and the screw, and the host and device executors keep the same points."""
 
 import pathlib
 import tempfile
@@ -9,20 +9,29 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from research.config import load_config
+from research.sim import world
+
+from research.config import Config, load_config
+from research.data import generate as writer
 from research.data.dataset import Dataset
-from research.data.generate import generate
+from research.data.device import DeviceExecutor
+from research.data.host import HostExecutor
+from research.data.plan import Plan
 
 TINY = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=3",
         "data.val_fraction=0.2", "data.test_fraction=0.2", "scene.image_scale=0.125"]
+
+
+def generate(config: Config, path: pathlib.Path, **kwargs) -> pathlib.Path:
+    return writer.generate(config.scene, config.data, config.seed, path, progress=False, **kwargs)
 
 
 @pytest.fixture(scope="module")
 def dataset_pair(tmp_path_factory):
     root = tmp_path_factory.mktemp("gen")
     config = load_config(overrides=TINY)
-    a = generate(config, root / "a.h5", progress=False)
-    b = generate(config, root / "b.h5", progress=False)
+    a = generate(config, root / "a.h5")
+    b = generate(config, root / "b.h5")
     return Dataset.open(a), Dataset.open(b)
 
 
@@ -76,32 +85,35 @@ def test_labels_track_the_truth_and_span_the_bands(dataset_pair):
 def test_every_image_shows_tip_and_screw():
     """Re-render the kept points with segmentation: the blade and the target screw's head are seen by both
     cameras in every sample (the generator keeps only points whose tip and slot project into both views)."""
-    from research.data.generate import Generator
-
-    gen = Generator(load_config(overrides=TINY))
+    host = HostExecutor(Plan(*_sections(load_config(overrides=TINY))))
     try:
-        groups = [gen.plan(i) for i in range(2)]
-        for group, samples in zip(groups, gen.batch(groups)):
-            _assert_blade_and_head_seen(group, samples["q_true"])
+        for index, samples in enumerate(host.groups(0, 2)):
+            _assert_blade_and_head_seen(host.plan, index, samples["q_true"])
     finally:
-        gen.renderer.close()
+        host.close()
 
 
-def _assert_blade_and_head_seen(group, q_trues: np.ndarray) -> None:
-    """Both cameras' segmentation (classic renderer, the group's world) shows the blade and the target screw's
-    head at every true joint vector of `q_trues` (N, nq)."""
-    from research.sim import render, world
+def _sections(config: Config) -> tuple:
+    return config.scene, config.data, config.seed
 
-    model = group.model
+
+def _assert_blade_and_head_seen(plan: Plan, index: int, q_trues: np.ndarray) -> None:
+    """Group `index` of `plan` kept samples, and at each of their true joint vectors `q_trues` (N, nq) both
+    cameras' segmentation (classic renderer, the group's world) shows the blade and the target screw's head."""
+    from research.sim import render
+
+    draw = plan.draw(index)
+    assert len(q_trues) > 0, f"group {index} kept no sample: nothing to check"
+    model = plan.group_model(draw)
     blade = model.geom("blade").id
-    head = {model.geom(n).id for n in (f"head_M{group.screw}", f"half_head_M{group.screw}_a")}
+    head = {model.geom(n).id for n in (f"head_M{draw.screw}", f"half_head_M{draw.screw}_a")}
     with render.ClassicRenderer(model) as renderer:
         data = mujoco.MjData(model)
         for q in q_trues:
             data.qpos[:] = q
             for cam in world.CAMERAS:
                 seen = set(np.unique(renderer.segment(data, cam)))
-                assert blade in seen and head & seen, (cam, group.index)
+                assert blade in seen and head & seen, (cam, index)
 
 
 def test_warp_renderer_sees_the_same_samples(dataset_pair, tmp_path):
@@ -109,7 +121,7 @@ def test_warp_renderer_sees_the_same_samples(dataset_pair, tmp_path):
     same labels and joints, and images of the same scene (Warp's shading differs, so images correlate)."""
     classic, _ = dataset_pair
     warp = Dataset.open(generate(load_config(overrides=[*TINY, "data.renderer=warp", "data.render_batch=5"]),
-                                 tmp_path / "warp.h5", progress=False))
+                                 tmp_path / "warp.h5"))
     for name in ("label", "q_arm", "true_offset", "head_angles", "group"):
         assert np.array_equal(classic.array(name), warp.array(name)), name
     for camera in ("head", "torso"):
@@ -127,7 +139,8 @@ import jax
 assert jax.local_device_count() == 4, jax.devices()
 from research.config import load_config
 from research.data.generate import generate
-generate(load_config(overrides={overrides!r}), {path!r}, progress=False)
+config = load_config(overrides={overrides!r})
+generate(config.scene, config.data, config.seed, {path!r}, progress=False)
 """
 
 
@@ -156,7 +169,7 @@ def test_four_devices_generate_the_one_device_dataset(dataset_pair, tmp_path):
 
 def test_two_worker_processes_write_the_one_process_file(dataset_pair, tmp_path):
     """`data.workers` changes who generates each batch of groups, not what is written."""
-    path = generate(load_config(overrides=[*TINY, "data.workers=2"]), tmp_path / "two.h5", progress=False)
+    path = generate(load_config(overrides=[*TINY, "data.workers=2"]), tmp_path / "two.h5")
     one, two = dataset_pair[0], Dataset.open(path)
     for name in ("label", "q_arm", "q_arm_bench", "head_angles", "true_offset", "group", "screw", "split",
                  "images/head", "images/torso"):
@@ -164,18 +177,15 @@ def test_two_worker_processes_write_the_one_process_file(dataset_pair, tmp_path)
 
 
 def test_ik_batch_compiles_one_ik_program_and_moves_only_float_rounding(dataset_pair):
-    """`data.ik_batch` solves every IK target in calls of one size (one compiled program, where the first
-    layout has two or three). The float32 solutions differ from the first layout's only in rounding: the same
-    groups keep the same points, encoders read at most one step apart and the true offsets agree to 1e-6 m."""
-    from research.data.generate import Generator
-
-    sizes = {}
-    for ik_batch in (0, 2):
-        gen = Generator(load_config(overrides=[*TINY, f"data.ik_batch={ik_batch}"]))
-        groups = gen.groups(0, 3) + gen.groups(3, 6)
-        sizes[ik_batch] = gen.ik._solve._cache_size()
-        gen.renderer.close()
-    assert sizes[2] == 1 < sizes[0]
+    """`data.ik_batch` solves every IK target in calls of one size (one compiled program over every round and
+    batch). The float32 solutions differ with the call's size only in rounding: the same groups keep the same
+    points, encoders read at most one step apart and the true offsets agree to 1e-6 m."""
+    host = HostExecutor(Plan(*_sections(load_config(overrides=[*TINY, "data.ik_batch=2"]))))
+    try:
+        groups = host.groups(0, 3) + host.groups(3, 6)
+        assert host.ik._solve._cache_size() == 1
+    finally:
+        host.close()
     one = dataset_pair[0]
     assert np.array_equal(np.concatenate([g["group"] for g in groups]), one.array("group"))
     step = 2 * np.pi / 2 ** load_config(overrides=TINY).scene.encoder_bits
@@ -186,11 +196,9 @@ def test_ik_batch_compiles_one_ik_program_and_moves_only_float_rounding(dataset_
 
 
 def test_beside_head_points_go_below_the_slot_plane_but_never_into_the_screw_or_plate(tmp_path):
-    from research.sim import world
-
     config = load_config(overrides=TINY + ["data.points_min=15", "data.points_max=20", "data.beyond_fraction=0",
                                            "data.band_edges=[0.0,0.016]", "data.beside_head=true"])
-    ds = Dataset.open(generate(config, tmp_path / "beside.h5", progress=False))
+    ds = Dataset.open(generate(config, tmp_path / "beside.h5"))
     true = ds.array("true_offset")
     head = [world.ISO1207[int(s)] for s in ds.array("screw")]
     height, radius = np.array([h.k for h in head]), np.array([h.dk / 2 for h in head])
@@ -207,72 +215,75 @@ DEVICE = [*TINY, "data.renderer=warp", "data.pipeline=device", "data.render_batc
 
 @pytest.fixture(scope="module")
 def device_dataset(tmp_path_factory):
-    return Dataset.open(generate(load_config(overrides=DEVICE), tmp_path_factory.mktemp("dev") / "d.h5",
-                                 progress=False))
+    return Dataset.open(generate(load_config(overrides=DEVICE), tmp_path_factory.mktemp("dev") / "d.h5"))
 
 
-def test_device_pipeline_keeps_the_host_pipelines_points(dataset_pair, device_dataset):
-    """The same draws and the same selection rule, in float32 JAX instead of float64 MuJoCo: the same samples
-    per group, joints and labels equal to well under a micrometre, images of the same scene (Warp shading)."""
-    host, dev = dataset_pair[0], device_dataset
-    for name in ("group", "screw", "split"):
-        assert np.array_equal(host.array(name), dev.array(name)), name
-    for name in ("label", "true_offset", "q_arm", "q_arm_bench", "head_angles"):
-        np.testing.assert_allclose(dev.array(name), host.array(name), rtol=0, atol=1e-6, err_msg=name)
-    for camera in ("head", "torso"):
-        a = host.array(f"images/{camera}").astype(float).mean(-1).reshape(len(dev), -1)
-        b = dev.array(f"images/{camera}").astype(float).mean(-1).reshape(len(dev), -1)
-        assert min(np.corrcoef(x, y)[0, 1] for x, y in zip(a, b)) > 0.5, camera
+@pytest.fixture(scope="module")
+def device_executor():
+    executor = DeviceExecutor(Plan(*_sections(load_config(overrides=DEVICE))))
+    yield executor
+    executor.close()
+
+
+def test_host_and_device_executors_keep_the_same_points(device_executor):
+    """One plan, both executors, the same groups: the same samples per group (benchmark and points, in order)
+    with the same joints, and labels, true offsets and readings equal to float32 (float64 MuJoCo against
+    float32 JAX); only the images' noise generator differs, so their views are of the same scene."""
+    host = HostExecutor(device_executor.plan)
+    try:
+        on_host = host.groups(0, 3)
+    finally:
+        host.close()
+    on_device = device_executor.groups(0, 3)
+    assert sum(len(g["label"]) for g in on_host) > 3  # points kept beside the benchmarks
+    for a, b in zip(on_host, on_device, strict=True):
+        for name in ("group", "screw", "split"):
+            assert np.array_equal(a[name], b[name]), name
+        np.testing.assert_allclose(b["q_true"], a["q_true"], rtol=0, atol=2e-6)  # the same candidates
+        for name in ("label", "true_offset", "q_arm", "q_arm_bench", "head_angles"):
+            np.testing.assert_allclose(b[name], a[name], rtol=0, atol=1e-6, err_msg=name)
+        for camera in ("head", "torso"):
+            x, y = (g[f"images/{camera}"].astype(float).mean(-1).reshape(len(a["label"]), -1) for g in (a, b))
+            assert min(np.corrcoef(u, v)[0, 1] for u, v in zip(x, y)) > 0.9, camera
 
 
 def test_device_pipeline_labels_equal_the_stored_models_kinematics(device_dataset):
     assert np.abs(_labels_recomputed_with_pinocchio(device_dataset) - device_dataset.array("label")).max() < 1e-6
 
 
-@pytest.fixture(scope="module")
-def device_generator():
-    from research.data.generate import Generator
-
-    return Generator(load_config(overrides=DEVICE))
-
-
-def test_device_pipeline_same_seed_same_bytes(device_dataset, device_generator):
-    """A second generator of the same config (compiled anew) makes the file's first batch byte for byte."""
-    batch = device_generator.groups(0, 3)
+def test_device_pipeline_same_seed_same_bytes(device_dataset, device_executor):
+    """A second executor of the same config (compiled anew) makes the file's first batch byte for byte."""
+    batch = device_executor.groups(0, 3)
     n = sum(len(samples["label"]) for samples in batch)
     for name in ("images/head", "images/torso", "label", "q_arm", "true_offset", "head_angles"):
         again = np.concatenate([samples[name] for samples in batch]).astype(device_dataset.array(name).dtype)
         assert again.tobytes() == device_dataset.array(name)[:n].tobytes(), name
 
 
-def test_device_pipeline_images_show_tip_and_screw(device_generator):
-    """Segmentation re-renders (classic) of the device pipeline's kept joints: blade and target head in both views."""
-    gen = device_generator
-    for index, samples in enumerate(gen.groups(0, 2)):
-        _assert_blade_and_head_seen(gen.plan(index), samples["q_true"])
+def test_device_pipeline_images_show_tip_and_screw(device_executor):
+    """Segmentation re-renders (classic) of the device executor's kept joints: blade and target head in both views."""
+    for index, samples in enumerate(device_executor.groups(0, 2)):
+        _assert_blade_and_head_seen(device_executor.plan, index, samples["q_true"])
 
 
-def test_device_pipeline_compiles_only_in_its_first_batch(device_generator):
+def test_device_pipeline_compiles_only_in_its_first_batch(device_executor):
     """Every shape of a batch is fixed (buffers, padding to the batch's capacity), so the next batch, with other
     sample counts, runs without compiling anything: on a GPU a compile per batch would cost more than the batch."""
     import jax.monitoring
 
-    device_generator.device.samples(0, 3)  # compiles, unless an earlier test did
+    device_executor.samples(0, 3)  # compiles, unless an earlier test did
     compiles, listening = [], [True]
     jax.monitoring.register_event_duration_secs_listener(
         lambda event, seconds, **_: listening[0] and "backend_compile" in event and compiles.append(event))
     try:
-        batch = device_generator.device.samples(3, 6)
+        batch = device_executor.samples(3, 6)
     finally:
         listening[0] = False  # jax keeps listeners for the process
     assert sum(batch.group_sizes) > 0 and compiles == []
 
 
 @pytest.mark.parametrize("override, names", [("data.renderer=classic", "data.renderer"),
-                                             ("data.beside_head=true", "data.beside_head"),
-                                             ("data.workers=2", "data.workers"),
-                                             ("data.ik_batch=4", "data.ik_batch"),
-                                             ("scene.camera_noise_sampler=quantile", "scene.camera_noise_sampler")])
+                                             ("data.beside_head=true", "data.beside_head")])
 def test_device_pipeline_refuses_what_it_cannot_do(override, names):
     from research.config import ConfigError
 

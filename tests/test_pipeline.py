@@ -136,22 +136,26 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tmp_path, monkey
 
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
-    ("configs/cpu_default.yaml", "det_mph", "9cc5b8534495", "9d2ee72bac42"),  # results/cpu_default (session 10)
-    ("configs/paper.yaml", "det_mph", "9a48475233ec", "11a386e23990"),  # results/paper (session 7)
-    ("configs/ablation_heads.yaml", "heads4", "c87ad382eadf", "5b65f92be7e8"),  # results/ablations (sessions 5-7)
+    ("configs/cpu_default.yaml", "det_mph", "2a5de32b275f", "73bed6975819"),
+    ("configs/paper.yaml", "det_mph", "56e63ed26700", "3f69035a0525"),
+    ("configs/ablation_heads.yaml", "heads4", "2a5de32b275f", "ad7e438f072a"),  # the CPU default's dataset
 ])
-def test_committed_results_keep_their_keys(config, point, data_key, eval_key):
-    """Adding or removing a config entry must not change the keys of finished runs (pipeline.ADDED_LATER,
-    REMOVED): a changed key silently re-runs every stage, and cached runs stop matching their results."""
+def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
+    """The keys of the committed configs change only on purpose (a changed config, or `pipeline.KEY_VERSION`
+    raised with the code that changes what a stage makes): a changed key silently re-runs every stage, and
+    cached runs stop matching their results."""
     (_, point_config), = sweep_configs(config, only=[point])
     assert dataset_key(point_config) == data_key
     assert stage_key(point_config, "eval") == eval_key
 
 
-def test_an_entry_added_later_is_hashed_away_from_its_old_value():
-    """model.stem 'conv' (its behaviour before it existed) keeps the train key; 'space_to_depth', whose float
-    rounding differs, gives another train key and the same dataset key."""
-    (_, conv), = sweep_configs("configs/paper.yaml", only=["det_mph"])
+def test_each_entry_changes_only_the_keys_of_the_stages_it_affects():
+    """A model entry changes the train key, not the dataset key; a data entry both; a speed-only entry
+    (`pipeline.NOT_HASHED`) neither."""
+    (_, base), = sweep_configs("configs/paper.yaml", only=["det_mph"])
     (_, s2d), = sweep_configs("configs/paper.yaml", overrides=["model.stem=space_to_depth"], only=["det_mph"])
-    assert dataset_key(s2d) == dataset_key(conv)
-    assert stage_key(s2d, "train") != stage_key(conv, "train")
+    (_, ik), = sweep_configs("configs/paper.yaml", overrides=["data.ik_batch=1500"], only=["det_mph"])
+    (_, workers), = sweep_configs("configs/paper.yaml", overrides=["data.workers=1"], only=["det_mph"])
+    assert dataset_key(s2d) == dataset_key(base) and stage_key(s2d, "train") != stage_key(base, "train")
+    assert dataset_key(ik) != dataset_key(base) and stage_key(ik, "train") != stage_key(base, "train")
+    assert dataset_key(workers) == dataset_key(base) and stage_key(workers, "eval") == stage_key(base, "eval")

@@ -96,23 +96,3 @@ def test_unknown_screw_is_a_clear_error():
     with pytest.raises(ValueError, match="M5"):
         randomize.sample_group(SceneConfig(), np.random.default_rng(0), 5)
 
-
-def test_mjx_batch_vmaps_over_models(nominal):
-    import jax
-    import jax.numpy as jnp
-    from mujoco import mjx
-
-    cfg = SceneConfig()
-    rng = np.random.default_rng(5)
-    groups = [randomize.sample_group(cfg, rng, s) for s in (4, 8)]
-    batched, in_axes = randomize.mjx_batch(mjx.put_model(nominal), randomize.batch_fields(nominal, groups))
-    qpos = jnp.asarray(world.READY_POSE, jnp.float32)
-    kinematics = jax.vmap(lambda mx: mjx.kinematics(mx, mjx.make_data(nominal).replace(qpos=qpos)),
-                          in_axes=(in_axes,))
-    sites = np.asarray(jax.jit(kinematics)(batched).site_xpos)
-    for i, group in enumerate(groups):
-        model = randomize.apply(nominal, group)
-        data = mujoco.MjData(model)
-        data.qpos[:] = world.READY_POSE
-        mujoco.mj_kinematics(model, data)
-        np.testing.assert_allclose(sites[i], data.site_xpos, atol=1e-6)  # float32

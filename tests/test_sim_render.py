@@ -2,7 +2,6 @@
 
 import mujoco
 import numpy as np
-import pytest
 
 from research.sim import randomize, render, world
 from research.sim.config import SceneConfig
@@ -45,32 +44,32 @@ def test_sensor_effects_are_deterministic_per_rng():
     assert abs(a.mean() - 110) < 2 and a.std() > 1
 
 
-@pytest.mark.parametrize("sampler", render.NOISE_SAMPLERS)
-def test_sensor_effects_equal_the_plain_formula(sampler):
-    """clip(rint(image * gain + noise)), computed in float32 with the noise drawn from the same rng as
-    `sensor_effects` draws it: the in-place arithmetic must not move a grey level."""
+def test_sensor_effects_equal_the_plain_formula_in_numpy_and_jax():
+    """clip(rint(image * gain + noise)) in float32, the noise one of the 2^16 quantiles per pixel value drawn
+    from the same rng as `sensor_effects` draws it; `exposed` gives the same bytes on jax arrays (the device
+    executor's path)."""
+    import jax.numpy as jnp
+
     image = np.random.default_rng(0).integers(0, 256, (60, 80, 3), dtype=np.uint8)
-    rng = np.random.default_rng(5)
-    if sampler == "normal":
-        noise = rng.normal(0.0, 3.0, size=image.shape).astype(np.float32)
-    else:
-        noise = render.gaussian_quantiles()[rng.integers(0, 1 << 16, size=image.shape, dtype=np.uint16)] * np.float32(3.0)
+    noise = render.gaussian_quantiles()[np.random.default_rng(5).integers(0, 1 << 16, size=image.shape,
+                                                                          dtype=np.uint16)] * np.float32(3.0)
     plain = np.clip(np.rint(image.astype(np.float32) * 1.13 + noise), 0, 255).astype(np.uint8)
-    np.testing.assert_array_equal(render.sensor_effects(image, np.random.default_rng(5), 3.0, 1.13, sampler), plain)
+    np.testing.assert_array_equal(render.sensor_effects(image, np.random.default_rng(5), 3.0, 1.13), plain)
+    on_device = render.exposed(jnp.asarray(image), jnp.float32(1.13), jnp.asarray(noise))
+    assert on_device.dtype == jnp.uint8
+    np.testing.assert_array_equal(np.asarray(on_device), plain)
 
 
 def test_quantile_noise_has_the_normal_distribution():
-    """The 'quantile' sampler draws the same distribution as 'normal' (mean, std, tails to 4 sigma), and the
-    same rng gives the same noise; an unknown sampler is an error naming it."""
+    """The camera noise has the normal distribution of its std (mean, std, tails to 4 sigma), and the same rng
+    gives the same noise."""
     image = np.full((200, 300, 3), 100, np.uint8)
-    noise = render.sensor_effects(image, np.random.default_rng(1), 10.0, 1.0, "quantile").astype(float) - 100
+    noise = render.sensor_effects(image, np.random.default_rng(1), 10.0, 1.0).astype(float) - 100
     assert abs(noise.mean()) < 0.1 and abs(noise.std() - 10.0) < 0.1
     assert 0.0015 < np.mean(np.abs(noise) > 30.5) < 0.0035  # P(|z| > 3.05) = 0.0023
     assert np.abs(noise).max() <= 44
-    again = render.sensor_effects(image, np.random.default_rng(1), 10.0, 1.0, "quantile").astype(float) - 100
+    again = render.sensor_effects(image, np.random.default_rng(1), 10.0, 1.0).astype(float) - 100
     np.testing.assert_array_equal(noise, again)
-    with pytest.raises(ValueError, match="uniform"):
-        render.sensor_effects(image, np.random.default_rng(1), 10.0, 1.0, "uniform")
 
 
 def test_tool_tip_on_the_same_pixel_in_classic_and_warp():
@@ -128,3 +127,25 @@ def test_frustum_culling_changes_no_pixel():
                     culled += int((~keep).sum())
         plain.close()
     assert culled > 0
+
+
+def test_mjx_batch_vmaps_over_models():
+    import jax
+    import jax.numpy as jnp
+    from mujoco import mjx
+
+    cfg = SceneConfig()
+    nominal = world.build(cfg).model
+    rng = np.random.default_rng(5)
+    groups = [randomize.sample_group(cfg, rng, s) for s in (4, 8)]
+    batched, in_axes = render.mjx_batch(mjx.put_model(nominal), randomize.batch_fields(nominal, groups))
+    qpos = jnp.asarray(world.READY_POSE, jnp.float32)
+    kinematics = jax.vmap(lambda mx: mjx.kinematics(mx, mjx.make_data(nominal).replace(qpos=qpos)),
+                          in_axes=(in_axes,))
+    sites = np.asarray(jax.jit(kinematics)(batched).site_xpos)
+    for i, group in enumerate(groups):
+        model = randomize.apply(nominal, group)
+        data = mujoco.MjData(model)
+        data.qpos[:] = world.READY_POSE
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(sites[i], data.site_xpos, atol=1e-6)  # float32

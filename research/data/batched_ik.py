@@ -4,10 +4,10 @@ Damped least squares on the pose of one site (position and orientation), over a 
 joints; the other joints stay where the seed puts them. Runs jitted and vmapped over targets, on the
 CPU or a GPU. Used by the data generator to put the true robot's tool where a measurement group wants it.
 
-The residual's Jacobian is either JAX's forward-mode derivative of the kinematics ('autodiff', the first
-version) or the geometric one built from the joints' world axes and anchors that the kinematics already
-computes ('analytic', as `mj_jacSite` does): the same matrix up to float32 rounding, at one kinematics pass
-per iteration instead of one per joint, so ~3x faster to run and ~2x faster to trace.
+The residual's Jacobian is either the geometric one built from the joints' world axes and anchors that the
+kinematics already computes ('analytic', as `mj_jacSite` does) or JAX's forward-mode derivative of the
+kinematics ('autodiff'): the same matrix up to float32 rounding, the analytic one at one kinematics pass per
+iteration instead of one per joint, so ~3x faster to run and ~2x faster to trace.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ class BatchedIK:
 
     def __init__(self, model: mujoco.MjModel, site: str, joints: Sequence[str], iterations: int = 60,
                  damping: float = 1e-3, rotation_weight: float = 0.1, max_step: float = 0.2,
-                 devices: Sequence[jax.Device] | None = None, jacobian: str = "autodiff"):
+                 devices: Sequence[jax.Device] | None = None, jacobian: str = "analytic"):
         self.site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
         if self.site_id < 0:
             raise ValueError(f"site {site!r} not in the model")

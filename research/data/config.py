@@ -33,20 +33,25 @@ class DataConfig:
     val_fraction: float = 0.1
     test_fraction: float = 0.1
     renderer: str = "classic"  # 'classic' (CPU OpenGL) or 'warp' (MJX Warp batch renderer)
-    # 'host': each point's view check, labels and sensor noise on the CPU (MuJoCo, numpy); 'device': every
-    # per-point step as jitted JAX on the accelerator (research/data/device.py; needs renderer 'warp').
+    # Which executor of the plan (research/data/plan.py) makes the groups: 'host', each point's view check,
+    # labels and sensor noise on the CPU (MuJoCo, numpy; research/data/host.py); 'device', every per-point
+    # step as jitted JAX on the accelerator (research/data/device.py; needs renderer 'warp'). The same rules
+    # and draws: the datasets differ only where float32 rounding or the noise generator does.
     pipeline: str = "host"
     batch_groups: int = 64  # groups generated per batched call
-    # Targets per batched IK call (every call has this size: one compiled program, little padding). The
-    # IK's float32 results differ in their last bits with the call's size, and so do the pixels they move,
-    # so it is part of the dataset. 0: the first layout (batch_groups for the benchmarks; batch_groups x
-    # points_max, or a quarter of that, for the candidates), kept for the datasets made with it.
-    ik_batch: int = 0
-    # The IK's Jacobian (JACOBIANS): 'autodiff' (the first version) or 'analytic'
-    # (the geometric one, ~3x faster); their solutions differ in the float32 rounding, so it is hashed.
-    ik_jacobian: str = "autodiff"
+    # Targets per batched IK call, in both pipelines (research.data.plan.ik_call_size): every call has this
+    # size (the last of a round padded), so the IK compiles once. A candidate round of n points makes
+    # ceil(n / ik_batch) calls; on a GPU, where each call has a fixed launch cost, about batch_groups x
+    # points_max makes one call per round. The IK's float32 results differ in their last bits with the call's
+    # size, and so do the pixels they move: it is part of the dataset.
+    ik_batch: int = 48
+    # The IK's Jacobian (JACOBIANS): 'analytic', the geometric one, or 'autodiff', JAX's derivative of the
+    # kinematics (~3x slower); their solutions differ in the float32 rounding, so it is part of the dataset.
+    ik_jacobian: str = "analytic"
     render_batch: int = 256  # worlds per Warp render call (speed only: the images do not depend on it)
-    workers: int = 1  # processes generating batches of groups (speed only: the file does not depend on it)
+    # Processes generating batches of groups with the host pipeline (speed only: the file does not depend on
+    # it); the device pipeline runs in one process, on one device.
+    workers: int = 1
     # HDF5 filter of the images in the file: 'lzf', 'gzip' (level 1, readable by every HDF5 tool),
     # 'bitshuffle' (Bitshuffle + LZ4 via hdf5plugin: smaller and faster than LZF) or 'none' (speed and size
     # only: the arrays read back are the same).
@@ -79,10 +84,8 @@ class DataConfig:
             require(self.renderer == "warp", "data.renderer", "data.pipeline 'device' renders with Warp: set it to 'warp'")
             require(not self.beside_head, "data.beside_head",
                     "the device pipeline has no tool clearance check (a CPU collision query): use data.pipeline=host")
-            require(self.workers == 1, "data.workers", "the device pipeline runs in one process: set it to 1")
-            require(self.ik_batch == 0, "data.ik_batch", "the device pipeline sizes its own IK calls: leave it 0")
         require(self.batch_groups >= 1, "data.batch_groups", "must be >= 1")
-        require(self.ik_batch >= 0, "data.ik_batch", f"must be >= 0 (0: the first layout), got {self.ik_batch}")
+        require(self.ik_batch >= 1, "data.ik_batch", f"must be >= 1, got {self.ik_batch}")
         require(self.ik_jacobian in JACOBIANS, "data.ik_jacobian", f"must be one of {JACOBIANS}, got {self.ik_jacobian!r}")
         require(self.render_batch >= 1, "data.render_batch", "must be >= 1")
         require(self.workers >= 1, "data.workers", f"must be >= 1, got {self.workers}")

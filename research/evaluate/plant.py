@@ -42,13 +42,11 @@ class SimPlant:
     """One randomised world in CPU MuJoCo, seen and driven only as the real robot would be."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, screw: int, offsets: np.ndarray,
-                 encoder_bits: int, exposure: float, noise_std: float, rng: np.random.Generator,
-                 noise_sampler: str = "normal") -> None:
+                 encoder_bits: int, exposure: float, noise_std: float, rng: np.random.Generator) -> None:
         self.model, self.data, self.screw = model, data, screw
         self.offsets = offsets  # (16,) true minus model zero points, rad, in world.ROBOT_JOINTS order
         self.bits = encoder_bits
         self.exposure, self.noise_std, self.rng = exposure, noise_std, rng  # camera effects (gain, 0-255 std)
-        self.noise_sampler = noise_sampler  # render.NOISE_SAMPLERS
         qpos = robot.robot_qpos_addresses(model)
         self.arm = [world.ROBOT_JOINTS.index(j) for j in world.ARM_JOINTS]  # indices into ROBOT_JOINTS
         self.head = [world.ROBOT_JOINTS.index(j) for j in world.HEAD_JOINTS]
@@ -86,7 +84,7 @@ class SimPlant:
         if self._renderer is None:
             self._renderer = render.ClassicRenderer(self.model)
         views = self._renderer.views(self.data)
-        return tuple(render.sensor_effects(views[c], self.rng, self.noise_std, self.exposure, self.noise_sampler)
+        return tuple(render.sensor_effects(views[c], self.rng, self.noise_std, self.exposure)
                      for c in world.CAMERAS)
 
     def render_side(self, size: tuple[int, int]) -> np.ndarray:
@@ -150,7 +148,7 @@ def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinema
     data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
     offsets = randomize.sample_robot(config.scene, stream(config.seed, "scene")).joint_offsets  # the data's robot
     plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits, group.exposure,
-                     config.scene.camera_noise_std, rng, config.scene.camera_noise_sampler)
+                     config.scene.camera_noise_std, rng)
     plant.advance(SETTLE_S)
     c = config.control
     ik = IKSolver(kin, tolerance=c.ik_tolerance, restarts=c.ik_restarts, rotation_weight=c.ik_rotation_weight,

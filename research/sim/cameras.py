@@ -14,11 +14,14 @@ u = cx + fx * x / (-z), v = cy - fy * y / (-z).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
+from research.arrays import namespace
 
 RESIZED = (1280, 960)  # (width, height) of the resized raw frame at scale 1, pixels
 CROP = (640, 480)  # (width, height) of the central crop at scale 1, pixels
@@ -81,6 +84,7 @@ def raw_intrinsics(camera: str) -> Intrinsics:
     return Intrinsics(f, f, s.width / 2, s.height / 2, s.width, s.height)
 
 
+@functools.cache
 def crop_intrinsics(camera: str, scale: float) -> Intrinsics:
     """Intrinsics of the preprocessed view at `scale` (the resize is anisotropic: fx != fy in general)."""
     raw = raw_intrinsics(camera)
@@ -107,6 +111,19 @@ def project(k: Intrinsics, cam_pos: np.ndarray, cam_mat: np.ndarray, point: np.n
     if p[2] >= 0:
         raise ValueError(f"point {point} is behind the camera (camera-frame z = {p[2]:.4f} m >= 0)")
     return np.array([k.cx + k.fx * p[0] / -p[2], k.cy - k.fy * p[1] / -p[2]])
+
+
+def in_view(k: Intrinsics, cam_pos, cam_mat, points, margin: float):
+    """True if every point of `points` (n, 3) m, world frame, lies in front of a MuJoCo camera at `cam_pos`
+    (3,) m with axes `cam_mat` (3, 3, columns, world frame) and projects inside its view of intrinsics `k`,
+    `margin` (a fraction of the image size) clear of every border. numpy or jax arrays (traceable)."""
+    xp = namespace(points, cam_pos, cam_mat)
+    p = (points - cam_pos) @ cam_mat  # camera frame; the camera looks along its -z
+    depth = -p[:, 2]
+    u, v = k.cx + k.fx * p[:, 0] / depth, k.cy - k.fy * p[:, 1] / depth
+    inside = ((u >= margin * k.width) & (u <= (1 - margin) * k.width)
+              & (v >= margin * k.height) & (v <= (1 - margin) * k.height))
+    return xp.all((depth > 0) & inside)
 
 
 def set_intrinsics(model, camera: str, k: Intrinsics) -> None:

@@ -43,10 +43,7 @@ class SceneConfig:
     randomize_lighting: bool = True
     randomize_materials: bool = True
     clutter_objects: int = 4
-    camera_noise_std: float = 3.0  # additive pixel noise, in 0-255 units
-    # How the noise is drawn (research.sim.render.sensor_effects): 'normal' (numpy's normal sampler, the first
-    # datasets') or 'quantile' (one of 2^16 equally likely normal quantiles per pixel: about 3x faster).
-    camera_noise_sampler: str = "normal"
+    camera_noise_std: float = 3.0  # additive Gaussian pixel noise, in 0-255 units (research.sim.render)
     exposure_range: float = 0.15  # brightness gain uniform in 1 +- this
 
     def __post_init__(self) -> None:
@@ -69,8 +66,4 @@ class SceneConfig:
                     "head_pitch_range", "camera_noise_std", "exposure_range"):
             require(getattr(self, key) >= 0, f"scene.{key}", f"must be >= 0, got {getattr(self, key)}")
         require(self.exposure_range < 1, "scene.exposure_range", f"must be < 1, got {self.exposure_range}")
-        from research.sim.render import NOISE_SAMPLERS  # here: render imports world, which imports this module
-
-        require(self.camera_noise_sampler in NOISE_SAMPLERS, "scene.camera_noise_sampler",
-                f"must be one of {NOISE_SAMPLERS}, got {self.camera_noise_sampler!r}")
         require(self.clutter_objects >= 0, "scene.clutter_objects", "must be >= 0")

@@ -138,17 +138,12 @@ def aim_head(model: mujoco.MjModel, data: mujoco.MjData, point: np.ndarray, iter
 def in_views(model: mujoco.MjModel, data: mujoco.MjData, points, image_scale: float,
              margin: float = VIEW_MARGIN) -> bool:
     """True if every point (world frame, m) projects inside both preprocessed network views, `margin` (a
-    fraction of the image size) clear of every border. Reads the cameras' poses from `data` (call
-    `mj_kinematics` and `mj_camlight` first)."""
+    fraction of the image size) clear of every border (`cameras.in_view`). Reads the cameras' poses from
+    `data` (call `mj_kinematics` and `mj_camlight` first)."""
+    points = np.asarray(points, float).reshape(-1, 3)
     for cam in world.CAMERAS:
-        k = cameras.crop_intrinsics(cam, image_scale)
-        cam_id = model.camera(cam).id
-        for p in points:
-            try:
-                u, v = cameras.project(k, data.cam_xpos[cam_id], data.cam_xmat[cam_id], p)
-            except ValueError:  # behind the camera
-                return False
-            if not (margin * k.width <= u <= (1 - margin) * k.width
-                    and margin * k.height <= v <= (1 - margin) * k.height):
-                return False
+        i = model.camera(cam).id
+        if not cameras.in_view(cameras.crop_intrinsics(cam, image_scale), data.cam_xpos[i],
+                               data.cam_xmat[i].reshape(3, 3), points, margin):
+            return False
     return True

@@ -7,8 +7,8 @@ Two kinds of draw:
   rotational misalignment, head angles, lighting, materials, clutter and exposure.
 
 `apply(model, group)` returns a modified copy of a CPU model; `batch_fields(model, groups)` gives the
-changed model fields stacked over groups, and `mjx_batch(mx, fields)` puts them into an MJX model with
-the `in_axes` for `jax.vmap` over models. Frames: world = torso frame, metres, radians.
+changed model fields stacked over groups (for batched MJX models, `render.mjx_batch`). Frames: world =
+torso frame, metres, radians.
 """
 
 from __future__ import annotations
@@ -214,14 +214,3 @@ def batch_fields(model: mujoco.MjModel, groups: list[GroupParams]) -> dict[str, 
             stacked[name].append(np.array(getattr(scratch, name)))
     return {name: np.stack(values) for name, values in stacked.items()}
 
-
-def mjx_batch(mx, fields: dict[str, np.ndarray]):
-    """(batched MJX model, in_axes) from an MJX model `mx` and `batch_fields` output, for
-    `jax.vmap(f, in_axes=(in_axes, ...))(batched, ...)` over groups."""
-    import jax
-    import jax.numpy as jnp
-
-    in_axes = jax.tree_util.tree_map(lambda _: None, mx)
-    in_axes = in_axes.tree_replace({name: 0 for name in fields})
-    batched = mx.tree_replace({name: jnp.asarray(value) for name, value in fields.items()})
-    return batched, in_axes

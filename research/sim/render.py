@@ -9,8 +9,8 @@ so rendering a camera directly gives the paper's network input geometry without 
   vertices to transform (the data generator at 160x120 on 2 CPU cores: 127 -> 141 samples/s end to end).
 - `WarpRenderer`: MJX Warp batch ray tracing of many worlds at once (CPU or GPU).
 
-Camera noise and exposure (`sensor_effects`) are applied by the caller with its own rng, so the same
-clean render can be reused.
+Camera noise and exposure (`sensor_effects`, `exposed`) are applied by the caller with its own random
+numbers, so the same clean render can be reused.
 """
 
 from __future__ import annotations
@@ -21,40 +21,41 @@ import statistics
 import mujoco
 import numpy as np
 
+from research.arrays import namespace
 from research.sim import world
 
 
-NOISE_SAMPLERS = ("normal", "quantile")  # scene.camera_noise_sampler
+NOISE_LEVELS = 1 << 16  # the camera noise of a pixel is one of this many equally likely normal quantiles
 
 
-def sensor_effects(image: np.ndarray, rng: np.random.Generator, noise_std: float, gain: float,
-                   sampler: str = "normal") -> np.ndarray:
-    """Exposure `gain` (brightness factor) and additive Gaussian noise of `noise_std` (0-255 units), drawn
-    by `sampler` (one of `NOISE_SAMPLERS`): 'normal', numpy's normal sampler; 'quantile', one of 2^16 equally
-    likely quantiles of the normal distribution per pixel (`gaussian_quantiles`), the same distribution up
-    to its tails beyond 4.3 sigma at about a third of the cost."""
-    out = image.astype(np.float32) * gain
-    if noise_std > 0:
-        if sampler == "normal":
-            out += rng.normal(0.0, noise_std, size=image.shape).astype(np.float32)
-        elif sampler == "quantile":
-            out += _scaled_quantiles(float(noise_std))[rng.integers(0, 1 << 16, size=image.shape, dtype=np.uint16)]
-        else:
-            raise ValueError(f"unknown noise sampler {sampler!r}; known: {NOISE_SAMPLERS}")
-    np.rint(out, out=out)
-    return np.clip(out, 0, 255, out=out).astype(np.uint8)
+def sensor_effects(image: np.ndarray, rng: np.random.Generator, noise_std: float, gain: float) -> np.ndarray:
+    """`exposed(image, gain, noise)` with the noise drawn from `rng`: `noise_std` (0-255 units) times one of
+    `NOISE_LEVELS` equally likely quantiles of the standard normal distribution per pixel value (the normal
+    distribution up to its tails beyond 4.3 sigma, at a third of the cost of a normal sampler). Any shape."""
+    if noise_std <= 0:
+        return exposed(image, gain, np.float32(0))
+    return exposed(image, gain, noise_table(float(noise_std))[rng.integers(0, NOISE_LEVELS, size=image.shape,
+                                                                           dtype=np.uint16)])
+
+
+def exposed(image, gain, noise):
+    """uint8 `image` as the camera delivers it: times the exposure `gain` (brightness factor), plus `noise`
+    (0-255 units, broadcast to the image), rounded and clipped to 0-255, in float32. numpy or jax arrays."""
+    xp = namespace(image, noise)
+    return xp.clip(xp.rint(image.astype(xp.float32) * gain + noise), 0, 255).astype(xp.uint8)
 
 
 @functools.cache
 def gaussian_quantiles() -> np.ndarray:
-    """float32 (65536,): quantiles of the standard normal distribution at (k + 1/2) / 65536, k = 0..65535."""
+    """float32 (NOISE_LEVELS,): quantiles of the standard normal distribution at (k + 1/2) / NOISE_LEVELS."""
     normal = statistics.NormalDist()
-    return np.array([normal.inv_cdf((k + 0.5) / (1 << 16)) for k in range(1 << 16)], np.float32)
+    return np.array([normal.inv_cdf((k + 0.5) / NOISE_LEVELS) for k in range(NOISE_LEVELS)], np.float32)
 
 
 @functools.cache
-def _scaled_quantiles(noise_std: float) -> np.ndarray:
-    """`gaussian_quantiles()` times `noise_std` in float32 (the same products as scaling each draw)."""
+def noise_table(noise_std: float) -> np.ndarray:
+    """float32 (NOISE_LEVELS,): the noise values a pixel can get, `gaussian_quantiles()` times `noise_std`
+    (0-255 units); index it with uniform draws of 0..NOISE_LEVELS-1."""
     return gaussian_quantiles() * np.float32(noise_std)
 
 
@@ -203,15 +204,13 @@ class WarpRenderer:
         """Packed (rgb, segmentation) buffers of the batch (segmentation None unless enabled)."""
         import jax.numpy as jnp
 
-        from research.sim import randomize
-
         if qpos.shape != (self.batch_size, self.model.nq):
             raise ValueError(f"qpos must have shape {(self.batch_size, self.model.nq)}, got {qpos.shape}")
         fields = fields or {}
         key = tuple(sorted(fields))
         if key not in self._compiled:
-            self._compiled[key] = self._build(randomize.mjx_batch(self._mx, fields)[1] if fields else None)
-        mx = randomize.mjx_batch(self._mx, fields)[0] if fields else self._mx
+            self._compiled[key] = self._build(mjx_batch(self._mx, fields)[1] if fields else None)
+        mx = mjx_batch(self._mx, fields)[0] if fields else self._mx
         return self._compiled[key](mx, jnp.asarray(qpos, jnp.float32))
 
     def _build(self, model_axes):
@@ -247,3 +246,15 @@ def _world_frames(mx, d):
     light_xdir = mx.light_dir / jnp.linalg.norm(mx.light_dir, axis=-1, keepdims=True)
     d = d.replace(geom_xpos=geom_xpos, geom_xmat=geom_xmat, cam_xpos=cam_xpos, cam_xmat=cam_xmat)
     return d.tree_replace({"_impl.light_xpos": mx.light_pos, "_impl.light_xdir": light_xdir})
+
+
+def mjx_batch(mx, fields: dict[str, np.ndarray]):
+    """(batched MJX model, in_axes) from an MJX model `mx` and per-world model fields {name: (B, ...)}
+    (`randomize.batch_fields`), for `jax.vmap(f, in_axes=(in_axes, ...))(batched, ...)` over the worlds."""
+    import jax
+    import jax.numpy as jnp
+
+    in_axes = jax.tree_util.tree_map(lambda _: None, mx)
+    in_axes = in_axes.tree_replace({name: 0 for name in fields})
+    batched = mx.tree_replace({name: jnp.asarray(value) for name, value in fields.items()})
+    return batched, in_axes

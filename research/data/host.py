@@ -1,0 +1,188 @@
+"""The host executor of the measurement-group plan (`data.pipeline: host`): CPU MuJoCo and numpy.
+
+Per batch of groups: each group's world as a CPU model; the benchmarks' and the candidates' IK batched in
+JAX (`research.data.batched_ik`, on the default devices); each candidate checked on its group's model (both
+views, and with `data.beside_head` a contact query for the tool's clearance); labels from the nominal
+model; the images from the classic (OpenGL) or the Warp renderer (`data.renderer`), then exposure and camera
+noise drawn per group from its noise seed, head camera then torso camera. The rules are
+`research.data.plan`'s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from research.data import plan as rules
+from research.data.plan import Draw, Plan
+from research.sim import placement, randomize, render, world
+
+
+@dataclass
+class _World:
+    """One group's world on the CPU: its model with a scratch MjData, its target screw's slot site, and its
+    contact model (the tool's contacts on, for `data.beside_head`) with one, else None."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    slot: str
+    collider: mujoco.MjModel | None
+    collider_data: mujoco.MjData | None
+
+
+class HostExecutor:
+    """Generates batches of groups of one `Plan` on the CPU (the IK on the default JAX devices)."""
+
+    def __init__(self, plan: Plan):
+        self.plan = plan
+        self.ik = plan.batched_ik()
+        self.ik_size = plan.ik_call_size(self.ik.multiple)  # whole shares of the devices the IK is split over
+        self.renderer = plan.renderer()
+        # Only to check that a point's tool is clear of the screw and fixture: IK and rendering use plan.model.
+        self.contact_model = world.build(plan.scene, tool_contacts=True).model if plan.data.beside_head else None
+        self.ee_id = plan.model.site(world.EE_SITE).id
+
+    def close(self) -> None:
+        self.renderer.close()
+
+    def groups(self, start: int, stop: int) -> list[dict[str, np.ndarray]]:
+        """The samples of groups start..stop-1 (one dict of arrays per group, the schema's names plus
+        'q_true'), generated as one batch."""
+        plan = self.plan
+        draws = [plan.draw(i) for i in range(start, stop)]
+        worlds = [self._world(d) for d in draws]
+        # Benchmark: the true robot (teleoperated) puts the tip on the slot.
+        targets = [rules.bench_target(*self._home_frames(w), d.params.misalignment, d.alignment)
+                   for w, d in zip(worlds, draws)]
+        q_bench, ok = self._solve(np.repeat(plan.home[None], len(draws), 0), np.array([p for p, _ in targets]),
+                                  np.array([m for _, m in targets]))
+        rules.check_benchmarks(draws, ok)
+        enc_bench = plan.encoders(q_bench)
+        nom_pos, nom_mat = self._ee_nominal(enc_bench)
+        placed: list[tuple[np.ndarray, np.ndarray]] = []  # (q_true, true offset) of each kept row; handles index it
+        bench = [self._keep(placed, w, plan.true_joints(enc_bench[i], d.head_q[0]), clearance=False)
+                 for i, (w, d) in enumerate(zip(worlds, draws))]
+
+        def attempt(pending: np.ndarray, rows: np.ndarray) -> np.ndarray:
+            g = pending[:, 0]
+            offsets = np.array([draws[i].offsets[r] for i, r in zip(g, rows)])
+            q_cmd, ok = self._solve(enc_bench[g], nom_pos[g] + offsets, nom_mat[g])
+            return np.array([self._keep(placed, worlds[i], plan.true_joints(q, draws[i].head_q[r])) if good else -1
+                             for i, r, q, good in zip(g, rows, q_cmd, ok)])
+
+        chosen = rules.candidate_rounds([d.points for d in draws], attempt)
+        owner, _, source = rules.kept_rows(draws, np.array(bench), chosen)
+        q_true = np.array([placed[s][0] for s in source])
+        samples = {**plan.readings(q_true, enc_bench[owner], nom_pos[owner], lambda q: self._ee_nominal(q)[0]),
+                   "true_offset": np.array([placed[s][1] for s in source]), "q_true": q_true,
+                   **rules.group_columns(draws, owner)}
+        sizes = np.bincount(owner, minlength=len(draws))
+        samples.update(self._images(draws, worlds, q_true, sizes))
+        return rules.per_group(samples, sizes)
+
+    # ---- one group's world on the CPU -----------------------------------------------------------------------
+    def _world(self, draw: Draw) -> _World:
+        model = self.plan.group_model(draw)
+        collider = randomize.apply(self.contact_model, draw.params) if self.contact_model is not None else None
+        return _World(model, mujoco.MjData(model), world.slot_site(draw.screw), collider,
+                      mujoco.MjData(collider) if collider is not None else None)
+
+    def _home_frames(self, w: _World) -> list[np.ndarray]:
+        """Positions (3,) m and rotations (3, 3) of the ee, the tool tip and the slot site at the home pose,
+        torso frame, in that order."""
+        w.data.qpos[:] = self.plan.home
+        mujoco.mj_kinematics(w.model, w.data)
+        frames = []
+        for site in (world.EE_SITE, world.TIP_SITE, w.slot):
+            frames += [w.data.site(site).xpos.copy(), w.data.site(site).xmat.reshape(3, 3).copy()]
+        return frames
+
+    def _keep(self, placed: list, w: _World, q_true: np.ndarray, clearance: bool = True) -> int:
+        """Append (q_true, true tip - slot (3,) m) to `placed` and return its index if both views see tip and
+        slot at true joints `q_true` (and, given `clearance` and a contact model, the tool is clear of the
+        screw and fixture); else -1."""
+        w.data.qpos[:] = q_true
+        mujoco.mj_kinematics(w.model, w.data)
+        mujoco.mj_camlight(w.model, w.data)
+        tip, slot = w.data.site(world.TIP_SITE).xpos.copy(), w.data.site(w.slot).xpos.copy()
+        if not placement.in_views(w.model, w.data, (tip, slot), self.plan.scene.image_scale):
+            return -1
+        if clearance and w.collider is not None and not _tool_clear(w.collider, w.collider_data, q_true):
+            return -1
+        placed.append((q_true, tip - slot))
+        return len(placed) - 1
+
+    # ---- batched kinematics --------------------------------------------------------------------------------
+    def _solve(self, seeds: np.ndarray, pos: np.ndarray, mat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joints (N, nq) and whether each reached its target, for IK seeds (N, nq) and ee targets: positions
+        (N, 3) m, rotations (N, 3, 3); in calls of `ik_size` targets."""
+        q, ok = np.empty_like(seeds), np.empty(len(seeds), bool)
+        for rows, n in rules.chunks(len(seeds), self.ik_size):
+            result = self.ik.solve(seeds[rows], pos[rows], mat[rows])
+            q[rows[:n]] = result.qpos[:n]
+            ok[rows[:n]] = rules.reached(result.position_error, result.rotation_error)[:n]
+        return q, ok
+
+    def _ee_nominal(self, q_enc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Nominal-model ee positions (N, 3) and rotations (N, 3, 3) at encoder readings (N, nq)."""
+        model = self.plan.model
+        data = mujoco.MjData(model)
+        pos, mat = np.empty((len(q_enc), 3)), np.empty((len(q_enc), 3, 3))
+        for i, q in enumerate(q_enc):
+            data.qpos[:] = q
+            mujoco.mj_kinematics(model, data)
+            pos[i], mat[i] = data.site_xpos[self.ee_id], data.site_xmat[self.ee_id].reshape(3, 3)
+        return pos, mat
+
+    # ---- images ---------------------------------------------------------------------------------------------
+    def _images(self, draws: list[Draw], worlds: list[_World], q_true: np.ndarray,
+                sizes: np.ndarray) -> dict[str, np.ndarray]:
+        """Head and torso views {'images/<camera>': (N, H, W, 3)} of the samples at true joints `q_true` (N,
+        nq), group-major with `sizes` samples per group, with each group's exposure and camera noise."""
+        clean = self._render_classic(worlds, q_true, sizes) if isinstance(self.renderer, render.ClassicRenderer) \
+            else self._render_warp(draws, q_true, sizes)
+        bounds = np.cumsum([0, *sizes])
+        out = {cam: np.empty_like(views) for cam, views in clean.items()}
+        for d, a, b in zip(draws, bounds, bounds[1:]):
+            rng = np.random.default_rng(self.plan.noise_seed(d.index))
+            for cam in world.CAMERAS:
+                out[cam][a:b] = render.sensor_effects(clean[cam][a:b], rng, self.plan.scene.camera_noise_std,
+                                                      d.params.exposure)
+        return {f"images/{cam}": views for cam, views in out.items()}
+
+    def _render_classic(self, worlds: list[_World], q_true: np.ndarray, sizes: np.ndarray) -> dict[str, np.ndarray]:
+        """Clean views {camera: (N, H, W, 3)}, one OpenGL render per camera and sample."""
+        model = self.renderer.model
+        data = mujoco.MjData(model)
+        views = {cam: [] for cam in world.CAMERAS}
+        for w, q_group in zip(worlds, np.split(q_true, np.cumsum(sizes)[:-1])):
+            for name in randomize.FIELDS:  # the group's world, in the renderer's model
+                getattr(model, name)[:] = getattr(w.model, name)
+            for q in q_group:
+                data.qpos[:] = q
+                for cam in world.CAMERAS:
+                    views[cam].append(self.renderer.render(data, cam))
+        return {cam: np.array(v) for cam, v in views.items()}
+
+    def _render_warp(self, draws: list[Draw], q_true: np.ndarray, sizes: np.ndarray) -> dict[str, np.ndarray]:
+        """Clean views {camera: (N, H, W, 3)} from batched Warp renders of all samples (calls of
+        `data.render_batch` worlds, each sample with its group's fields)."""
+        fields = randomize.batch_fields(self.renderer.model, [d.params for d in draws])
+        owner = np.repeat(np.arange(len(draws)), sizes)
+        views = {cam: [] for cam in world.CAMERAS}
+        for rows, n in rules.chunks(len(q_true), self.renderer.batch_size):
+            rendered = self.renderer.render(q_true[rows], {k: v[owner[rows]] for k, v in fields.items()})
+            for cam in world.CAMERAS:
+                views[cam].append(rendered[cam][:n])
+        return {cam: np.concatenate(v) for cam, v in views.items()}
+
+
+def _tool_clear(collider: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray) -> bool:
+    """True unless the bit or blade would be inside the screw, the fixture or the bench at joints `q`
+    (checked only with `data.beside_head`: on the upper hemisphere the tool stays above the head)."""
+    data.qpos[:] = q
+    mujoco.mj_kinematics(collider, data)
+    mujoco.mj_collision(collider, data)
+    return not np.any(data.contact.dist[:data.ncon] < 0)
