@@ -31,7 +31,8 @@ from research.evaluate.trial import bit_for, rejudge
 from research.pipeline import point_dir, run_point, stage_done
 from research.plots import figures
 from research.plots.engagement import plot_engagement, sr_vs_tolerance
-from research.runs import provenance, trained_on
+from research.provenance import provenance
+from research.runs import trained_on
 from research.sweep import sweep_configs
 
 REFERENCE = "det_mph"  # the paper's model: each baseline's SR is tested against it

@@ -4,7 +4,8 @@ for them, so floats can differ between processors)."""
 import json
 import pathlib
 
-from research.runs import provenance, trained_on
+from research.provenance import provenance
+from research.runs import trained_on
 
 
 def test_provenance_records_the_cpu_model(tmp_path):

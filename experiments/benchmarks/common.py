@@ -23,7 +23,7 @@ from jax.profiler import ProfileData
 from research.config import Config
 from research.loss import head_spec
 from research.model import registry
-from research.runs import machine
+from research.provenance import machine
 from research.seeding import jax_key
 from research.train.optimizer import make_optimizer
 from research.train.step import Steps, data_mesh
