@@ -9,12 +9,9 @@
 # Expected result: to be measured (does a stream of fresh groups lower the close-range error of the file run?).
 base: paper.yaml
 name: paper_online
-scene:
-  camera_noise_sampler: normal  # the device executor draws its camera noise with jax.random.normal
 data:
   pipeline: device              # the validation and test file, and the online stream, from the device executor
   renderer: warp
-  workers: 1
   render_batch: 1024
 train:
   online:                       # used by the 'online' point: 60 fresh groups an epoch (~158 steps of 32, as the

@@ -31,7 +31,8 @@ from research.evaluate.trial import bit_for, rejudge
 from research.pipeline import point_dir, run_point, stage_done
 from research.plots import figures
 from research.plots.engagement import plot_engagement, sr_vs_tolerance
-from research.runs import provenance, trained_on
+from research.provenance import provenance
+from research.runs import trained_on
 from research.sweep import sweep_configs
 
 REFERENCE = "det_mph"  # the paper's model: each baseline's SR is tested against it
@@ -201,12 +202,13 @@ def table2_markdown(summary: list[dict], command: str, rule: dict) -> str:
 
 
 def _machine(path: pathlib.Path) -> str:
-    """Host, devices and commit from a provenance file."""
+    """Host, processor, devices and commit from a provenance file."""
     if not path.exists():
         return "unknown"
     prov = json.loads(path.read_text())
     m = prov["machine"]
-    return f"{m.get('host')} ({m.get('cpus')} CPUs, {m.get('jax_devices')}), commit {prov['git_commit'][:12]}"
+    return (f"{m.get('host')} ({m.get('cpus')} CPUs, {m.get('cpu_model', 'CPU model not recorded')}, "
+            f"{m.get('jax_devices')}), commit {prov['git_commit'][:12]}")
 
 
 def manifest(base: Config, points: list[tuple[str, Config]], command: str, seconds: float,

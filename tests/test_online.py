@@ -19,7 +19,7 @@ from research.config import load_config
 from research.data.dataset import Dataset
 from research.data.generate import generate
 from research.data.device import DeviceSamples
-from research.data.online import OnlineSource, plan, shared_generator
+from research.data.online import OnlineSource, plan, shared_executor
 from research.model.config import TINY as TINY_MODEL
 from research.train.checkpoints import restore_params
 from research.train.step import data_mesh
@@ -42,7 +42,9 @@ def compile_cache(tmp_path_factory):
 @pytest.fixture(scope="module")
 def val_file(tmp_path_factory):
     """The dataset file whose val and test splits the online runs validate on (device executor, 6 groups)."""
-    return generate(load_config(overrides=DATA), tmp_path_factory.mktemp("online") / "val.h5", progress=False)
+    config = load_config(overrides=DATA)
+    return generate(config.scene, config.data, config.seed, tmp_path_factory.mktemp("online") / "val.h5",
+                    progress=False)
 
 
 def split_sharding():
@@ -81,7 +83,7 @@ def test_training_groups_are_never_validation_or_test_groups(source, val_file):
     assert held_out and online == set(range(6 + 4 * 3, 6 + 6 * 3))  # batches 4 and 5: groups 18..23
     assert not online & set(ds.array("group"))  # no group of the file at all
     # The draws are a pure function of (seed, group index): another index is another world.
-    draw = shared_generator(load_config(overrides=ONLINE)).draw
+    draw = shared_executor(load_config(overrides=ONLINE)).plan.draw
     assert not np.allclose(draw(min(held_out)).params.misalignment, draw(min(online)).params.misalignment)
 
 

@@ -1,8 +1,8 @@
 """The whole slice at a tiny scale: sweep points -> data -> train -> closed-loop evaluation -> results.
 
 One module-scoped run (a few groups at 80x60, a tiny network, one epoch, one trial per screw) checks
-that every stage hands the next what it needs, that finished points are skipped, and that the
-reproduce job writes its table and figures.
+that every stage hands the next what it needs, that finished points are skipped, that a sweep stopped
+part way is finished by a second call, and that the reproduce job writes its table and figures.
 """
 
 import csv
@@ -13,9 +13,9 @@ import pytest
 
 from research.config import ConfigError, load_config
 from research.model.config import TINY
-from research.pipeline import dataset_key, point_dir, run_point, stage_done, stage_key
+from research.pipeline import dataset_key, dataset_path, point_dir, run_point, stage_done, stage_key
 from research.reproduce import TABLES, remake_tables, reproduce
-from research.sweep import sweep_configs
+from research.sweep import run_sweep, sweep_configs
 
 SCALE = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=6",
          "data.val_fraction=0.2", "data.test_fraction=0.2", "scene.image_scale=0.125", *TINY,
@@ -122,6 +122,54 @@ def test_finished_points_are_skipped(tiny_sweep, monkeypatch):
     assert run_point(point) == marker
 
 
+def test_a_sweep_stopped_in_its_second_point_finishes_it_on_the_next_call(tiny_sweep, tmp_path, monkeypatch):
+    import research.evaluate.runner as runner
+    import research.train.trainer as trainer
+
+    config, overrides, _ = tiny_sweep
+    (_, made), _ = sweep_configs(config, overrides)
+    config = tmp_path / "resume.yaml"  # two trainings of one network that differ only in when they validate
+    config.write_text("name: resume\nsweep:\n  a: []\n  b: [train.eval_every=2]\n")
+    overrides = [*overrides, "train.epochs=2", f"data.path={dataset_path(made)}", f"run_root={tmp_path / 'runs'}"]
+    (_, a), (_, b) = sweep_configs(config, overrides)
+    trained, evaluated = [], []
+    train_epoch, evaluate = trainer._train_epoch, runner.evaluate
+
+    def epoch_or_stop(steps, params, opt_state, ds, cfg, epoch, step):
+        if stop_at == (cfg.name, epoch):
+            raise KeyboardInterrupt  # as a machine taken back: b's first epoch is checkpointed, its second not
+        trained.append((cfg.name, epoch))
+        return train_epoch(steps, params, opt_state, ds, cfg, epoch, step)
+
+    def counted_evaluate(cfg, *args, **kwargs):
+        evaluated.append(cfg.name)
+        return evaluate(cfg, *args, **kwargs)
+
+    monkeypatch.setattr(trainer, "_train_epoch", epoch_or_stop)
+    monkeypatch.setattr(runner, "evaluate", counted_evaluate)
+    stop_at = ("resume-b", 1)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(config, overrides)
+    assert trained == [("resume-a", 0), ("resume-a", 1), ("resume-b", 0)] and evaluated == ["resume-a"]
+    finished = (point_dir(a) / "eval_done.json").read_text()
+    assert not (point_dir(b) / "train_done.json").exists()
+
+    trained.clear()
+    evaluated.clear()
+    stop_at = None
+    result = run_sweep(config, overrides)
+    assert trained == [("resume-b", 1)]  # b resumed from its checkpoint; a was not touched
+    assert evaluated == ["resume-b"]
+    assert (point_dir(a) / "eval_done.json").read_text() == finished
+    epochs = [json.loads(line)["epoch"] for line in (point_dir(b) / "metrics.jsonl").read_text().splitlines()]
+    assert epochs == [1, 2]
+    assert not result.failed and [r["point"] for r in result.rows] == ["a"] * 3 + ["b"] * 3  # a row per screw
+
+    trained.clear()
+    evaluated.clear()
+    assert run_sweep(config, overrides).rows == result.rows and trained == [] and evaluated == []
+
+
 def test_reproduce_only_some_points_tabulates_them_and_names_the_rest(tiny_sweep, tmp_path, monkeypatch):
     config, overrides, _ = tiny_sweep
     monkeypatch.setattr("research.pipeline.ensure_dataset", lambda *a, **k: pytest.fail("ran a point"))
@@ -199,22 +247,26 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tmp_path, monkey
 
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
-    ("configs/cpu_default.yaml", "det_mph", "9cc5b8534495", "9d2ee72bac42"),  # results/cpu_default (session 10)
-    ("configs/paper.yaml", "det_mph", "9a48475233ec", "11a386e23990"),  # results/paper (session 7)
-    ("configs/ablation_heads.yaml", "heads4", "c87ad382eadf", "5b65f92be7e8"),  # results/ablations (sessions 5-7)
+    ("configs/cpu_default.yaml", "det_mph", "2a5de32b275f", "73bed6975819"),
+    ("configs/paper.yaml", "det_mph", "56e63ed26700", "3f69035a0525"),
+    ("configs/ablation_heads.yaml", "heads4", "2a5de32b275f", "ad7e438f072a"),  # the CPU default's dataset
 ])
-def test_committed_results_keep_their_keys(config, point, data_key, eval_key):
-    """Adding or removing a config entry must not change the keys of finished runs (pipeline.ADDED_LATER,
-    REMOVED): a changed key silently re-runs every stage, and cached runs stop matching their results."""
+def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
+    """The keys of the committed configs change only on purpose (a changed config, or `pipeline.KEY_VERSION`
+    raised with the code that changes what a stage makes): a changed key silently re-runs every stage, and
+    cached runs stop matching their results."""
     (_, point_config), = sweep_configs(config, only=[point])
     assert dataset_key(point_config) == data_key
     assert stage_key(point_config, "eval") == eval_key
 
 
-def test_an_entry_added_later_is_hashed_away_from_its_old_value():
-    """model.stem 'conv' (its behaviour before it existed) keeps the train key; 'space_to_depth', whose float
-    rounding differs, gives another train key and the same dataset key."""
-    (_, conv), = sweep_configs("configs/paper.yaml", only=["det_mph"])
+def test_each_entry_changes_only_the_keys_of_the_stages_it_affects():
+    """A model entry changes the train key, not the dataset key; a data entry both; a speed-only entry
+    (`pipeline.NOT_HASHED`) neither."""
+    (_, base), = sweep_configs("configs/paper.yaml", only=["det_mph"])
     (_, s2d), = sweep_configs("configs/paper.yaml", overrides=["model.stem=space_to_depth"], only=["det_mph"])
-    assert dataset_key(s2d) == dataset_key(conv)
-    assert stage_key(s2d, "train") != stage_key(conv, "train")
+    (_, ik), = sweep_configs("configs/paper.yaml", overrides=["data.ik_batch=1500"], only=["det_mph"])
+    (_, workers), = sweep_configs("configs/paper.yaml", overrides=["data.workers=1"], only=["det_mph"])
+    assert dataset_key(s2d) == dataset_key(base) and stage_key(s2d, "train") != stage_key(base, "train")
+    assert dataset_key(ik) != dataset_key(base) and stage_key(ik, "train") != stage_key(base, "train")
+    assert dataset_key(workers) == dataset_key(base) and stage_key(workers, "eval") == stage_key(base, "eval")

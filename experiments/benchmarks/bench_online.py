@@ -41,8 +41,7 @@ from research.seeding import jax_key  # noqa: E402
 from research.train.optimizer import make_optimizer  # noqa: E402
 from research.train.step import Steps, data_mesh  # noqa: E402
 
-DEVICE = ["data.pipeline=device", "data.renderer=warp", "data.workers=1", "scene.camera_noise_sampler=normal",
-          "train.source=online"]
+DEVICE = ["data.pipeline=device", "data.renderer=warp", "train.source=online"]
 
 
 def row_config(base, scale: float, batch: int, reuse: float, groups: int):

@@ -97,11 +97,11 @@ class OnlineSource:
 
     def __init__(self, config, split_sharding: jax.sharding.Sharding | None, executor=None):
         """`executor`: what makes a batch, `executor.samples(start, stop) -> DeviceSamples` (default: the device
-        executor of `config`, `shared_generator(config).device`); `split_sharding`: the trainer's batch
+        executor of `config`, `shared_executor(config)`); `split_sharding`: the trainer's batch
         sharding (None: batches stay on the generating device)."""
         self.config, self.plan, self.sharding = config, plan(config), split_sharding
         check_fits(self.plan, _free_device_bytes())  # before anything is built or allocated
-        self.device = shared_generator(config).device if executor is None else executor
+        self.device = shared_executor(config) if executor is None else executor
         self.capacity = self.plan.capacity
         self.buffer: dict[str, jax.Array] | None = None  # name -> (K * capacity, ...) on the generating device
         self.sizes = np.zeros(self.plan.slots, int)  # samples in each slot
@@ -163,19 +163,20 @@ class OnlineSource:
 
 
 
-_GENERATORS: dict[tuple, object] = {}
+_EXECUTORS: dict[tuple, object] = {}
 
 
-def shared_generator(config):
+def shared_executor(config):
     """The device executor of `config`'s scene, data and seed, one per process: building one traces and compiles
     its programs (seconds on a GPU, minutes on a 2-core CPU), which a process training several runs of the same
     data (tests, sweeps, a resumed run) needs once. Its state between batches is only compiled programs."""
-    from research.data.generate import Generator
+    from research.data.device import DeviceExecutor
+    from research.data.plan import Plan
 
     key = (repr(config.scene), repr(config.data), config.seed)  # dataclass reprs: every field's value
-    if key not in _GENERATORS:
-        _GENERATORS[key] = Generator(config)
-    return _GENERATORS[key]
+    if key not in _EXECUTORS:
+        _EXECUTORS[key] = DeviceExecutor(Plan(config.scene, config.data, config.seed))
+    return _EXECUTORS[key]
 
 
 def check_fits(plan: Plan, free: int | None) -> None:

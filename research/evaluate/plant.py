@@ -43,13 +43,12 @@ class SimPlant:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, screw: int, offsets: np.ndarray,
                  encoder_bits: int, exposure: float, noise_std: float, rng: np.random.Generator,
-                 noise_sampler: str = "normal", fields: dict[str, np.ndarray] | None = None) -> None:
+                 fields: dict[str, np.ndarray] | None = None) -> None:
         self.model, self.data, self.screw = model, data, screw
         self.fields = fields  # this world's randomised model fields, (1, ...) each, for a batch renderer
         self.offsets = offsets  # (16,) true minus model zero points, rad, in world.ROBOT_JOINTS order
         self.bits = encoder_bits
         self.exposure, self.noise_std, self.rng = exposure, noise_std, rng  # camera effects (gain, 0-255 std)
-        self.noise_sampler = noise_sampler  # render.NOISE_SAMPLERS
         qpos = robot.robot_qpos_addresses(model)
         self.arm = [world.ROBOT_JOINTS.index(j) for j in world.ARM_JOINTS]  # indices into ROBOT_JOINTS
         self.head = [world.ROBOT_JOINTS.index(j) for j in world.HEAD_JOINTS]
@@ -90,7 +89,7 @@ class SimPlant:
     def observe(self, clean: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Head and torso views (uint8 (H, W, 3)) as the training data saw them: the preprocessed views
         `clean` ({camera: image}, any renderer), then exposure gain and camera noise (this trial's stream)."""
-        return tuple(render.sensor_effects(clean[c], self.rng, self.noise_std, self.exposure, self.noise_sampler)
+        return tuple(render.sensor_effects(clean[c], self.rng, self.noise_std, self.exposure)
                      for c in world.CAMERAS)
 
     def render_side(self, size: tuple[int, int]) -> np.ndarray:
@@ -154,8 +153,7 @@ def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinema
     data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
     offsets = randomize.sample_robot(config.scene, stream(config.seed, "scene")).joint_offsets  # the data's robot
     plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits, group.exposure,
-                     config.scene.camera_noise_std, rng, config.scene.camera_noise_sampler,
-                     fields=randomize.batch_fields(scene.model, [group]))
+                     config.scene.camera_noise_std, rng, fields=randomize.batch_fields(scene.model, [group]))
     plant.advance(SETTLE_S)
     c = config.control
     ik = IKSolver(kin, tolerance=c.ik_tolerance, restarts=c.ik_restarts, rotation_weight=c.ik_rotation_weight,

@@ -10,9 +10,10 @@ train/samples_seen and train/groups_seen so far), and a
 checkpoint (`research.train.checkpoints`) every `train.checkpoint_every` epochs and after the last: the latest
 state, and the best parameters so far by validation close-range error (|d| < 16 mm; overall error if no val
 sample is that close; the train metric if there is no val split), which are held on the device between
-checkpoints. Calling `train` again with the same config resumes from the latest checkpoint and gives
-bit-identical parameters to an uninterrupted run (epochs after that checkpoint are trained again). A
-non-finite loss stops the run before its epoch is saved.
+checkpoints. Calling `train` again with the same config and dataset resumes from the latest checkpoint and
+gives bit-identical parameters to an uninterrupted run (epochs after that checkpoint are trained again);
+with another config or dataset it is refused (`research.runs.claim`). A non-finite loss stops the run
+before its epoch is saved.
 """
 
 from __future__ import annotations
@@ -30,8 +31,9 @@ from flax import nnx
 from tqdm import tqdm
 
 from research import runs
-from research.config import Config
+from research.config import Config, ConfigError
 from research.data.dataset import Dataset, prefetch
+from research.errors import Refusal
 from research.loss import head_spec
 from research.model import registry
 from research.seeding import jax_key
@@ -41,7 +43,7 @@ from research.train.optimizer import make_optimizer
 from research.train.step import Steps, data_mesh
 
 
-class NonFiniteLoss(FloatingPointError):
+class NonFiniteLoss(Refusal, FloatingPointError):
     """The training loss became NaN or inf."""
 
 
@@ -113,16 +115,11 @@ class OnlineTrainSource:
     """Training batches from `research.data.online.OnlineSource`: `train.online.epoch_groups` fresh groups per
     epoch; the generator's position (rounds trained) is saved in the checkpoint's meta."""
 
-    def __init__(self, config: Config, steps: Steps, image_shape: tuple[int, int]):
+    def __init__(self, config: Config, steps: Steps):
         from research.data.online import OnlineSource
 
-        self.online = OnlineSource(config, steps.split)
-        made = self.online.plan.image_shape
-        if made != tuple(image_shape):
-            raise ValueError(f"the online generator makes {made[0]}x{made[1]} images (scene.image_scale="
-                             f"{config.scene.image_scale}) but the validation dataset holds {image_shape[0]}x"
-                             f"{image_shape[1]}: generate the dataset with the same scene config")
-        self.plan = self.online.plan
+        self.online = OnlineSource(config, steps.split)  # its images have scene.image_scale's size, as the
+        self.plan = self.online.plan  # validation file's must (runs.claim)
 
     def epoch_batches(self, epoch: int) -> Iterator[dict]:
         return self.online.epoch_batches(epoch)
@@ -145,8 +142,8 @@ def steps_per_epoch(config: Config, ds: Dataset) -> int:
         return plan(config).steps_per_epoch
     steps = len(ds.indices("train")) // config.train.batch_size
     if steps == 0:
-        raise ValueError(f"train split of {ds.path} has {len(ds.indices('train'))} samples, "
-                         f"fewer than train.batch_size={config.train.batch_size}")
+        raise ConfigError(f"config key 'train.batch_size': the train split of {ds.path} has "
+                          f"{len(ds.indices('train'))} samples, fewer than train.batch_size={config.train.batch_size}")
     return steps
 
 
@@ -176,15 +173,17 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
     ds = Dataset.open(dataset_path)
     mesh = data_mesh()
     if cfg.batch_size % mesh.size:
-        raise ValueError(f"train.batch_size={cfg.batch_size} must be a multiple of the {mesh.size} devices")
+        raise ConfigError(f"config key 'train.batch_size': {cfg.batch_size} must be a multiple of the {mesh.size} "
+                          "devices")
+    epoch_steps = steps_per_epoch(config, ds)
+    runs.claim(config, ds)  # refuses a run directory of another config or dataset, before anything is written
     run_dir = runs.run_dir(config, "train")
     log = runs.job_logger(run_dir, "train")
     graphdef, params = nnx.split(registry.build(config.model, ds.image_shape, registry.init_rngs(config.seed)))
-    epoch_steps = steps_per_epoch(config, ds)
     tx = make_optimizer(cfg, cfg.epochs * epoch_steps)
     steps = Steps(graphdef, head_spec(config.model), tx, cfg.loss_k, cfg.augment, jax_key(config.seed, "noise"), mesh,
                   cfg.shift_pixels)
-    source = FileSource(ds, config, steps) if cfg.source == "file" else OnlineTrainSource(config, steps, ds.image_shape)
+    source = FileSource(ds, config, steps) if cfg.source == "file" else OnlineTrainSource(config, steps)
     params = steps.replicate(params)
     opt_state = steps.replicate(tx.init(params))
     checkpoints = Checkpoints(run_dir)
@@ -195,9 +194,9 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
         params, opt_state, meta = restored
         stored = {k: meta.get(k) for k in source.position(0)}
         if stored != source.position(meta["epoch"]):
-            raise ValueError(f"the latest checkpoint of {run_dir} (epoch {meta['epoch']}) holds the training stream "
-                             f"at {stored}, but this config puts epoch {meta['epoch']} at "
-                             f"{source.position(meta['epoch'])}: start afresh under another name")
+            raise runs.RunMismatch(f"the latest checkpoint of {run_dir} (epoch {meta['epoch']}) holds the training "
+                                   f"stream at {stored}, but this config puts epoch {meta['epoch']} at "
+                                   f"{source.position(meta['epoch'])}: start afresh under another name")
         log.info("resuming %s from epoch %d (step %d)", run_dir, meta["epoch"], meta["step"])
     metrics_path = run_dir / "metrics.jsonl"
     _keep_metrics_until(metrics_path, meta["epoch"])

@@ -1,7 +1,7 @@
 """Benchmark data generation: samples/s end to end (IK + render + preprocess + write) and without the write.
 
-    python experiments/bench_generate.py [CONFIG] [key=value ...] [--groups 48] [--scales 0.25 0.5 1.0]
-                                         [--workers 1 2] [--variants "key=value ..." ...] [--end-to-end-only]
+    python experiments/benchmarks/bench_generate.py [CONFIG] [key=value ...] [--groups 48]
+        [--scales 0.25 0.5 1.0] [--workers 1 2] [--variants "key=value ..." ...] [--end-to-end-only] [--out FILE.md]
 
 Prints a Markdown table (machine, resolution, renderer, samples/s with and without writing). The first
 batch of each resolution is a warm-up (it compiles the batched IK) and is not timed. With --workers, a
@@ -20,22 +20,23 @@ import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
+from common import machine_line, table_header, table_row  # noqa: E402
 from research import cli  # noqa: E402
 from research.config import Config, replace  # noqa: E402
 from research.data.dataset import Dataset, DatasetWriter  # noqa: E402
-from research.data.device import DeviceSamples  # noqa: E402
-from research.data.generate import Generator, generate  # noqa: E402
-from research.runs import machine  # noqa: E402
+from research.data.device import DeviceExecutor  # noqa: E402
+from research.data.generate import attrs, executor, generate  # noqa: E402
 from research.sim.cameras import crop_size  # noqa: E402
 
 
-def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, float, float]:
+def bench(config: Config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, float, float]:
     """(samples, s without writing, s with writing) for `groups` groups after one warm-up batch. With
     `data.pipeline=device` "without writing" ends with the samples in device memory (block_until_ready);
     writing then includes the copy to the host; and one more batch, timed stage by stage, fills
     `stage_seconds`."""
-    gen = Generator(config)
-    make = (lambda a, b: gen.device.samples(a, b).block_until_ready()) if gen.device else gen.groups
+    run = executor(config.scene, config.data, config.seed)
+    device = isinstance(run, DeviceExecutor)
+    make = (lambda a, b: run.samples(a, b).block_until_ready()) if device else run.groups
     try:
         size = config.data.batch_groups
         make(0, size)  # warm-up: compiles
@@ -43,22 +44,22 @@ def bench(config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, fl
         batches = [make(first, min(first + size, size + groups)) for first in range(size, size + groups, size)]
         compute = time.perf_counter() - start
         with tempfile.TemporaryDirectory() as tmp:
-            writer = DatasetWriter(f"{tmp}/bench.h5", gen.height, gen.width, gen.attrs(),
+            writer = DatasetWriter(f"{tmp}/bench.h5", run.plan.height, run.plan.width, attrs(run.plan),
                                    image_compression=config.data.image_compression)
             start = time.perf_counter()
             samples = 0
             for batch in batches:
-                for group in (batch.to_groups() if isinstance(batch, DeviceSamples) else batch):
+                for group in (batch.to_groups() if device else batch):
                     writer.append_group(group)
                     samples += len(group["label"])
             writer.finish()
             write = time.perf_counter() - start
         del batches  # device memory: at 640x480 a batch of 256 groups holds ~12 GB of images
-        if gen.device:  # once more, each stage waiting for the device: where the time goes
-            gen.device.samples(size, min(2 * size, size + groups), stage_seconds)
+        if device:  # once more, each stage waiting for the device: where the time goes
+            run.samples(size, min(2 * size, size + groups), stage_seconds)
         return samples, compute, compute + write
     finally:
-        gen.renderer.close()
+        run.close()
 
 
 def bench_end_to_end(config: Config, groups: int, workers: int) -> tuple[int, float]:
@@ -66,7 +67,7 @@ def bench_end_to_end(config: Config, groups: int, workers: int) -> tuple[int, fl
     cfg = replace(config, [f"data.groups={groups}", f"data.workers={workers}"])
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        dataset = Dataset.open(generate(cfg, f"{tmp}/bench.h5", progress=False))
+        dataset = Dataset.open(generate(cfg.scene, cfg.data, cfg.seed, f"{tmp}/bench.h5", progress=False))
         seconds = time.perf_counter() - start
         samples = len(dataset)
         dataset.close()
@@ -88,8 +89,7 @@ def main() -> None:
 
 
 def _run(args: argparse.Namespace, config: Config) -> None:
-    m = machine()
-    print(f"machine: {m['host']}, {m['cpus']} CPUs, jax devices: {m['jax_devices']}")
+    print(machine_line())
     if not args.end_to_end_only:
         _batches_table(args, config)
     if args.workers:
@@ -97,9 +97,8 @@ def _run(args: argparse.Namespace, config: Config) -> None:
 
 
 def _batches_table(args: argparse.Namespace, config: Config) -> None:
-    print("\n| resolution | renderer | pipeline | images | groups | samples | samples/s (no write) "
-          "| samples/s (with write) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("\n" + table_header("resolution", "renderer", "pipeline", "images", "groups", "samples",
+                              "samples/s (no write)", "samples/s (with write)"))
     stages = []  # the device pipeline's stage timings, printed under the table (and to stderr at once)
     for scale in args.scales:
         size = min(args.groups, config.data.batch_groups)  # the warm-up batch comes first: groups + size in all
@@ -108,8 +107,8 @@ def _batches_table(args: argparse.Namespace, config: Config) -> None:
         seconds = {}
         n, compute, total = bench(cfg, args.groups, seconds)
         w, h = crop_size(scale)
-        print(f"| {w}x{h} | {cfg.data.renderer} | {cfg.data.pipeline} | {cfg.data.image_compression} | {args.groups} "
-              f"| {n} | {n / compute:.0f} | {n / total:.0f} |", flush=True)
+        print(table_row(f"{w}x{h}", cfg.data.renderer, cfg.data.pipeline, cfg.data.image_compression, args.groups,
+                        n, f"{n / compute:.0f}", f"{n / total:.0f}"), flush=True)
         if seconds:
             stages.append(f"{w}x{h}, one batch of the device pipeline stage by stage (each waiting for the device): "
                           + ", ".join(f"{stage} {s:.2f} s" for stage, s in seconds.items()))
@@ -119,17 +118,16 @@ def _batches_table(args: argparse.Namespace, config: Config) -> None:
 
 
 def _end_to_end_table(args: argparse.Namespace, config: Config) -> None:
-    print("\n| resolution | renderer | overrides | workers | groups | samples "
-          "| samples/s, generate() start to finished file |")
-    print("|---|---|---|---|---|---|---|")
+    print("\n" + table_header("resolution", "renderer", "overrides", "workers", "groups", "samples",
+                              "samples/s, generate() start to finished file"))
     for scale in args.scales:
         for variant in args.variants:
             for workers in args.workers:
                 cfg = replace(config, [f"scene.image_scale={scale}", *variant.split()])
                 n, seconds = bench_end_to_end(cfg, args.groups, workers)
                 w, h = crop_size(scale)
-                print(f"| {w}x{h} | {cfg.data.renderer} | {variant or '-'} | {workers} | {args.groups} | {n} "
-                      f"| {n / seconds:.0f} |", flush=True)
+                print(table_row(f"{w}x{h}", cfg.data.renderer, variant or "-", workers, args.groups, n,
+                                f"{n / seconds:.0f}"), flush=True)
 
 
 if __name__ == "__main__":
