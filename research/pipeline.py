@@ -31,8 +31,10 @@ def _key(fields: dict) -> str:
 
 
 def _hashed(config: Config, section: str) -> dict:
-    """The entries of one config section that determine a stage's result (all but `NOT_HASHED`)."""
-    return {k: v for k, v in vars(getattr(config, section)).items() if k not in NOT_HASHED.get(section, ())}
+    """The entries of one config section that determine a stage's result (all but `NOT_HASHED`, and
+    `train.online` unless the training is online)."""
+    skip = (*NOT_HASHED.get(section, ()), *(("online",) if section == "train" and config.train.source == "file" else ()))
+    return {k: v for k, v in vars(getattr(config, section)).items() if k not in skip}
 
 
 def dataset_key(config: Config) -> str:

@@ -247,9 +247,9 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tmp_path, monkey
 
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
-    ("configs/cpu_default.yaml", "det_mph", "2a5de32b275f", "73bed6975819"),
-    ("configs/paper.yaml", "det_mph", "56e63ed26700", "3f69035a0525"),
-    ("configs/ablation_heads.yaml", "heads4", "2a5de32b275f", "ad7e438f072a"),  # the CPU default's dataset
+    ("configs/cpu_default.yaml", "det_mph", "2a5de32b275f", "585afc1e99ba"),
+    ("configs/paper.yaml", "det_mph", "56e63ed26700", "2ecde7bb4d58"),
+    ("configs/ablation_heads.yaml", "heads4", "2a5de32b275f", "96d8e5e9d6bc"),  # the CPU default's dataset
 ])
 def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
     """The keys of the committed configs change only on purpose (a changed config, or `pipeline.KEY_VERSION`
@@ -270,3 +270,11 @@ def test_each_entry_changes_only_the_keys_of_the_stages_it_affects():
     assert dataset_key(s2d) == dataset_key(base) and stage_key(s2d, "train") != stage_key(base, "train")
     assert dataset_key(ik) != dataset_key(base) and stage_key(ik, "train") != stage_key(base, "train")
     assert dataset_key(workers) == dataset_key(base) and stage_key(workers, "eval") == stage_key(base, "eval")
+    # The online stream's settings matter to an online training only.
+    (_, reuse), = sweep_configs("configs/paper.yaml", overrides=["train.online.reuse=2"], only=["det_mph"])
+    assert stage_key(reuse, "train") == stage_key(base, "train")
+    (_, online), = sweep_configs("configs/paper_online.yaml", only=["online"])
+    (_, online2), = sweep_configs("configs/paper_online.yaml", overrides=["train.online.reuse=2"], only=["online"])
+    (_, file), = sweep_configs("configs/paper_online.yaml", only=["file"])
+    assert dataset_key(online) == dataset_key(file) and stage_key(online, "train") != stage_key(file, "train")
+    assert stage_key(online2, "train") != stage_key(online, "train")
