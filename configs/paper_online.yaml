@@ -1,12 +1,11 @@
-# DET-MPH at paper scale (320x240) trained online on fresh groups against the same network on the 300-group file,
-# at equal train steps, both made and evaluated with MuJoCo Warp's renderer (validation on the file's val split).
-#   GPU (one H100 or H200), after staging (experiments/gpu/paper_run.sh), calls on one warm machine:
-#     CONFIG=configs/paper_online.yaml BUDGET_S=570 bash experiments/gpu/paper_run.sh train file online   (then again
-#     if a training is left), then CONFIG=configs/paper_online.yaml BUDGET_S=540 bash experiments/gpu/paper_run.sh eval file online
-#   Here, after experiments/gpu/collect.py: python experiments/reproduce.py configs/paper_online.yaml
-#   then: python experiments/plot.py samples configs/paper_online.yaml   (error against samples seen)
+# DET-MPH (320x240) trained online on fresh groups against the 300-group file at equal steps; data, training and
+# closed loop all rendered by MuJoCo Warp; both validate on the file's val split.
+#   GPU, after staging (experiments/gpu/paper_run.sh), on one warm machine: CONFIG=configs/paper_online.yaml
+#   BUDGET_S=570 bash experiments/gpu/paper_run.sh train file online, then the same with eval.
+#   Here, after experiments/gpu/collect.py: python experiments/reproduce.py configs/paper_online.yaml and
+#   python experiments/plot.py samples configs/paper_online.yaml (error against samples seen).
 # Expected time on one H100: data ~1 min, both trainings side by side ~8 min, 30 trials per screw each ~4 min.
-# Expected result: to be measured (does a stream of fresh groups lower the close-range error of the file run?).
+# Expected result: not yet run (does a stream of fresh groups lower the file run's close-range error?).
 base: paper.yaml
 name: paper_online
 data:

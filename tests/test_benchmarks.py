@@ -20,7 +20,8 @@ def benchmarks(monkeypatch):
 
 def test_the_benchmarks_folder_holds_the_scripts_it_documents():
     readme = (FOLDER / "README.md").read_text()
-    assert len(SCRIPTS) == 10
+    jobs = FOLDER.parent
+    assert SCRIPTS and not [p.name for pattern in ("bench_*.py", "profile_*.py") for p in jobs.glob(pattern)]
     for name in SCRIPTS:
         assert f"experiments/benchmarks/{name}.py" in readme, name
 
