@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 from common import (Event, busy_seconds, device_events, machine_line, median_ms, table, table_header,  # noqa: E402
                     table_row, traced)
 from research import cli  # noqa: E402
+from research.config import Config  # noqa: E402
 from research.data.device import DeviceExecutor  # noqa: E402
 from research.data.plan import Plan  # noqa: E402
 from research.sim import randomize  # noqa: E402
@@ -51,7 +52,7 @@ def main() -> None:
 
 def profile(args: argparse.Namespace, config: Config) -> None:
     if config.data.pipeline != "device":
-        raise SystemExit("error: give data.pipeline=device data.renderer=warp data.workers=1")
+        raise SystemExit("error: give data.pipeline=device data.renderer=warp")
     if config.data.groups < 2 * config.data.batch_groups:
         raise SystemExit(f"error: data.groups ({config.data.groups}) must be at least twice data.batch_groups "
                          f"({config.data.batch_groups}): the second batch is the one timed")
