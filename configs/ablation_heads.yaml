@@ -1,12 +1,9 @@
-# Ablation: number of perception heads (1, 2, 4, 6). Bands the paper's way: Head2..Hn geometric (each
-# twice as wide as the last) up to 128 mm, Head1 the complement [0, first edge); alpha 1.6 for Head1, 1 else.
-#
+# Ablation: number of perception heads (1, 2, 4, 6). Bands the paper's way: Head2..Hn geometric (each twice as
+# wide as the last) up to 128 mm, Head1 the complement [0, first edge); alpha 1.6 for Head1, 1 for the others.
 #   python experiments/sweep.py configs/ablation_heads.yaml && python experiments/plot.py ablation configs/ablation_heads.yaml
-#
-# Machine: 2 CPU cores. Expected time: ~4 x 8 min (heads4 adopts the CPU default's DET-MPH training).
-# Expected result (session 5): results/ablations/ablation_heads.png. Open-loop test error for |d| < 16 mm
-# 7.1 / 8.2 / 4.9 / 4.8 mm for 1 / 2 / 4 / 6 heads (predicting zero: 6.4); SR 7-10 / 0-3 / 17-30 / 3-17%
-# (30 trials per screw): one or two heads do not learn the close range at this scale, four and six do.
+# Machine: 2 CPU cores. Time: ~4 x 8 min (heads4 adopts the CPU default's DET-MPH training).
+# Last result (results/ablations/ablation_heads.*): close-range error 7.1 / 8.2 / 4.9 / 4.8 mm for 1 / 2 / 4 / 6
+# heads (predicting zero: 6.4): one or two heads do not learn the close range at this scale, four and six do.
 base: cpu_ablation.yaml
 name: ablation_heads
 sweep:
