@@ -3,7 +3,7 @@
 #   python experiments/sweep.py configs/ablation_loss_k.yaml && python experiments/plot.py ablation configs/ablation_loss_k.yaml
 #
 # Machine: 2 CPU cores. Expected time: ~3 x 7 min (k = 1 adopts the CPU default's DET-MPH training).
-# Expected result (session 5): results/ablations/ablation_loss_k.png. Open-loop test error for |d| < 16 mm
+# Last result: results/ablations/ablation_loss_k.png. Open-loop test error for |d| < 16 mm
 # 5.7 / 4.9 / 5.0 mm and over all distances 20.4 / 16.2 / 14.3 mm for k = 0.3 / 1 / 3; SR 10-27 / 17-30 /
 # 23-33% (30 trials per screw): a larger distance weight helps the far range; k = 0.3 is worst.
 base: cpu_ablation.yaml

@@ -17,7 +17,7 @@ data:
 model:                       # ResNet18 per camera, d_model 256, 4 + 4 Transformer layers
   compute_dtype: bfloat16    # (model.stem=space_to_depth trains 6% faster on an H100; its results used 'conv')
 train:
-  epochs: 40                 # paper: 125 (on a third of the groups); session 5's 25 left train error falling
+  epochs: 40                 # paper: 125 (on a third of the groups); 25 left the training error falling
   batch_size: 32
   lr: 0.0001                 # paper: 1e-5 (their backbone was likely pretrained; ours trains from scratch)
   schedule: cosine
