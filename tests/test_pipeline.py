@@ -135,11 +135,11 @@ def test_a_sweep_stopped_in_its_second_point_finishes_it_on_the_next_call(tiny_s
     trained, evaluated = [], []
     train_epoch, evaluate = trainer._train_epoch, runner.evaluate
 
-    def epoch_or_stop(steps, params, opt_state, ds, cfg, epoch, step):
+    def epoch_or_stop(steps, params, opt_state, source, cfg, epoch, *rest):
         if stop_at == (cfg.name, epoch):
             raise KeyboardInterrupt  # as a machine taken back: b's first epoch is checkpointed, its second not
         trained.append((cfg.name, epoch))
-        return train_epoch(steps, params, opt_state, ds, cfg, epoch, step)
+        return train_epoch(steps, params, opt_state, source, cfg, epoch, *rest)
 
     def counted_evaluate(cfg, *args, **kwargs):
         evaluated.append(cfg.name)
