@@ -7,6 +7,7 @@
                                                          metrics (finished or not) -> results/<name>/
     python experiments/plot.py samples CONFIG            close-range validation error against training samples
                                                          seen, per point -> results/<name>/error_vs_samples
+                                                         (.png, .pdf and .md)
 
 (`reproduce.py` draws Table II, Fig. 6 and the error-vs-distance figure of its experiment itself.)
 """
@@ -86,6 +87,8 @@ def main() -> None:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
         out = pathlib.Path(base.results_dir or f"results/{base.name}")
         print(figures.error_vs_samples(runs, out / "error_vs_samples", source))
+        (out / "error_vs_samples.md").write_text(figures.samples_summary(runs, source))
+        print(out / "error_vs_samples.md")
     else:
         from research.plots.dataset import dataset_overview
         from research.pipeline import dataset_path

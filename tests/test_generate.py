@@ -14,7 +14,7 @@ from research.sim import world
 from research.config import Config, load_config
 from research.data import generate as writer
 from research.data.dataset import Dataset
-from research.data.device import DeviceExecutor
+from research.data.device import DeviceExecutor, shared_executor
 from research.data.host import HostExecutor
 from research.data.plan import Plan
 
@@ -220,9 +220,7 @@ def device_dataset(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def device_executor():
-    executor = DeviceExecutor(Plan(*_sections(load_config(overrides=DEVICE))))
-    yield executor
-    executor.close()
+    return shared_executor(*_sections(load_config(overrides=DEVICE)))  # the one that made device_dataset
 
 
 def test_host_and_device_executors_keep_the_same_points(device_executor):

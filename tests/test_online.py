@@ -19,7 +19,8 @@ from research.config import load_config
 from research.data.dataset import Dataset
 from research.data.generate import generate
 from research.data.device import DeviceSamples
-from research.data.online import OnlineSource, plan, shared_executor
+from research.data.device import shared_executor
+from research.data.online import OnlineSource, online_plan
 from research.model.config import TINY as TINY_MODEL
 from research.train.checkpoints import restore_params
 from research.train.step import data_mesh
@@ -56,7 +57,7 @@ def round_bytes(source, r):
 
 
 def test_plan_counts_the_stream():
-    p = plan(load_config(overrides=ONLINE))
+    p = online_plan(load_config(overrides=ONLINE))
     # 3 groups of 1 + 3.5 samples, drawn twice each, in batches of 8: round(2 * 3 * 4.5 / 8) = 3 steps a round.
     assert (p.slots, p.rounds_per_epoch, p.steps_per_round, p.first_group) == (2, 1, 3, 6)
     assert p.groups_of(0) == (6, 9) and p.groups_of(1) == (9, 12)
@@ -83,7 +84,8 @@ def test_training_groups_are_never_validation_or_test_groups(source, val_file):
     assert held_out and online == set(range(6 + 4 * 3, 6 + 6 * 3))  # batches 4 and 5: groups 18..23
     assert not online & set(ds.array("group"))  # no group of the file at all
     # The draws are a pure function of (seed, group index): another index is another world.
-    draw = shared_executor(load_config(overrides=ONLINE)).plan.draw
+    config = load_config(overrides=ONLINE)
+    draw = shared_executor(config.scene, config.data, config.seed).plan.draw
     assert not np.allclose(draw(min(held_out)).params.misalignment, draw(min(online)).params.misalignment)
 
 
@@ -146,7 +148,7 @@ class SyntheticExecutor:
     (the nominal 1 + 3.5 on average) whose images, angles and labels are functions of (g, row)."""
 
     def __init__(self, config):
-        self.plan = plan(config)
+        self.plan = online_plan(config)
 
     def samples(self, start: int, stop: int) -> DeviceSamples:
         sizes = np.array([4 + g % 2 for g in range(start, stop)])

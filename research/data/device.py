@@ -249,6 +249,20 @@ class DeviceExecutor:
         return DeviceSamples(arrays, np.bincount(owner[:n], minlength=len(draws)))
 
 
+_SHARED: dict[tuple, DeviceExecutor] = {}
+
+
+def shared_executor(scene, data: DataConfig, seed: int) -> DeviceExecutor:
+    """The device executor of (scene, data, seed), built once per process and kept: building one traces and
+    compiles its programs (seconds on a GPU, minutes on a 2-core CPU) and it holds nothing else between batches,
+    so a process that makes several files or trains online on the data of its validation file (sweeps, tests)
+    builds it once."""
+    key = (repr(scene), repr(data), seed)  # dataclass reprs: every entry's value
+    if key not in _SHARED:
+        _SHARED[key] = DeviceExecutor(Plan(scene, data, seed))
+    return _SHARED[key]
+
+
 def batch_capacity(data: DataConfig) -> int:
     """Rows of a batch's arrays: the samples `data.batch_groups` groups can keep, rounded up to whole render
     chunks (`data.render_batch`), so that every chunk is written in place (no larger buffer to trim: at 640x480

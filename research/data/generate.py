@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 from research.data.config import DataConfig
 from research.data.dataset import DatasetWriter
-from research.data.device import DeviceExecutor
+from research.data.device import DeviceExecutor, shared_executor
 from research.data.host import HostExecutor
 from research.data.plan import Plan
 from research.provenance import provenance
@@ -33,9 +33,9 @@ Executor = HostExecutor | DeviceExecutor
 
 
 def executor(scene: SceneConfig, data: DataConfig, seed: int) -> Executor:
-    """The executor `data.pipeline` names, of the plan of (scene, data, seed)."""
-    plan = Plan(scene, data, seed)
-    return DeviceExecutor(plan) if data.pipeline == "device" else HostExecutor(plan)
+    """The executor `data.pipeline` names, of the plan of (scene, data, seed) (a device executor is built once per
+    process: `device.shared_executor`)."""
+    return shared_executor(scene, data, seed) if data.pipeline == "device" else HostExecutor(Plan(scene, data, seed))
 
 
 def generate(scene: SceneConfig, data: DataConfig, seed: int, path: str | pathlib.Path, resume: bool = False,

@@ -30,7 +30,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from research._validate import ConfigError
+from research.data.device import batch_capacity, shared_executor
 from research.seeding import stream
+from research.sim.cameras import crop_size
 
 ONLINE = 1  # index of the online stream within seed stream "shuffle" (the file's epochs use their own index)
 # The network's inputs, as the train step names them, and the dataset names they come from.
@@ -40,7 +42,7 @@ MEMORY_SHARE = 0.7  # at most this share of the device's free memory may go to t
 
 
 @dataclass(frozen=True)
-class Plan:
+class OnlinePlan:
     """The shape of an online stream (all counts), fixed by the config."""
 
     first_group: int  # group index of batch 0's first group
@@ -77,16 +79,13 @@ class Plan:
         return 0 if rounds == 0 else (rounds + self.slots - 1) * self.batch_groups
 
 
-def plan(config) -> Plan:
+def online_plan(config) -> OnlinePlan:
     """The online stream of a `research.config.Config` with `train.source: online` (no model or device needed)."""
-    from research.data.device import batch_capacity
-    from research.sim.cameras import crop_size
-
     data, online, batch_size = config.data, config.train.online, config.train.batch_size
     nominal = 1 + 0.5 * (data.points_min + data.points_max)  # benchmark + mean data points per group
     steps = max(1, round(online.reuse * data.batch_groups * nominal / batch_size))
     width, height = crop_size(config.scene.image_scale)
-    return Plan(first_group=data.groups, batch_groups=data.batch_groups,
+    return OnlinePlan(first_group=data.groups, batch_groups=data.batch_groups,
                 slots=online.buffer_groups // data.batch_groups,
                 rounds_per_epoch=online.epoch_groups // data.batch_groups, steps_per_round=steps,
                 batch_size=batch_size, capacity=batch_capacity(data), image_shape=(height, width))
@@ -97,11 +96,11 @@ class OnlineSource:
 
     def __init__(self, config, split_sharding: jax.sharding.Sharding | None, executor=None):
         """`executor`: what makes a batch, `executor.samples(start, stop) -> DeviceSamples` (default: the device
-        executor of `config`, `shared_executor(config)`); `split_sharding`: the trainer's batch
+        executor of `config`, built once per process: `device.shared_executor`); `split_sharding`: the trainer's batch
         sharding (None: batches stay on the generating device)."""
-        self.config, self.plan, self.sharding = config, plan(config), split_sharding
+        self.config, self.plan, self.sharding = config, online_plan(config), split_sharding
         check_fits(self.plan, _free_device_bytes())  # before anything is built or allocated
-        self.device = shared_executor(config) if executor is None else executor
+        self.device = shared_executor(config.scene, config.data, config.seed) if executor is None else executor
         self.capacity = self.plan.capacity
         self.buffer: dict[str, jax.Array] | None = None  # name -> (K * capacity, ...) on the generating device
         self.sizes = np.zeros(self.plan.slots, int)  # samples in each slot
@@ -158,28 +157,11 @@ class OnlineSource:
         return np.concatenate([groups[s * self.capacity:s * self.capacity + n] for s, n in enumerate(self.sizes)])
 
     def release(self) -> None:
-        """Free the buffer's device memory (the shared generator stays)."""
+        """Free the buffer's device memory (the shared executor stays)."""
         self.buffer, self.sizes[:], self.held[:] = None, 0, -1
 
 
-
-_EXECUTORS: dict[tuple, object] = {}
-
-
-def shared_executor(config):
-    """The device executor of `config`'s scene, data and seed, one per process: building one traces and compiles
-    its programs (seconds on a GPU, minutes on a 2-core CPU), which a process training several runs of the same
-    data (tests, sweeps, a resumed run) needs once. Its state between batches is only compiled programs."""
-    from research.data.device import DeviceExecutor
-    from research.data.plan import Plan
-
-    key = (repr(config.scene), repr(config.data), config.seed)  # dataclass reprs: every field's value
-    if key not in _EXECUTORS:
-        _EXECUTORS[key] = DeviceExecutor(Plan(config.scene, config.data, config.seed))
-    return _EXECUTORS[key]
-
-
-def check_fits(plan: Plan, free: int | None) -> None:
+def check_fits(plan: OnlinePlan, free: int | None) -> None:
     """Refuse a buffer that would take more than MEMORY_SHARE of `free` bytes (None: unknown, not checked)."""
     needed = plan.bytes_needed
     if free is not None and needed > MEMORY_SHARE * free:

@@ -103,6 +103,27 @@ def error_vs_samples(runs: dict[str, pathlib.Path], path: pathlib.Path, source: 
     return save(fig, path, source)
 
 
+def samples_summary(runs: dict[str, pathlib.Path], source: str) -> str:
+    """Markdown: per run, the close-range validation error (mm) at its last epoch and at its best, the samples
+    and distinct groups it had seen by then, beside predicting zero's error on the same samples."""
+    lines = ["# Close-range validation error against training samples seen (|d| < 16 mm)", "",
+             f"Made by `{source}` from each run's metrics.jsonl.", "",
+             "| run | epochs | samples seen | distinct groups seen | val err_mm_close, last (best, epoch) | "
+             "val err_mm, last | train err_mm_close, last | val: predicting zero | samples/s |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, metrics in runs.items():
+        r = [x for x in read_jsonl(metrics) if "val/err_mm_close" in x and "train/samples_seen" in x]
+        if not r:
+            continue
+        last, best = r[-1], min(r, key=lambda x: x["val/err_mm_close"])
+        rate = np.median([x["samples_per_s"] for x in r[1:]] or [r[0]["samples_per_s"]])
+        lines.append(f"| {name} | {last['epoch']} | {last['train/samples_seen']} | {last['train/groups_seen']} | "
+                     f"{last['val/err_mm_close']:.2f} ({best['val/err_mm_close']:.2f}, {best['epoch']}) | "
+                     f"{last['val/err_mm']:.2f} | {last['train/err_mm_close']:.2f} | {last['val/zero_err_mm_close']:.2f} | "
+                     f"{rate:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
 def training_summary(runs: dict[str, pathlib.Path], source: str) -> str:
     """Markdown: per model, the epochs where close-range errors first fall below 1 mm, the best validation
     close-range error beside the error of predicting zero there, and the last epoch."""

@@ -137,9 +137,9 @@ class OnlineTrainSource:
 def steps_per_epoch(config: Config, ds: Dataset) -> int:
     """Train steps of one epoch: the file's train split in whole batches, or the online plan's rounds."""
     if config.train.source == "online":
-        from research.data.online import plan
+        from research.data.online import online_plan
 
-        return plan(config).steps_per_epoch
+        return online_plan(config).steps_per_epoch
     steps = len(ds.indices("train")) // config.train.batch_size
     if steps == 0:
         raise ConfigError(f"config key 'train.batch_size': the train split of {ds.path} has "
