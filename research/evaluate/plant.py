@@ -15,6 +15,10 @@ by the group's misalignment (with `eval.start_in_view`, redrawn until the tip an
 network views, as in every data point); the actuators hold that pose and the arm settles for `SETTLE_S`.
 With `eval.tool_contacts` the bit and blade collide with the screw head, the fixture and the bench
 (`trial_world`): the tip rests on the head (or drops into the slot) instead of passing into it.
+
+An evaluation condition (`research.evaluate.conditions`) acts here and nowhere else: its overrides are in
+`config`, its `WorldTransform` adds its objects to the trial world (`trial_world`) and changes each trial's
+randomised model before the tool is placed (`place_start`), with random numbers of its own.
 """
 
 from __future__ import annotations
@@ -28,13 +32,16 @@ from research.config import Config
 from research.control.ik import IKSolver
 from research.control.kinematics import Kinematics
 from research.control.servo import Servo
+from research.evaluate.conditions import WorldTransform, condition_rng
 from research.evaluate.engagement import LateralOffset, lateral_offset
 from research.evaluate.trial import TrialSpec
 from research.seeding import stream
 from research.sim import placement, randomize, render, robot, world
 
 SETTLE_S = 0.3  # simulated time the arm settles on its start pose before the servo starts, s
-PLACEMENT_TRIES = 20  # start offsets drawn before a trial is declared impossible
+# Start offsets drawn before a trial is declared impossible. Every nominal start is found within a few draws;
+# starts 125-150 mm away (research.evaluate.conditions, start_distance) are in both views for few directions.
+PLACEMENT_TRIES = 500
 READY_POSE = np.array([-0.8, -0.3, 0.0, -1.2, 0.0, 0.0, 0.0])  # IK seed of the placement (arm forward), rad
 
 
@@ -127,18 +134,23 @@ class Trial:
     start_distance: float  # |tip - slot centre| when the servo starts, m
 
 
-def trial_world(config: Config) -> world.World:
-    """The nominal world the trials of `config` run in (with the tool's contacts if `eval.tool_contacts`)."""
-    return world.build(config.scene, tool_contacts=config.eval.tool_contacts)
+def trial_world(config: Config, transform: WorldTransform | None = None) -> world.World:
+    """The nominal world the trials of `config` run in (with the tool's contacts if `eval.tool_contacts`, and
+    the objects `transform` adds)."""
+    return world.build(config.scene, tool_contacts=config.eval.tool_contacts,
+                       additions=transform.add if transform is not None else None)
 
 
-def place_start(scene: world.World, config: Config, spec: TrialSpec
+def place_start(scene: world.World, config: Config, spec: TrialSpec, transform: WorldTransform | None = None
                 ) -> tuple[mujoco.MjModel, mujoco.MjData, randomize.GroupParams, np.random.Generator]:
-    """The randomised world of `spec` with the tool placed at its start (before the arm settles), the group
-    drawn and the trial's random stream, which goes on to drive its camera noise."""
+    """The randomised world of `spec` (changed by `transform`, if given) with the tool placed at its start
+    (before the arm settles), the group drawn and the trial's random stream, which goes on to drive its camera
+    noise."""
     rng = stream(config.seed, "eval", spec.seed, spec.screw)
     group = randomize.sample_group(config.scene, rng, spec.screw)
     model = randomize.apply(scene.model, group)
+    if transform is not None:
+        transform.apply(model, condition_rng(config.seed, spec.seed, spec.screw), spec.screw)
     model.opt.timestep = config.control.physics_dt
     data = mujoco.MjData(model)
     head = [model.joint(j).qposadr[0] for j in world.HEAD_JOINTS]
@@ -147,13 +159,17 @@ def place_start(scene: world.World, config: Config, spec: TrialSpec
     return model, data, group, rng
 
 
-def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinematics) -> Trial:
-    """The randomised world of `spec`, the tool placed at its start, and a fresh servo."""
-    model, data, group, rng = place_start(scene, config, spec)
+def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinematics,
+                transform: WorldTransform | None = None) -> Trial:
+    """The randomised world of `spec` (changed by `transform`, if given), the tool placed at its start, and a
+    fresh servo."""
+    model, data, group, rng = place_start(scene, config, spec, transform)
     data.ctrl[:] = data.qpos[[model.joint(model.actuator(i).trnid[0]).qposadr[0] for i in range(model.nu)]]
     offsets = randomize.sample_robot(config.scene, stream(config.seed, "scene")).joint_offsets  # the data's robot
+    extra = transform.fields if transform is not None else ()
+    fields = {name: np.array(getattr(model, name))[None] for name in (*randomize.FIELDS, *extra)}
     plant = SimPlant(model, data, spec.screw, offsets, config.scene.encoder_bits, group.exposure,
-                     config.scene.camera_noise_std, rng, fields=randomize.batch_fields(scene.model, [group]))
+                     config.scene.camera_noise_std, rng, fields=fields)
     plant.advance(SETTLE_S)
     c = config.control
     ik = IKSolver(kin, tolerance=c.ik_tolerance, restarts=c.ik_restarts, rotation_weight=c.ik_rotation_weight,

@@ -32,6 +32,7 @@ from research.config import Config, ConfigError, to_yaml
 from research.control.kinematics import Kinematics
 from research.env import configure
 from research.evaluate import stats
+from research.evaluate.conditions import WorldTransform
 from research.evaluate.estimators import Estimate, EstimatorFactory, head_columns, make_network, make_oracle
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
@@ -101,21 +102,23 @@ def model_label(config: Config) -> str:
 
 
 def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
-               partial: pathlib.Path | None = None) -> tuple[list[dict], list[dict]]:
+               partial: pathlib.Path | None = None, transform: WorldTransform | None = None
+               ) -> tuple[list[dict], list[dict]]:
     """All trial rows, in `specs` order, and the 10 Hz trajectory rows of every trial (screw, seed, time,
     estimated and true offset in mm, torso frame, then `estimators.head_columns`: the chosen head, every head's
     confidence and offset; empty for the oracle); over `eval.workers` processes when more than one. With `partial`,
     each worker keeps `partial/trials_worker<w>.csv` up to date after every lockstep batch, so that a run
-    stopped early leaves the trials it finished (`experiments/eval_table.py` reads them)."""
+    stopped early leaves the trials it finished (`experiments/eval_table.py` reads them). `transform` (an
+    evaluation condition's, `research.evaluate.conditions`) changes every trial's world."""
     workers = min(config.eval.workers, len(specs))
     shares = [list(specs[w::workers]) for w in range(workers)]
     if workers == 1:
-        done = [run_share(config, factory, label, shares[0], 0, partial)]
+        done = [run_share(config, factory, label, shares[0], 0, partial, transform)]
     else:
         spawn = multiprocessing.get_context("spawn")  # never fork a process that may hold jax or GL state
         with ProcessPoolExecutor(workers, mp_context=spawn, initializer=_worker_environment) as pool:
             done = list(pool.map(run_share, [config] * workers, [factory] * workers, [label] * workers, shares,
-                                 range(workers), [partial] * workers))
+                                 range(workers), [partial] * workers, [transform] * workers))
     by_spec = {(r["screw"], r["seed"]): r for share, _ in done for r in share}
     return [by_spec[(s.screw, s.seed)] for s in specs], [t for _, share in done for t in share]
 
@@ -128,18 +131,19 @@ def _worker_environment() -> None:
 
 
 def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
-              worker: int, partial: pathlib.Path | None = None) -> tuple[list[dict], list[dict]]:
-    """One worker: build the estimator and the world once, run `specs` in lockstep batches (rows so far
-    to `partial/trials_worker<worker>.csv` after each, if given)."""
+              worker: int, partial: pathlib.Path | None = None, transform: WorldTransform | None = None
+              ) -> tuple[list[dict], list[dict]]:
+    """One worker: build the estimator and the world (with `transform`'s objects) once, run `specs` in lockstep
+    batches (rows so far to `partial/trials_worker<worker>.csv` after each, if given)."""
     estimator = factory(worker)
-    scene = trial_world(config)
+    scene = trial_world(config, transform)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
     views = plant_views(config, scene.model, config.eval.batch) if estimator.uses_images else None
     rows, traces = [], []
     period = 1.0 / config.control.control_hz
     for first in range(0, len(specs), config.eval.batch):
         batch = specs[first:first + config.eval.batch]
-        trials = [setup_trial(scene, config, spec, kin) for spec in batch]
+        trials = [setup_trial(scene, config, spec, kin, transform) for spec in batch]
 
         def trace(index: int, tick: int, estimate: Estimate, truth: np.ndarray, batch=batch) -> None:
             spec = batch[index]

@@ -24,7 +24,7 @@ from research.sim import world
 
 @dataclass(frozen=True)
 class TrialSpec:
-    screw: int  # ISO size, mm (4, 6, 8)
+    screw: int  # ISO size, mm (scene.screws)
     seed: int
 
 

@@ -13,7 +13,7 @@ class SceneConfig:
 
     # Images: the network input is the central 640x480 of the frame resized to 1280x960, times this scale.
     image_scale: float = 0.25
-    screws: list[int] = field(default_factory=lambda: [4, 6, 8])  # ISO 1207 sizes on the fixture, mm
+    screws: list[int] = field(default_factory=lambda: [4, 6, 8])  # ISO 1207 sizes on the fixture, mm (M3-M8)
     # Whether the non-target screws show on the fixture. Off (default): each group's fixture carries only its
     # target screw, one test fixture per task as in the paper (Fig. 4a); the network has no input that says
     # which screw is the target, so with the others showing (45 mm apart) the far range is ambiguous.
@@ -51,8 +51,10 @@ class SceneConfig:
         require(all(abs(n * self.image_scale - round(n * self.image_scale)) < 1e-9 for n in (320, 240)),
                 "scene.image_scale", f"must give whole pixels (320 * scale and 240 * scale integers), "
                 f"got {self.image_scale}")
-        require(len(self.screws) > 0 and set(self.screws) <= {4, 6, 8}, "scene.screws",
-                f"must be a non-empty subset of [4, 6, 8], got {self.screws}")
+        from research.sim.world import ISO1207  # the sizes the world can build (world imports this module)
+
+        require(len(self.screws) > 0 and set(self.screws) <= set(ISO1207),
+                "scene.screws", f"must be a non-empty subset of {sorted(ISO1207)}, got {self.screws}")
         require(self.calibration_std >= 0, "scene.calibration_std", f"must be >= 0, got {self.calibration_std}")
         require(8 <= self.encoder_bits <= 24, "scene.encoder_bits", f"must be in [8, 24], got {self.encoder_bits}")
         for key in ("actuator_kp", "actuator_damping"):

@@ -45,7 +45,7 @@ class RobotInstance:
 class GroupParams:
     """One measurement group's world. Positions in m, angles in rad, quaternions (w, x, y, z)."""
 
-    screw: int  # the target screw size (4, 6 or 8)
+    screw: int  # the target screw size (one of scene.screws)
     other_screws: bool  # the non-target screws show (else they are sunk into the bench, out of view)
     fixture_pos: np.ndarray  # (3,) fixture body position, world
     fixture_yaw: float  # fixture rotation about the vertical
@@ -120,7 +120,7 @@ def sample_group(cfg: SceneConfig, rng: np.random.Generator, screw: int) -> Grou
         head_angles=np.array([cfg.head_yaw + _uniform(rng, cfg.head_yaw_range),
                               cfg.head_pitch + _uniform(rng, cfg.head_pitch_range)]),
         **lights, **materials,
-        clutter_pos=_sample_clutter(cfg, rng),
+        clutter_pos=clutter_positions(cfg.clutter_objects, rng),
         clutter_rgba=np.c_[rng.uniform(0.1, 0.9, size=(cfg.clutter_objects, 3)), np.ones(cfg.clutter_objects)],
         exposure=float(1.0 + _uniform(rng, cfg.exposure_range)),
     )
@@ -153,14 +153,15 @@ def _sample_materials(cfg: SceneConfig, rng: np.random.Generator) -> dict:
                 fixture_tint=(fixture * np.r_[rng.uniform(*MATERIAL_TINT, size=3), 1.0]).clip(0, 1))
 
 
-def _sample_clutter(cfg: SceneConfig, rng: np.random.Generator) -> np.ndarray:
-    """Clutter positions on the bench, clear of the work area."""
+def clutter_positions(count: int, rng: np.random.Generator) -> np.ndarray:
+    """(count, 3) clutter positions on the bench (m, world), in `CLUTTER_AREA` and `CLUTTER_CLEARANCE` clear of
+    the nominal work point."""
     positions = []
-    while len(positions) < cfg.clutter_objects:
+    while len(positions) < count:
         xy = np.array([rng.uniform(*CLUTTER_AREA[0]), rng.uniform(*CLUTTER_AREA[1])])
         if np.linalg.norm(xy - world.WORK_POINT) >= CLUTTER_CLEARANCE:
             positions.append([*xy, world.BENCH_TOP])
-    return np.array(positions).reshape(cfg.clutter_objects, 3)
+    return np.array(positions).reshape(count, 3)
 
 
 def apply(model: mujoco.MjModel, group: GroupParams) -> mujoco.MjModel:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import mujoco
 import numpy as np
@@ -68,7 +69,9 @@ class ScrewSize:
     t: float
 
 
-ISO1207 = {4: ScrewSize(0.0070, 0.0026, 0.0012, 0.0011),
+ISO1207 = {3: ScrewSize(0.0055, 0.0020, 0.0008, 0.00085),
+           4: ScrewSize(0.0070, 0.0026, 0.0012, 0.0011),
+           5: ScrewSize(0.0085, 0.0033, 0.0012, 0.0013),
            6: ScrewSize(0.0100, 0.0039, 0.0016, 0.0016),
            8: ScrewSize(0.0130, 0.0050, 0.0020, 0.0020)}
 
@@ -133,11 +136,16 @@ class World:
     cfg: SceneConfig
 
 
-def build(cfg: SceneConfig, tool_contacts: bool = False) -> World:
+def build(cfg: SceneConfig, tool_contacts: bool = False,
+          additions: Callable[[mujoco.MjSpec], None] | None = None) -> World:
     """Compile the nominal world (no calibration offsets, nominal grasp, nominal fixture, all screws); with
-    `tool_contacts`, the bit and blade collide with the scene (see `_make_tool_collide`)."""
-    return World(model=compile_spec(build_spec(cfg, tool_contacts)), kinematics_xml=robot_spec(cfg).to_xml(),
-                 cfg=cfg)
+    `tool_contacts`, the bit and blade collide with the scene (see `_make_tool_collide`); `additions(spec)`
+    adds to the scene before compiling (an evaluation condition's objects, `research.evaluate.conditions`;
+    the robot, and so `kinematics_xml`, stays as it is)."""
+    spec = build_spec(cfg, tool_contacts)
+    if additions is not None:
+        additions(spec)
+    return World(model=compile_spec(spec), kinematics_xml=robot_spec(cfg).to_xml(), cfg=cfg)
 
 
 def build_spec(cfg: SceneConfig, tool_contacts: bool = False) -> mujoco.MjSpec:
@@ -373,16 +381,23 @@ def _add_scene(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     for size in cfg.screws:
         _add_screw(spec, fixture, size)
     for i in range(cfg.clutter_objects):
-        body = wb.add_body(name=clutter_body(i), pos=[0.6, 0.25 - 0.12 * i, BENCH_TOP])
-        shape = (mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER)[i % 2]
-        body.add_geom(name=f"clutter_{i}_geom", type=shape, size=[0.025, 0.02, 0.03], pos=[0, 0, 0.03],
-                      rgba=[0.5, 0.3 + 0.1 * i, 0.2, 1])
+        add_clutter(spec, clutter_body(i), i)
     for name, light in LIGHTS.items():
         wb.add_light(name=name, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=False, **light)
 
 
+def add_clutter(spec: mujoco.MjSpec, name: str, index: int) -> mujoco.MjsBody:
+    """A clutter object on the bench: body `name` with geom `<name>_geom`, a box (even `index`) or a cylinder
+    (odd) 5 cm across and 6 cm high; the randomiser places and colours it."""
+    body = spec.worldbody.add_body(name=name, pos=[0.6, 0.25 - 0.12 * index, BENCH_TOP])
+    shape = (mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER)[index % 2]
+    body.add_geom(name=f"{name}_geom", type=shape, size=[0.025, 0.02, 0.03], pos=[0, 0, 0.03],
+                  rgba=[0.5, 0.3 + 0.1 * index, 0.2, 1])
+    return body
+
+
 def screw_xy_on_plate(size: int) -> np.ndarray:
-    """(x, y) of screw M`size` in the fixture frame, m (M4, M6, M8 in a row along y)."""
+    """(x, y) of screw M`size` in the fixture frame, m (M3 to M8 in a row along y, 22.5 mm per size step)."""
     return np.array([0.0, (size - 6) / 2 * SCREW_SPACING])
 
 

@@ -1,0 +1,85 @@
+"""Evaluation conditions: each changes what it says in the trial's world, and nothing else.
+
+A level's trial is compared with the nominal trial of the same seed: the same group, the same start, the same
+camera noise; only what the condition names may differ (model fields, the true robot, the views' pixels)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from research._validate import ConfigError
+from research.config import load_config, replace
+from research.control.kinematics import Kinematics
+from research.evaluate import conditions
+from research.evaluate.conditions import CONDITIONS, NOMINAL, levels
+from research.evaluate.plant import place_start, setup_trial, trial_world
+from research.evaluate.trial import TrialSpec
+from research.sim import cameras, randomize, render, world
+
+SPEC = TrialSpec(6, 1_000_000)
+
+
+def tiny(scale=0.1, *overrides):
+    return load_config(overrides=[f"scene.image_scale={scale}", "eval.workers=1", "eval.gif_trials=0", *overrides])
+
+
+def trial(config, level, spec=SPEC):
+    """(the level's config, its trial world, the trial set up) for the level's trial of `spec`."""
+    config = replace(config, list(level.overrides))
+    scene = trial_world(config, level.transform)
+    kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
+    return config, scene, setup_trial(scene, config, spec, kin, level.transform)
+
+
+def model_differences(a: mujoco.MjModel, b: mujoco.MjModel) -> set[str]:
+    """Names of the model arrays that differ between `a` and `b` (in shape or in any value)."""
+    out = set()
+    for name in dir(a):
+        value = getattr(a, name) if not name.startswith("_") else None
+        if isinstance(value, np.ndarray):
+            other = getattr(b, name)
+            if value.shape != other.shape or not np.array_equal(value, other, equal_nan=True):
+                out.add(name)
+    return out
+
+
+def level(name, value):
+    return CONDITIONS[name].level(value)
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    config = tiny()
+    _, scene, t = trial(config, NOMINAL)
+    yield config, scene, t
+    t.plant.close()
+
+
+def test_the_nominal_level_is_the_trial_without_a_condition(nominal):
+    config, scene, t = nominal
+    kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
+    plain = setup_trial(trial_world(config), config, SPEC, kin)
+    assert model_differences(plain.plant.model, t.plant.model) == set()
+    np.testing.assert_array_equal(plain.plant.data.qpos, t.plant.data.qpos)
+    group = place_start(scene, config, SPEC)[2]
+    fields = randomize.batch_fields(scene.model, [group])  # what a batch renderer gets for the trial's world
+    assert set(t.plant.fields) == set(fields)
+    for name in fields:
+        np.testing.assert_array_equal(t.plant.fields[name], fields[name])
+
+
+def test_a_suite_names_known_conditions_and_levels_they_can_take():
+    suite = {"light_intensity": [0.25, 3], "screw_size": [3, 5], "start_distance": [[100, 125]]}
+    assert [(lv.condition, lv.label) for lv in levels(suite)] == [
+        ("nominal", "nominal"), ("light_intensity", "x0.25"), ("light_intensity", "x3"), ("screw_size", "M3"),
+        ("screw_size", "M5"), ("start_distance", "100-125 mm")]
+    assert [lv.label for lv in levels(suite, ["screw_size"])] == ["nominal", "M3", "M5"]
+    for bad, key in (({"lighting": [1]}, "robustness.lighting"), ({"screw_size": [7]}, "robustness.screw_size"),
+                     ({"start_distance": [100]}, "robustness.start_distance"),
+                     ({"encoder_bits": [12.5]}, "robustness.encoder_bits"), ({"clutter": []}, "robustness.clutter")):
+        with pytest.raises(ConfigError, match=key):
+            levels(bad)
+    with pytest.raises(ConfigError, match="not in the robustness config"):
+        levels(suite, ["occluder"])
