@@ -83,3 +83,42 @@ def test_a_suite_names_known_conditions_and_levels_they_can_take():
             levels(bad)
     with pytest.raises(ConfigError, match="not in the robustness config"):
         levels(suite, ["occluder"])
+
+
+def views(t):
+    """The trial's clean head and torso views (no exposure or noise) and their geom-id masks."""
+    with render.ClassicRenderer(t.plant.model) as r:
+        return ({c: r.render(t.plant.data, c) for c in world.CAMERAS},
+                {c: r.segment(t.plant.data, c) for c in world.CAMERAS})
+
+
+@pytest.mark.parametrize("factor", [0.25, 3.0])
+def test_light_intensity_scales_the_drawn_lights_and_nothing_else(nominal, factor):
+    config, _, base = nominal
+    _, _, t = trial(config, level("light_intensity", factor))
+    assert model_differences(base.plant.model, t.plant.model) == {"light_diffuse", "light_ambient"}
+    for name in ("light_diffuse", "light_ambient"):  # clipped to 1, where the renderer saturates
+        np.testing.assert_allclose(getattr(t.plant.model, name), np.minimum(factor * getattr(base.plant.model, name), 1))
+    if factor > 1:  # the key light's ambient beyond the brightest training draws (nominal 0.25, gain up to 1.3)
+        assert t.plant.model.light_ambient.max() > 1.3 * world.LIGHTS["key"]["ambient"][0]
+    np.testing.assert_array_equal(t.plant.data.qpos, base.plant.data.qpos)
+    before, after = (sum(v.mean() for v in views(x)[0].values()) for x in (base, t))
+    assert (after < 0.5 * before) if factor < 1 else (after > 1.15 * before)
+    for name in ("light_diffuse", "light_ambient"):  # a batch renderer gets them too
+        np.testing.assert_array_equal(t.plant.fields[name][0], getattr(t.plant.model, name))
+
+
+@pytest.mark.parametrize("degrees", [45, 60])
+def test_light_direction_turns_every_light_beyond_the_training_range_and_nothing_else(nominal, degrees):
+    config, _, base = nominal
+    assert degrees > math.degrees(conditions.training_light_turn())  # beyond every direction training drew
+    _, _, t = trial(config, level("light_direction", degrees))
+    assert model_differences(base.plant.model, t.plant.model) == {"light_dir"}
+    for name, light in world.LIGHTS.items():
+        nominal_dir = np.asarray(light["dir"]) / np.linalg.norm(light["dir"])
+        turned = t.plant.model.light_dir[t.plant.model.light(name).id]
+        assert np.linalg.norm(turned) == pytest.approx(1.0)
+        assert math.degrees(math.acos(np.clip(turned @ nominal_dir, -1, 1))) == pytest.approx(degrees)
+    other = trial(config, level("light_direction", degrees), TrialSpec(6, 1_000_001))[2].plant.model
+    assert not np.allclose(other.light_dir, t.plant.model.light_dir)  # a random axis per trial
+    np.testing.assert_array_equal(t.plant.fields["light_dir"][0], t.plant.model.light_dir)

@@ -143,7 +143,9 @@ def _turned(vector: np.ndarray, angle: float, rng: np.random.Generator) -> np.nd
 
 @dataclass(frozen=True)
 class LightScale:
-    """Every light's diffuse and ambient colour (as the trial drew them) times `factor`."""
+    """Every light's diffuse and ambient colour (as the trial drew them) times `factor`, clipped to 1 as the
+    randomiser clips them (MuJoCo's OpenGL renderer saturates a light at 1: above ~1.3 the key light stays at
+    the brightest that training drew, and only the fill light and the ambient grow)."""
 
     factor: float
     fields: ClassVar[tuple[str, ...]] = ()
@@ -153,8 +155,8 @@ class LightScale:
 
     def apply(self, model: mujoco.MjModel, rng: np.random.Generator, screw: int) -> None:
         lights = [model.light(name).id for name in world.LIGHTS]
-        model.light_diffuse[lights] *= self.factor
-        model.light_ambient[lights] *= self.factor
+        model.light_diffuse[lights] = np.clip(model.light_diffuse[lights] * self.factor, 0.0, 1.0)
+        model.light_ambient[lights] = np.clip(model.light_ambient[lights] * self.factor, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -335,7 +337,8 @@ def _start_distance(name: str, in_view: bool) -> Callable[[Any], Level]:
 
 
 for _condition in (
-    Condition("light_intensity", "every light's diffuse and ambient colour, as the trial drew it, times the level",
+    Condition("light_intensity", "every light's diffuse and ambient colour, as the trial drew it, times the level "
+              "(clipped to 1)",
               "light intensity (factor on the drawn)", "drawn 0.6-1.3 x nominal", light_intensity),
     Condition("light_direction", "every light's direction: its nominal one turned by the level about a random axis",
               "light direction turned (deg)", f"up to {math.degrees(training_light_turn()):.0f} deg", light_direction),
