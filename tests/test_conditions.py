@@ -122,3 +122,68 @@ def test_light_direction_turns_every_light_beyond_the_training_range_and_nothing
     other = trial(config, level("light_direction", degrees), TrialSpec(6, 1_000_001))[2].plant.model
     assert not np.allclose(other.light_dir, t.plant.model.light_dir)  # a random axis per trial
     np.testing.assert_array_equal(t.plant.fields["light_dir"][0], t.plant.model.light_dir)
+
+
+def screw_centroid(t, camera):
+    """Pixel (u, v) of the centre of the target screw's head as the view shows it (mean over its mask), and
+    the mask's area in pixels."""
+    _, masks = views(t)
+    model, size = t.plant.model, t.plant.screw
+    ids = [model.geom(f"head_M{size}").id, *(model.geom(f"half_head_M{size}_{s}").id for s in "ab")]
+    rows, cols = np.nonzero(np.isin(masks[camera], ids))
+    return np.array([cols.mean() + 0.5, rows.mean() + 0.5]), len(rows)
+
+
+def slot_pixel(t, camera, scale):
+    """Pixel (u, v) where the pinhole model of the view (`cameras.crop_intrinsics`) puts the slot centre."""
+    model, data = t.plant.model, t.plant.data
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
+    cam = model.camera(camera).id
+    return cameras.project(cameras.crop_intrinsics(camera, scale), data.cam_xpos[cam], data.cam_xmat[cam],
+                           data.site_xpos[t.plant.slot])
+
+
+@pytest.mark.parametrize("name, value, camera, scale", [("head_camera_shift", 3, "head", 0.25),
+                                                        ("head_camera_tilt", 1.0, "head", 0.25),
+                                                        ("torso_camera_shift", 10, "torso", 0.5)])
+def test_a_camera_mount_shift_moves_the_slot_in_its_view_as_the_pinhole_model_predicts(name, value, camera, scale):
+    """The camera moves by the level (and nothing else changes: the other camera, the robot, the start); the
+    screw's image moves by what projecting the slot centre through the moved camera predicts (the torso view at
+    scale 0.5, where the screw covers ~160 pixels)."""
+    config = tiny(scale)
+    _, _, base = trial(config, NOMINAL)
+    _, _, t = trial(config, level(name, value))
+    assert model_differences(base.plant.model, t.plant.model) == {"cam_pos" if name.endswith("shift") else "cam_quat"}
+    moved = [i for i in range(t.plant.model.ncam) if not np.array_equal(t.plant.model.cam_pos[i], base.plant.model.cam_pos[i])
+             or not np.array_equal(t.plant.model.cam_quat[i], base.plant.model.cam_quat[i])]
+    assert moved == [t.plant.model.camera(camera).id]
+    np.testing.assert_array_equal(t.plant.data.qpos, base.plant.data.qpos)
+    cam = moved[0]
+    shift = np.linalg.norm(t.plant.model.cam_pos[cam] - base.plant.model.cam_pos[cam])
+    turn = 2 * math.acos(min(1.0, abs(float(t.plant.model.cam_quat[cam] @ base.plant.model.cam_quat[cam]))))
+    if name.endswith("shift"):
+        assert shift == pytest.approx(value / 1e3) and turn == pytest.approx(0, abs=1e-7)
+    else:
+        assert shift == 0 and math.degrees(turn) == pytest.approx(value)
+    predicted = slot_pixel(t, camera, scale) - slot_pixel(base, camera, scale)
+    (before, area_before), (after, area_after) = screw_centroid(base, camera), screw_centroid(t, camera)
+    assert np.linalg.norm(predicted) > 1.5  # pixels: a shift the views can show
+    assert abs(area_after - area_before) < 0.1 * area_before  # the screw is seen whole in both
+    np.testing.assert_allclose(after - before, predicted, atol=0.3)
+    other = "torso" if camera == "head" else "head"  # the other camera's view does not change
+    np.testing.assert_array_equal(views(t)[0][other], views(base)[0][other])
+    for field in ("cam_pos", "cam_quat"):  # a batch renderer renders the moved camera
+        np.testing.assert_array_equal(t.plant.fields[field][0], getattr(t.plant.model, field))
+
+
+def test_the_warp_renderer_shows_the_moved_camera():
+    """A batch renderer renders each plant's world from its fields: the moved head camera's view changes,
+    the torso view does not."""
+    from research.evaluate.views import WarpViews
+
+    config = tiny(0.1, "scene.camera_noise_std=0")
+    base, moved = trial(config, NOMINAL)[2].plant, trial(config, level("head_camera_tilt", 1.0))[2].plant
+    (head, torso), = WarpViews(base.model, 1)([base])
+    (moved_head, moved_torso), = WarpViews(base.model, 1)([moved])
+    assert np.array_equal(torso, moved_torso) and not np.array_equal(head, moved_head)
