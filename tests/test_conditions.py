@@ -187,3 +187,34 @@ def test_the_warp_renderer_shows_the_moved_camera():
     (head, torso), = WarpViews(base.model, 1)([base])
     (moved_head, moved_torso), = WarpViews(base.model, 1)([moved])
     assert np.array_equal(torso, moved_torso) and not np.array_equal(head, moved_head)
+
+
+@pytest.mark.parametrize("mrad", [5, 10])
+def test_calibration_drift_changes_the_true_robot_and_not_the_controllers_model(nominal, mrad):
+    """The true robot's zero offsets are the data's robot's, scaled to the level's std; the world, the start
+    and the controller's model (the kinematics the servo's IK uses) are the nominal ones."""
+    config, scene, base = nominal
+    drifted_config, drifted_scene, t = trial(config, level("calibration_drift", mrad))
+    assert config.scene.calibration_std == pytest.approx(0.003)
+    np.testing.assert_allclose(t.plant.offsets, base.plant.offsets * mrad / 3, rtol=1e-12)
+    assert np.std(t.plant.offsets) > np.std(base.plant.offsets)
+    assert model_differences(base.plant.model, t.plant.model) == set()
+    np.testing.assert_array_equal(t.plant.data.qpos, base.plant.data.qpos)
+    assert drifted_scene.kinematics_xml == scene.kinematics_xml  # the controller's (nominal) model
+    np.testing.assert_allclose(t.servo.q_command, base.servo.q_command - (t.plant.offsets - base.plant.offsets)[
+        t.plant.arm], atol=1e-12)  # the controller reads the same true pose through other offsets
+    assert t.plant.bits == base.plant.bits
+
+
+def test_coarser_encoders_quantise_to_their_step_and_change_nothing_else(nominal):
+    config, _, base = nominal
+    _, _, t = trial(config, level("encoder_bits", 12))
+    step = 2 * math.pi / 4096
+    for read, fine in ((t.plant.arm_encoders(), base.plant.arm_encoders()),
+                       (t.plant.head_encoders(), base.plant.head_encoders())):
+        np.testing.assert_allclose(read / step, np.round(read / step), atol=1e-9)  # whole 12-bit counts
+        assert np.abs(read - fine).max() <= step / 2 + 2 * math.pi / 2**14 / 2 + 1e-12
+        assert not np.array_equal(read, fine)  # coarser than the training's 14 bits
+    assert model_differences(base.plant.model, t.plant.model) == set()
+    np.testing.assert_array_equal(t.plant.offsets, base.plant.offsets)
+    np.testing.assert_array_equal(t.plant.data.qpos, base.plant.data.qpos)
