@@ -218,3 +218,59 @@ def test_coarser_encoders_quantise_to_their_step_and_change_nothing_else(nominal
     assert model_differences(base.plant.model, t.plant.model) == set()
     np.testing.assert_array_equal(t.plant.offsets, base.plant.offsets)
     np.testing.assert_array_equal(t.plant.data.qpos, base.plant.data.qpos)
+
+
+def only_where(t, base, names):
+    """Per camera: the number of pixels showing geoms `names` in `t`'s view; asserts that `t`'s and `base`'s
+    views are equal everywhere else."""
+    (images, masks), (base_images, _) = views(t), views(base)
+    ids = [t.plant.model.geom(n).id for n in names]
+    seen = {}
+    for camera in world.CAMERAS:
+        new = np.isin(masks[camera], ids)
+        np.testing.assert_array_equal(images[camera][~new], base_images[camera][~new])
+        seen[camera] = int(new.sum())
+    return seen
+
+
+def test_more_clutter_adds_objects_placed_as_the_training_places_them_and_changes_nothing_else(nominal):
+    config, scene, base = nominal
+    _, clutter_scene, t = trial(config, level("clutter", 8))
+    names = [conditions.EXTRA_CLUTTER.format(i) for i in range(8)]
+    model, n_body, n_geom = t.plant.model, scene.model.nbody, scene.model.ngeom
+    assert (model.nbody, model.ngeom) == (n_body + 8, n_geom + 8)  # after every body of the nominal world
+    for field in ("body_pos", "body_quat"):
+        np.testing.assert_array_equal(getattr(model, field)[:n_body], getattr(base.plant.model, field)[:n_body])
+    for field in ("geom_rgba", "geom_size", "geom_matid"):
+        np.testing.assert_array_equal(getattr(model, field)[:n_geom], getattr(base.plant.model, field)[:n_geom])
+    placed = np.array([model.body(n).pos for n in names])
+    assert np.all(placed[:, 2] == world.BENCH_TOP)
+    assert np.all(np.linalg.norm(placed[:, :2] - world.WORK_POINT, axis=1) >= randomize.CLUTTER_CLEARANCE)
+    (x0, x1), (y0, y1) = randomize.CLUTTER_AREA
+    assert np.all((x0 <= placed[:, 0]) & (placed[:, 0] <= x1) & (y0 <= placed[:, 1]) & (placed[:, 1] <= y1))
+    np.testing.assert_array_equal(t.plant.data.qpos[:base.plant.data.qpos.size], base.plant.data.qpos)
+    seen = only_where(t, base, [f"{n}_geom" for n in names])
+    assert sum(seen.values()) > 0  # the objects show in the views, and change nothing else there
+
+
+def test_the_occluder_hides_part_of_the_shaft_in_the_torso_view_only():
+    """The ball stands before the torso camera: the head view is unchanged; in the torso view, with the tip on
+    the slot, it hides part of the bit (the shaft) but none of the screw head, and changes nothing else."""
+    from research.sim import placement
+
+    config = tiny()
+    base, t = trial(config, NOMINAL)[2], trial(config, level("occluder", 15))[2]
+    model = t.plant.model
+    assert model.geom(conditions.OCCLUDER).contype == 0 and model.geom(conditions.OCCLUDER).conaffinity == 0
+    for p in (base.plant, t.plant):  # the tip 1 mm above the slot centre, where the servo brings it
+        target = placement.tool_target(p.model, p.data, p.screw, (0, 0, 0.001), np.zeros(3))
+        assert placement.solve_ik(p.model, p.data, world.TIP_SITE, *target).converged()
+    np.testing.assert_array_equal(t.plant.data.qpos, base.plant.data.qpos)
+    seen = only_where(t, base, [conditions.OCCLUDER])
+    assert seen["head"] == 0 and seen["torso"] > 0
+    (_, masks), (_, base_masks) = views(t), views(base)
+    count = (lambda mask, name: int((mask == model.geom(name).id).sum()))
+    assert count(masks["torso"], "bit") < 0.8 * count(base_masks["torso"], "bit")  # part of the shaft hidden ...
+    assert count(masks["torso"], "bit") > 0
+    for name in ("blade", f"head_M{t.plant.screw}"):  # ... but not the blade at the tip, nor the screw
+        assert count(masks["torso"], name) == count(base_masks["torso"], name) > 0
