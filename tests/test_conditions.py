@@ -274,3 +274,45 @@ def test_the_occluder_hides_part_of_the_shaft_in_the_torso_view_only():
     assert count(masks["torso"], "bit") > 0
     for name in ("blade", f"head_M{t.plant.screw}"):  # ... but not the blade at the tip, nor the screw
         assert count(masks["torso"], name) == count(base_masks["torso"], name) > 0
+
+
+TOP_VIEW_HEIGHT = 0.3  # the slot-measuring camera looks straight down from this far above the slot, m
+TOP_VIEW_FOVY = 1.5  # its vertical field of view, deg: 0.033 mm per pixel at the slot, 10.5 mm across at 320x240
+
+
+def slot_mask(config, size):
+    """A geom-id mask of screw M`size` seen straight down (by `ClassicRenderer.segment`), image rows across the
+    slot, and the size of one pixel at the head's top (m)."""
+    width, height = cameras.crop_size(config.scene.image_scale)
+    top = 2 * world.PLATE_HALF[2] + world.ISO1207[size].k
+
+    def add_top_camera(spec):
+        cam = spec.body(world.screw_body(size)).add_camera(name="top", pos=[0, 0, top + TOP_VIEW_HEIGHT])
+        cam.fovy, cam.resolution = TOP_VIEW_FOVY, [width, height]
+
+    scene = world.build(config.scene, additions=add_top_camera)
+    data = mujoco.MjData(scene.model)
+    with render.ClassicRenderer(scene.model) as r:
+        mask = r.segment(data, "top")
+    return scene.model, mask, 2 * TOP_VIEW_HEIGHT * math.tan(math.radians(TOP_VIEW_FOVY) / 2) / height
+
+
+@pytest.mark.parametrize("size", [3, 5])
+def test_untrained_screw_sizes_have_their_iso_1207_slot_in_the_rendered_mask(size):
+    """Seen straight down, the slot of the level's screw is n wide (between the two half heads, along the centre
+    column) and its head dk across (the slot bottom along the centre row, t further down), to a pixel."""
+    config, _, t = trial(tiny(0.5), level("screw_size", size), TrialSpec(size, 1_000_000))
+    assert config.scene.screws == [size] and t.plant.screw == size
+    model, mask, pixel = slot_mask(config, size)
+    iso = world.ISO1207[size]
+    half = [model.geom(f"half_head_M{size}_{s}").id for s in "ab"]
+    column = mask[:, mask.shape[1] // 2]
+    rows_a, rows_b = (np.nonzero(column == h)[0] for h in half)
+    width = (rows_b.min() - rows_a.max() - 1) * pixel  # rows between the two half heads
+    row = mask[mask.shape[0] // 2]
+    diameter = np.count_nonzero(row == model.geom(f"head_M{size}").id) * pixel * (1 + iso.t / TOP_VIEW_HEIGHT)
+    assert width == pytest.approx(iso.n, abs=1.5 * pixel)
+    assert diameter == pytest.approx(iso.dk, abs=1.5 * pixel)
+    assert {3: 0.0008, 5: 0.0012}[size] == iso.n and {3: 0.0055, 5: 0.0085}[size] == iso.dk  # ISO 1207 M3, M5
+    slot = t.plant.data.site_xpos[t.plant.slot]  # the trial's target, where the fixture puts the level's screw
+    assert np.linalg.norm(slot[:2] - world.WORK_POINT) < config.scene.fixture_range * 2 ** 0.5 + 1e-9
