@@ -316,3 +316,35 @@ def test_untrained_screw_sizes_have_their_iso_1207_slot_in_the_rendered_mask(siz
     assert {3: 0.0008, 5: 0.0012}[size] == iso.n and {3: 0.0055, 5: 0.0085}[size] == iso.dk  # ISO 1207 M3, M5
     slot = t.plant.data.site_xpos[t.plant.slot]  # the trial's target, where the fixture puts the level's screw
     assert np.linalg.norm(slot[:2] - world.WORK_POINT) < config.scene.fixture_range * 2 ** 0.5 + 1e-9
+
+
+@pytest.mark.parametrize("name, in_view", [("start_distance", True), ("start_distance_unseen", False)])
+def test_start_distances_beyond_the_trained_range_move_only_the_start(nominal, name, in_view):
+    """The tool starts 100-125 mm from the slot (the nominal 30-100), in the nominal trial's world; with
+    start_distance the tip and slot are in both views at the start, as nominally."""
+    from research.evaluate.plant import start_in_view
+
+    config, scene, base = nominal
+    far_config = replace(config, list(level(name, [100, 125]).overrides))
+    assert (far_config.eval.start_min, far_config.eval.start_max, far_config.eval.start_in_view) == (0.1, 0.125, in_view)
+    for seed in range(1_000_000, 1_000_004):
+        spec = TrialSpec(6, seed)
+        model, data, group, _ = place_start(scene, far_config, spec)
+        start = np.linalg.norm(data.site(world.TIP_SITE).xpos - data.site(world.slot_site(6)).xpos)
+        assert 0.1 <= start <= 0.125
+        nominal_model, _, nominal_group, _ = place_start(scene, config, spec)
+        assert model_differences(nominal_model, model) == set()  # the same world ...
+        np.testing.assert_array_equal(group.head_angles, nominal_group.head_angles)  # ... and the same group
+        if in_view:
+            assert start_in_view(model, data, 6, far_config)
+
+
+def test_starts_beyond_125_mm_are_placed_out_of_view_where_no_start_in_view_exists(nominal):
+    """125-150 mm away the tip and slot fit in both views only in a few directions (in some worlds in none):
+    start_distance_unseen places every start and leaves some of them out of a view."""
+    from research.evaluate.plant import start_in_view
+
+    config, scene, _ = nominal
+    far = replace(config, list(level("start_distance_unseen", [125, 150]).overrides))
+    seen = [start_in_view(*place_start(scene, far, TrialSpec(6, seed))[:2], 6, far) for seed in range(1_000_000, 1_000_006)]
+    assert not all(seen)
