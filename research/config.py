@@ -4,7 +4,8 @@ A run's config is the dataclass `Config` below, composed of one section per modu
 (scene, data, model, train, control, eval). Each section's dataclass lives beside the code it
 configures. A config file (YAML) overrides any subset; a file may name other files under `base:`
 that are merged first; command-line `dotted.key=value` overrides are merged last. A file may also
-hold a `sweep:` mapping from point name to a list of dotted overrides (see `research.sweep`).
+hold a `sweep:` mapping from point name to a list of dotted overrides (see `research.sweep`), and a
+`robustness:` mapping from condition name to levels (see `research.evaluate.robustness`).
 
 Errors (a misspelt key, a wrong type, an out-of-range value) raise `ConfigError` naming the key,
 before any work starts.
@@ -69,7 +70,7 @@ def _require_finite(section: Any, prefix: str = "") -> None:
             require(not isinstance(number, float) or math.isfinite(number), key, f"must be finite, got {value}")
 
 
-RESERVED_FILE_KEYS = ("base", "sweep")
+RESERVED_FILE_KEYS = ("base", "sweep", "robustness")  # robustness: research.evaluate.robustness.read_suite
 
 
 def _read_file(path: pathlib.Path, seen: tuple[pathlib.Path, ...] = ()) -> DictConfig:

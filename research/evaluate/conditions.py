@@ -15,7 +15,8 @@ A transform is a frozen (picklable) dataclass, a function of the trial's randomi
                                         batch renderer carries them per world, `research.evaluate.views`)
 Its random numbers come from seed stream "condition" of the trial (`condition_rng`), so the trial's own stream,
 and with it the group, the start and the camera noise, stays that of the nominal trial: the trials of every
-level are paired with the nominal ones, seed by seed.
+level are paired with the nominal ones, seed by seed (where a moved camera no longer sees the nominal start, the
+start is drawn again, as any start out of view is).
 
 Frames and units: world = torso frame, metres, radians (a level's value is given in the unit its condition
 names: mm, deg, mrad, bits, objects, a factor).
@@ -358,7 +359,8 @@ for _condition in (
     Condition("occluder", "a ball before the torso camera hides the tool shaft in a disc of this radius around the "
               f"point {OCCLUDER_HEIGHT * 1e3:g} mm above the slot", "occluded disc radius at the shaft (mm)", "none",
               occluder),
-    Condition("screw_size", "the target screw is M<level>, with its ISO 1207 head and slot (scene.screws)",
+    Condition("screw_size", "the target screw is of the level's size (M3, M5), with its ISO 1207 head and slot "
+              "(scene.screws)",
               "screw size (mm)", "M4, M6, M8", screw_size),
     Condition("start_distance", "the tool starts [min, max] mm from the slot, tip and slot in both views (as nominal)",
               "start distance (mm)", "30-100 mm", _start_distance("start_distance", in_view=True)),

@@ -1,0 +1,89 @@
+"""The robustness suite: closed-loop trials of trained networks under conditions training never saw.
+
+    python experiments/robustness.py SUITE.yaml [key=value ...] --sweep CONFIG.yaml [--conditions NAME ...]
+    python experiments/robustness.py SUITE.yaml [key=value ...] --run RUN_DIR [--run RUN_DIR ...] [--conditions ...]
+    python experiments/robustness.py SUITE.yaml eval.estimator=oracle [key=value ...] [--conditions ...]
+
+SUITE.yaml's `robustness:` maps condition names (research/evaluate/conditions.py) to their levels. The models:
+every point of a sweep config (runs/<name>-<point>/, each trialled under its point's config), or run directories
+(each under its own config.yaml), or the oracle (under SUITE.yaml's config); the overrides apply to each. Writes
+<out>/<name>.md (SR with its Wilson interval and CE per condition and level, beside the nominal), <name>.png/.pdf
+(the figure) and <name>_trials.csv (every trial); <name>: the sweep config's name, the run directory's, or
+<config name>-oracle. A level's trials are kept in the run directory (robustness/): a stopped suite goes on.
+"""
+
+from research.env import configure
+
+configure()
+
+import pathlib  # noqa: E402
+import shlex  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+from research import cli  # noqa: E402
+from research.config import ConfigError, load_config  # noqa: E402
+from research.evaluate import conditions, robustness  # noqa: E402
+from research.evaluate.runner import model_label  # noqa: E402
+from research.plots.robustness import plot_suite  # noqa: E402
+from research.provenance import provenance  # noqa: E402
+from research.sweep import sweep_configs  # noqa: E402
+
+
+def suite_models(args) -> tuple[str, list[robustness.Model]]:
+    """(the report's name, the models) from the command line (see the module docstring)."""
+    if args.sweep and args.run:
+        raise ConfigError("give --sweep or --run, not both")
+    if args.sweep:
+        models = [robustness.Model(point, config, pathlib.Path(config.run_root) / config.name)
+                  for point, config in sweep_configs(args.sweep, args.overrides)]
+        return load_config(args.sweep, args.overrides).name, models
+    if args.run:
+        runs = [pathlib.Path(r) for r in args.run]
+        configs = [load_config(run / "config.yaml", args.overrides) for run in runs]
+        names = [model_label(c) for c in configs]
+        labels = names if len(set(names)) == len(names) else [run.name for run in runs]
+        return "+".join(run.name for run in runs), [robustness.Model(label, c, run)
+                                                    for label, c, run in zip(labels, configs, runs)]
+    config = load_config(args.config, args.overrides)
+    if config.eval.estimator != "oracle":
+        raise ConfigError("name the networks (--sweep CONFIG or --run RUN_DIR), or give eval.estimator=oracle")
+    return f"{config.name}-{model_label(config)}", [robustness.Model(model_label(config), config)]
+
+
+def main() -> None:
+    p = cli.parser(__doc__)
+    p.add_argument("--sweep", default=None, help="a sweep config whose trained points are the models")
+    p.add_argument("--run", action="append", default=[], help="a trained run directory (repeatable)")
+    p.add_argument("--conditions", nargs="+", default=None, help="only these conditions of SUITE.yaml")
+    p.add_argument("--out", default="results/robustness", help="folder of the report, figure and trials")
+    p.add_argument("--name", default=None, help="file name of the report (default: see above)")
+    args = p.parse_args()
+    cli.one_line_refusals(args)
+    if args.config is None or "=" in args.config:
+        sys.exit("error: give the robustness config (e.g. configs/robustness.yaml) first")
+    levels = conditions.levels(robustness.read_suite(args.config), args.conditions)
+    name, models = suite_models(args)
+    name = args.name or name
+    rule = robustness.stopping_rule(models)
+    start = time.perf_counter()
+    rows = robustness.run_suite(models, levels)
+    wall = time.perf_counter() - start
+    command = "python experiments/robustness.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    machine = provenance()["machine"]
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    trials = out / f"{name}_trials.csv"
+    trials.write_text(robustness.stats.to_csv(rows))
+    summary = robustness.summarize(rows)
+    text = robustness.markdown(summary, rows, command, rule)
+    text += (f"\nRan on {machine['host']} ({machine['cpus']} CPUs, {machine['cpu_model']}; jax on "
+             f"{machine['jax_devices']}) in {wall / 60:.1f} min (levels read back from earlier runs take no time). "
+             f"Every trial: `{trials.name}`. Figure: `{name}.png`.\n")
+    (out / f"{name}.md").write_text(text)
+    print(plot_suite(summary, out / name, source=command))
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

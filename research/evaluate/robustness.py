@@ -1,0 +1,183 @@
+"""The robustness suite: every model's closed-loop trials under each condition's levels, beside the nominal ones.
+
+    suite = read_suite(path)                      # {condition: [level values]} of a robustness config
+    rows = run_suite(models, conditions.levels(suite))
+    summary = summarize(rows)                     # per model, condition and level: SR (Wilson), CE, McNemar vs nominal
+    text = markdown(summary, rows, models, command)
+
+A `Model` is a label, the config its trials run under (the one it was trained and evaluated with) and its
+estimator (a run directory's network, or the oracle). A level's trials are `runner.run_trials` with the level's
+overrides applied to that config and its world transform (`research.evaluate.conditions`); nothing else of the
+evaluation changes (the success rule of `trial.succeeded`: converged and engaged, a timeout fails). The seeds are
+the nominal ones, so a level's trial k and the nominal trial k share their world (paired: McNemar's test).
+
+Each level's rows are kept in `<work_dir>/<level key>-<hash>/trials.csv`, the hash over the level's config, its
+transform and the estimator (the network's best checkpoint files): a suite that was stopped goes on where it was,
+and a retrained network or another config never reuses old rows.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import pathlib
+from dataclasses import dataclass
+from typing import Sequence
+
+from omegaconf import DictConfig, OmegaConf
+
+from research.config import Config, ConfigError, replace, to_yaml
+from research.evaluate import stats
+from research.evaluate.conditions import CONDITIONS, NOMINAL, Level
+from research.evaluate.runner import estimator_factory, model_label, run_trials
+from research.evaluate.trial import rejudge, trial_specs
+
+SUITE_KEY = "robustness"  # the key of a config file that holds the suite (`research.config` leaves it out)
+
+
+def read_suite(path: str | pathlib.Path) -> dict[str, list]:
+    """The `robustness:` mapping of a config file: condition name -> list of level values."""
+    raw = OmegaConf.load(pathlib.Path(path))
+    suite = raw.get(SUITE_KEY) if isinstance(raw, DictConfig) else None
+    if not isinstance(suite, DictConfig) or not suite:
+        raise ConfigError(f"config file {path} has no '{SUITE_KEY}:' mapping of conditions to lists of levels")
+    return OmegaConf.to_container(suite)
+
+
+@dataclass(frozen=True)
+class Model:
+    """One estimator of the suite: its label in the tables, the config its trials run under, and its network's
+    run directory (None for the oracle, `eval.estimator=oracle`)."""
+
+    label: str
+    config: Config
+    run_dir: pathlib.Path | None = None
+
+    def work_dir(self) -> pathlib.Path:
+        """Where the level rows are kept: the network's run directory, or the config's for the oracle."""
+        return (self.run_dir or pathlib.Path(self.config.run_root) / self.config.name) / "robustness"
+
+    def fingerprint(self) -> str:
+        """The estimator's identity: the oracle's noise, or the bytes of the network's best checkpoint."""
+        if self.run_dir is None or self.config.eval.estimator == "oracle":
+            return model_label(self.config)
+        digest = hashlib.sha1()
+        best = self.run_dir / "checkpoints" / "best"
+        for file in sorted(p for p in best.rglob("*") if p.is_file()):
+            digest.update(str(file.relative_to(best)).encode())
+            digest.update(file.read_bytes())
+        return digest.hexdigest()
+
+
+def level_config(model: Model, level: Level) -> Config:
+    """The config of `model`'s trials under `level` (its overrides applied)."""
+    return replace(model.config, list(level.overrides))
+
+
+def run_level(model: Model, level: Level, log=print) -> list[dict]:
+    """`model`'s trial rows under `level` (each with `condition` and `level` first), run or read back."""
+    config = level_config(model, level)
+    factory = estimator_factory(config, model.run_dir)  # checks the network before any trial
+    key = hashlib.sha1("\n".join([to_yaml(config), repr(level.transform), model.label, model.fingerprint()])
+                       .encode()).hexdigest()[:10]
+    folder = model.work_dir() / f"{level.key}-{key}"
+    done = folder / "trials.csv"
+    if done.exists():
+        log(f"[robustness] {model.label} {level.condition} {level.label}: rows of {done}")
+        rows = rejudge(stats.read_rows([done]), config.eval)
+    else:
+        log(f"[robustness] {model.label} {level.condition} {level.label}: "
+            f"{config.eval.trials} trials x {len(config.scene.screws)} screws")
+        specs = trial_specs(config.eval, list(config.scene.screws))
+        trials, _ = run_trials(config, factory, model.label, specs, folder / "partial", level.transform)
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "config.yaml").write_text(to_yaml(config))
+        (folder / "level.txt").write_text(f"{level.condition}: {level.label}\noverrides: {list(level.overrides)}\n"
+                                          f"transform: {level.transform!r}\n")
+        done.with_suffix(".tmp").write_text(stats.to_csv(trials))
+        done.with_suffix(".tmp").replace(done)  # never a half-written file
+        rows = trials
+    return [{"condition": level.condition, "level": level.label, **r} for r in rows]
+
+
+def run_suite(models: Sequence[Model], levels: Sequence[Level], log=print) -> list[dict]:
+    """Every model's rows under every level (`levels` starts with the nominal one), model by model."""
+    if not levels or levels[0] != NOMINAL:
+        raise ValueError("the levels of a suite start with the nominal one (conditions.levels)")
+    for model in models:  # every network checked (checkpoint, image size) before any trial
+        estimator_factory(model.config, model.run_dir)
+    return [row for model in models for level in levels for row in run_level(model, level, log)]
+
+
+def summarize(rows: Sequence[dict]) -> list[dict]:
+    """Per (model, condition, level), in the rows' order, pooled over the screws: `stats.summarize`'s columns
+    and, against the model's nominal trials of the same screws and seeds, the exact McNemar p-value (empty for
+    the nominal rows and where no seed is shared, e.g. an untrained screw size)."""
+    groups = list(dict.fromkeys((r["model"], r["condition"], r["level"]) for r in rows))
+    out = []
+    for model, condition, level in groups:
+        mine = [r for r in rows if (r["model"], r["condition"], r["level"]) == (model, condition, level)]
+        pooled = stats.summarize([{**r, "screw": 0} for r in mine])[0]
+        nominal = {(int(r["screw"]), int(r["seed"])): bool(r["success"]) for r in rows
+                   if r["model"] == model and r["condition"] == NOMINAL.condition}
+        pairs = [(bool(r["success"]), nominal[(int(r["screw"]), int(r["seed"]))]) for r in mine
+                 if (int(r["screw"]), int(r["seed"])) in nominal]
+        p = "" if condition == NOMINAL.condition or not pairs else stats.mcnemar_exact(
+            sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs))
+        screws = "/".join(f"M{s}" for s in sorted({int(r["screw"]) for r in mine}))
+        out.append({"model": model, "condition": condition, "level": level, "screws": screws,
+                    **{k: v for k, v in pooled.items() if k not in ("model", "screw")}, "p_mcnemar": p})
+    return out
+
+
+STOPPING_RULE = ("converge_threshold", "converge_ticks", "estimator_hz", "time_limit")  # keys of `control`
+
+
+def stopping_rule(models: Sequence[Model]) -> str:
+    """The success rule the models' trials share, in words; `ConfigError` naming the key if they differ (the
+    suite compares the models under one rule)."""
+    for key in STOPPING_RULE:
+        values = {m.label: getattr(m.config.control, key) for m in models}
+        if len(set(values.values())) > 1:
+            raise ConfigError(f"config key 'control.{key}' differs between the models ({values}): the suite compares "
+                              "them under one stopping rule")
+    c = models[0].config.control
+    return (f"the servo converged (|estimate| < {c.converge_threshold * 1e3:g} mm for {c.converge_ticks} consecutive "
+            f"{c.estimator_hz:g} Hz estimates) and the blade then engages the slot; a trial still running after "
+            f"{c.time_limit:g} s (a timeout) or stopped for safety fails")
+
+
+def _sr(s: dict) -> str:
+    return f"{100 * s['sr']:.0f}% [{100 * s['sr_lo']:.0f}-{100 * s['sr_hi']:.0f}]"
+
+
+def markdown(summary: Sequence[dict], rows: Sequence[dict], command: str, rule: str) -> str:
+    """The suite's report: what each condition changes, SR and CE per condition and level for every model
+    (pooled over screws) beside the nominal, then every (level, model, screw) row in Table II's columns."""
+    models = list(dict.fromkeys(s["model"] for s in summary))
+    conditions = list(dict.fromkeys(s["condition"] for s in summary if s["condition"] != NOMINAL.condition))
+    lines = [f"# Robustness: {', '.join(models)}", "", f"Made by `{command}`.", "",
+             f"Success: {rule}. SR with its 95% Wilson interval over all trials of the level (the screws pooled); "
+             "CE = mean |tip - slot centre| where the trial ended, mm; p = exact McNemar test against the same "
+             "model's nominal trials of the same seeds (paired). Each condition acts only on the closed-loop "
+             "trials; the networks were trained on the default world.", "", "## Conditions", "",
+             "| condition | what a level changes | training saw |", "|---|---|---|"]
+    lines += [f"| {name} | {CONDITIONS[name].about} | {CONDITIONS[name].training} |" for name in conditions]
+    head = "| condition | level | screws | trials | " + " | ".join(f"{m} SR [95% CI] | {m} CE (mm) | {m} p"
+                                                                    for m in models) + " |"
+    lines += ["", "## SR and CE per condition and level", "", head, "|" + "---|" * (4 + 3 * len(models))]
+    by_key = {(s["model"], s["condition"], s["level"]): s for s in summary}
+    for condition, level in dict.fromkeys((s["condition"], s["level"]) for s in summary):
+        first = next(s for s in summary if (s["condition"], s["level"]) == (condition, level))
+        cells = []
+        for m in models:
+            s = by_key.get((m, condition, level))
+            cells += ["-"] * 3 if s is None else [_sr(s), f"{s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f}",
+                                                  "-" if s["p_mcnemar"] == "" else f"{s['p_mcnemar']:.2g}"]
+        lines.append(f"| {condition} | {level} | {first['screws']} | {first['trials']} | " + " | ".join(cells) + " |")
+    per_screw = []
+    for condition, level in dict.fromkeys((r["condition"], r["level"]) for r in rows):
+        per_screw += [{**s, "condition": condition, "level": level} for s in stats.summarize(
+            [r for r in rows if (r["condition"], r["level"]) == (condition, level)])]
+    lines += ["", "## Per screw", "", stats.table_markdown(
+        per_screw, before=[("condition", lambda s: s["condition"]), ("level", lambda s: s["level"])])]
+    return "\n".join(lines)

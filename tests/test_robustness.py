@@ -1,0 +1,111 @@
+"""The robustness suite: its command end to end with the oracle, the pooled summary against the nominal trials,
+and a condition reaching the views the estimator gets through the evaluation's runner."""
+
+import csv
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from research.config import load_config
+from research.evaluate import robustness
+from research.evaluate.conditions import CONDITIONS
+from research.evaluate.estimators import Estimate
+from research.evaluate.runner import run_trials
+from research.evaluate.trial import trial_specs
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+TINY = ["eval.trials=1", "eval.workers=1", "scene.screws=[6]", "scene.image_scale=0.1"]
+
+
+def command(tmp_path, *extra):
+    return subprocess.run([sys.executable, str(ROOT / "experiments" / "robustness.py"), str(ROOT / "configs" / "robustness.yaml"),
+                           "eval.estimator=oracle", *TINY, f"run_root={tmp_path / 'runs'}", "--out", str(tmp_path / "out"),
+                           *map(str, extra)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+
+
+def test_the_suite_command_writes_the_report_the_figure_and_every_trial(tmp_path):
+    chosen = ["encoder_bits", "calibration_drift", "screw_size"]
+    done = command(tmp_path, "--conditions", *chosen)
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "out"
+    name = "cpu_default-oracle"  # the suite's config is the CPU default's (its base), the model the oracle
+    assert {p.name for p in out.iterdir()} == {f"{name}.md", f"{name}.png", f"{name}.pdf", f"{name}_trials.csv"}
+    with open(out / f"{name}_trials.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    levels = [("nominal", "nominal"), ("calibration_drift", "5 mrad"), ("calibration_drift", "10 mrad"),
+              ("encoder_bits", "12 bits"), ("screw_size", "M3"), ("screw_size", "M5")]
+    assert [(r["condition"], r["level"]) for r in rows] == levels  # the suite's order; one trial per level
+    assert [r["screw"] for r in rows] == ["6", "6", "6", "6", "3", "5"]
+    assert {r["model"] for r in rows} == {"oracle"}
+    report = (out / f"{name}.md").read_text()
+    assert "Made by `python experiments/robustness.py" in report and "--conditions encoder_bits" in report
+    for condition, level in levels:
+        assert f"| {condition} | {level} |" in report
+    assert "| nominal | nominal | M6 | 1 | 100% [21-100] |" in report  # the oracle converges and engages
+    assert CONDITIONS["calibration_drift"].about in report
+    assert (out / f"{name}.png").stat().st_size > 10_000
+    first = (out / f"{name}_trials.csv").read_text()
+    again = command(tmp_path, "--conditions", *chosen)  # finished levels are read back, not run again
+    assert again.returncode == 0 and again.stdout.count("rows of") == len(levels)
+    assert (out / f"{name}_trials.csv").read_text() == first
+
+
+def test_the_suite_refuses_an_unknown_condition_and_missing_networks_in_one_line(tmp_path):
+    done = command(tmp_path, "--conditions", "fog")
+    assert done.returncode == 1 and done.stderr.strip().splitlines() == [
+        "error: conditions ['fog'] are not in the robustness config; it has " + str(sorted(
+            robustness.read_suite(ROOT / "configs" / "robustness.yaml")))]
+    missing = tmp_path / "no_run"
+    (tmp_path / "no_run").mkdir()
+    (missing / "config.yaml").write_text("name: x\n")
+    done = subprocess.run([sys.executable, str(ROOT / "experiments" / "robustness.py"), str(ROOT / "configs" / "robustness.yaml"),
+                           "--run", str(missing), "--out", str(tmp_path / "out")], cwd=ROOT, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 1 and done.stderr.startswith("error: ") and len(done.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists() and not (missing / "robustness").exists()  # nothing written
+
+
+def test_levels_are_pooled_over_screws_and_tested_against_the_paired_nominal_trials():
+    """4 nominal successes of 4; the level keeps seeds 0 and 1 on both screws and loses 2 and 3: McNemar over
+    the 8 pairs (4 discordant, all against the level); a level on other screws shares no seed: no test."""
+    def row(condition, level, screw, seed, success):
+        return {"model": "m", "condition": condition, "level": level, "screw": screw, "seed": seed,
+                "success": success, "success_strict": False, "reason": "converged", "ce_mm": 1.0, "radial_mm": 0.1}
+
+    rows = [row("nominal", "nominal", s, k, True) for s in (4, 8) for k in range(4)]
+    rows += [row("clutter", "+4", s, k, k < 2) for s in (4, 8) for k in range(4)]
+    rows += [row("screw_size", "M3", 3, k, True) for k in range(4)]
+    nominal, level, other = robustness.summarize(rows)
+    assert (nominal["trials"], nominal["successes"], nominal["screws"], nominal["p_mcnemar"]) == (8, 8, "M4/M8", "")
+    assert (level["trials"], level["successes"], level["sr"]) == (8, 4, 0.5)
+    assert level["p_mcnemar"] == pytest.approx(robustness.stats.mcnemar_exact(0, 4)) == pytest.approx(0.125)
+    assert (level["sr_lo"], level["sr_hi"]) == pytest.approx(robustness.stats.wilson_interval(4, 8))
+    assert other["p_mcnemar"] == "" and other["screws"] == "M3"
+
+
+class MeanBrightness:
+    """Uses the images: records the head view's mean brightness, answers with the truth."""
+
+    uses_images = True
+    seen: list = []
+
+    def __init__(self, worker: int) -> None:
+        pass
+
+    def __call__(self, head, torso, head_angles, true_offset):
+        self.seen.append(float(np.asarray(head[:len(true_offset)]).mean()))
+        return Estimate(np.asarray(true_offset))
+
+
+def test_a_transform_reaches_the_views_the_estimator_gets_through_the_runner():
+    config = load_config(overrides=[*TINY, "control.time_limit=0.6"])
+    specs = trial_specs(config.eval, [6])
+    brightness = []
+    for transform in (None, CONDITIONS["light_intensity"].level(0.25).transform):
+        MeanBrightness.seen = []
+        run_trials(config, MeanBrightness, "m", specs, transform=transform)
+        brightness.append(MeanBrightness.seen[0])
+    assert brightness[1] < 0.5 * brightness[0]
