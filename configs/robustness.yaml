@@ -1,7 +1,7 @@
 # Robustness suite: the CPU default's networks in the closed loop under conditions their training never saw.
 #   python experiments/robustness.py configs/robustness.yaml --sweep configs/cpu_default.yaml
 # Machine: 2 CPU cores, no GPU, after `experiments/reproduce.py configs/cpu_default.yaml` made runs/cpu_default-*.
-# Time: ~4 h (25 levels x 90 trials + M3, M5 x 30 = 2310 trials per network, ~2 s each on 2 cores, three networks);
+# Time: ~4-5 h (25 levels x 90 trials + M3, M5 x 30 = 2310 trials per network, ~2 s each on 2 cores, 3 networks);
 # a stopped suite goes on where it was. Expected result: unknown (nominal SR is results/cpu_default/table2.md's).
 # Writes results/robustness/cpu_default.{md,png,pdf} and cpu_default_trials.csv. Units of the levels below:
 # research/evaluate/conditions.py (each condition's `about`); with eval.estimator=oracle the image-free oracle.

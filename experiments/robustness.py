@@ -23,7 +23,7 @@ import time  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.config import ConfigError, load_config  # noqa: E402
-from research.evaluate import conditions, robustness  # noqa: E402
+from research.evaluate import conditions, robustness, stats  # noqa: E402
 from research.evaluate.runner import model_label  # noqa: E402
 from research.plots.robustness import plot_suite  # noqa: E402
 from research.provenance import provenance  # noqa: E402
@@ -74,7 +74,7 @@ def main() -> None:
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     trials = out / f"{name}_trials.csv"
-    trials.write_text(robustness.stats.to_csv(rows))
+    trials.write_text(stats.to_csv(rows))
     summary = robustness.summarize(rows)
     text = robustness.markdown(summary, rows, command, rule)
     text += (f"\nRan on {machine['host']} ({machine['cpus']} CPUs, {machine['cpu_model']}; jax on "

@@ -8,4 +8,7 @@ lockstep    many trials stepped together, one batched estimator call per 10 Hz t
 engagement  the capture region: does the spinning blade engage the slot when pushed down
 stats       Wilson intervals, Fisher and McNemar tests, per (model, screw) summaries, Table II as CSV/Markdown
 media       a GIF of a few trials (head | torso | side view)
+conditions  evaluation-time conditions (lights, camera mounts, calibration, encoders, clutter, occluder,
+            screw size, start distance): named levels of config overrides and world transforms
+robustness  the suite: every model under each condition's levels beside the nominal, its report
 """
