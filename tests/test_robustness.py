@@ -109,3 +109,43 @@ def test_a_transform_reaches_the_views_the_estimator_gets_through_the_runner():
         run_trials(config, MeanBrightness, "m", specs, transform=transform)
         brightness.append(MeanBrightness.seen[0])
     assert brightness[1] < 0.5 * brightness[0]
+
+
+def test_the_suite_trials_a_sweeps_trained_network_and_keys_its_rows_on_the_checkpoint(tmp_path):
+    """A one-point sweep trained at a tiny scale: the suite labels the rows with the point, keeps each level's
+    rows in the point's run directory and reads them back on a second run; the key of the rows changes with
+    the bytes of the network's best checkpoint (a retrained network is trialled anew)."""
+    from research.model.config import TINY as TINY_MODEL
+    from research.pipeline import run_point
+    from research.sweep import sweep_configs
+
+    sweep = tmp_path / "tiny.yaml"
+    sweep.write_text("name: tiny\nsweep:\n  det_mph: [model.name=det_mph]\n")
+    overrides = ["data.groups=3", "data.points_min=2", "data.points_max=2", "data.batch_groups=3",
+                 "data.val_fraction=0.34", "data.test_fraction=0.0", "scene.image_scale=0.125", *TINY_MODEL,
+                 "train.epochs=1", "train.batch_size=2", "eval.trials=1", "eval.workers=1", "scene.screws=[6]",
+                 "control.time_limit=0.6", f"run_root={tmp_path / 'runs'}"]
+    (_, point), = sweep_configs(sweep, overrides)
+    run_point(point, until="train")
+
+    def suite():
+        return subprocess.run([sys.executable, str(ROOT / "experiments" / "robustness.py"),
+                               str(ROOT / "configs" / "robustness.yaml"), *overrides, "--sweep", str(sweep),
+                               "--conditions", "encoder_bits", "--out", str(tmp_path / "out")],
+                              cwd=ROOT, capture_output=True, text=True, timeout=600)
+
+    done = suite()
+    assert done.returncode == 0, done.stderr
+    with open(tmp_path / "out" / "tiny_trials.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["model"], r["condition"], r["level"]) for r in rows] == [
+        ("det_mph", "nominal", "nominal"), ("det_mph", "encoder_bits", "12 bits")]
+    run = tmp_path / "runs" / "tiny-det_mph"
+    kept = sorted(p.parent.name for p in (run / "robustness").glob("*/trials.csv"))
+    assert [k.split("-")[0] for k in kept] == ["encoder_bits_12bits", "nominal_nominal"]
+    assert suite().stdout.count("rows of") == 2
+    model = robustness.Model("det_mph", point, run)
+    before = model.fingerprint()
+    file = next(p for p in sorted((run / "checkpoints" / "best").rglob("*")) if p.is_file())
+    file.write_bytes(file.read_bytes() + b"\n")  # other bytes, as a retraining leaves
+    assert model.fingerprint() != before
