@@ -97,14 +97,6 @@ def _number(value: Any, low: float, high: float, unit: str) -> float:
     return float(value)
 
 
-CONDITIONS: dict[str, Condition] = {}
-
-
-def register(condition: Condition) -> Condition:
-    CONDITIONS[condition.name] = condition
-    return condition
-
-
 def levels(suite: dict[str, list], names: list[str] | None = None) -> list[Level]:
     """The nominal level, then every level of the suite's conditions (or of `names` only), in the suite's order;
     `ConfigError` for a condition the registry does not know or a level it cannot take."""
@@ -337,7 +329,7 @@ def _start_distance(name: str, in_view: bool) -> Callable[[Any], Level]:
     return make
 
 
-for _condition in (
+CONDITIONS: dict[str, Condition] = {c.name: c for c in (
     Condition("light_intensity", "every light's diffuse and ambient colour, as the trial drew it, times the level "
               "(clipped to 1)",
               "light intensity (factor on the drawn)", "drawn 0.6-1.3 x nominal", light_intensity),
@@ -367,5 +359,4 @@ for _condition in (
     Condition("start_distance_unseen", "the tool starts [min, max] mm from the slot, tip or slot possibly out of "
               "a view (eval.start_in_view=false)", "start distance, any view (mm)", "30-100 mm, in both views",
               _start_distance("start_distance_unseen", in_view=False)),
-):
-    register(_condition)
+)}

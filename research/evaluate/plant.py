@@ -39,8 +39,9 @@ from research.seeding import stream
 from research.sim import placement, randomize, render, robot, world
 
 SETTLE_S = 0.3  # simulated time the arm settles on its start pose before the servo starts, s
-# Start offsets drawn before a trial is declared impossible. Every nominal start is found within a few draws;
-# starts 125-150 mm away (research.evaluate.conditions, start_distance) are in both views for few directions.
+# Start offsets drawn before a trial is declared impossible. A start is the first draw that is reachable (and in
+# view), so a higher limit changes no start a lower one found; starts beyond ~115 mm are in both views for few
+# directions (research.evaluate.conditions, start_distance) and need up to a few hundred draws.
 PLACEMENT_TRIES = 500
 READY_POSE = np.array([-0.8, -0.3, 0.0, -1.2, 0.0, 0.0, 0.0])  # IK seed of the placement (arm forward), rad
 

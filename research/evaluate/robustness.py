@@ -12,14 +12,15 @@ evaluation changes (the success rule of `trial.succeeded`: converged and engaged
 the nominal ones, so a level's trial k and the nominal trial k share their world (paired: McNemar's test).
 
 Each level's rows are kept in `<work_dir>/<level key>-<hash>/trials.csv`, the hash over the level's config, its
-transform and the estimator (the network's best checkpoint files): a suite that was stopped goes on where it was,
-and a retrained network or another config never reuses old rows.
+transform and the estimator (the network's best checkpoint files): a suite that was stopped goes on from the first
+level it had not finished, and a retrained network or another config never reuses old rows.
 """
 
 from __future__ import annotations
 
 import hashlib
 import pathlib
+import shutil
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -95,6 +96,7 @@ def run_level(model: Model, level: Level, log=print) -> list[dict]:
                                           f"transform: {level.transform!r}\n")
         done.with_suffix(".tmp").write_text(stats.to_csv(trials))
         done.with_suffix(".tmp").replace(done)  # never a half-written file
+        shutil.rmtree(folder / "partial", ignore_errors=True)
         rows = trials
     return [{"condition": level.condition, "level": level.label, **r} for r in rows]
 
