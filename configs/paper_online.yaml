@@ -23,4 +23,4 @@ eval:
 sweep:
   file: [model.name=det_mph]
   online: [model.name=det_mph, train.source=online]
-  online_long: [model.name=det_mph, train.source=online, train.epochs=120]   # 6x the samples: 7200 fresh groups
+  online_long: [model.name=det_mph, train.source=online, train.epochs=50]   # 2.5x the samples: 3000 fresh groups
