@@ -1,11 +1,11 @@
-# DET-MPH (320x240) trained online on fresh groups against the 300-group file at equal steps; data, training and
-# closed loop all rendered by MuJoCo Warp; both validate on the file's val split.
-#   GPU, after staging (experiments/gpu/paper_run.sh), on one warm machine: CONFIG=configs/paper_online.yaml
-#   BUDGET_S=570 bash experiments/gpu/paper_run.sh train file online, then the same with eval.
-#   Here, after experiments/gpu/collect.py: python experiments/reproduce.py configs/paper_online.yaml and
-#   python experiments/plot.py samples configs/paper_online.yaml (error against samples seen).
-# Expected time on one H100: data ~1 min, both 20-epoch trainings side by side ~5 min, 30 trials per screw ~4 min.
-# Expected result: not yet run (does a stream of fresh groups lower the file run's close-range error?).
+# DET-MPH (320x240) trained online on fresh groups against the 300-group file; data, training and closed loop
+# rendered by MuJoCo Warp; every point validates on the file's val split. GPU, after staging, one warm machine:
+#   CONFIG=configs/paper_online.yaml BUDGET_S=570 bash experiments/gpu/paper_run.sh train file online, then eval;
+#   online_long (120 epochs alone): the same train call twice (it resumes), then eval. Here, after collect.py:
+#   python experiments/reproduce.py configs/paper_online.yaml; python experiments/plot.py samples configs/paper_online.yaml
+# Expected time on one H100: data ~2 min, file + online side by side ~4 min, online_long ~10 min, 30 trials/screw ~4 min.
+# Expected result (results/paper_online/): val error |d| < 16 mm online 1.58 mm, file 1.77 (zero 6.49) at 20
+# epochs; online_long and the closed loop not yet run.
 base: paper.yaml
 name: paper_online
 data:
@@ -23,4 +23,4 @@ eval:
 sweep:
   file: [model.name=det_mph]
   online: [model.name=det_mph, train.source=online]
-  online_long: [model.name=det_mph, train.source=online, train.epochs=50]   # 2.5x the samples: 3000 fresh groups
+  online_long: [model.name=det_mph, train.source=online, train.epochs=120]   # 6x the samples: 7200 fresh groups
