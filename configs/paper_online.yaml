@@ -1,11 +1,11 @@
 # DET-MPH (320x240) trained online on fresh groups against the 300-group file; data, training and closed loop
 # rendered by MuJoCo Warp; every point validates on the file's val split. GPU, after staging, one warm machine:
 #   CONFIG=configs/paper_online.yaml BUDGET_S=570 bash experiments/gpu/paper_run.sh train file online, then eval;
-#   online_long (120 epochs alone): the same train call twice (it resumes), then eval. Here, after collect.py:
+#   online_long and online_long_nobench (120 epochs): the same train call twice (it resumes), then eval. Here:
 #   python experiments/reproduce.py configs/paper_online.yaml; python experiments/plot.py samples configs/paper_online.yaml
-# Expected time on one H100: data ~2 min, file + online side by side ~4 min, online_long ~10 min, 30 trials/screw ~4 min.
+# Expected time on one H100: data ~2 min, file + online side by side ~4 min, the two long ones ~12 min, 30 trials/screw ~4 min.
 # Expected result (results/paper_online/): val error |d| < 16 mm online 1.58 mm, file 1.77 (zero 6.49) at 20
-# epochs; online_long and the closed loop not yet run.
+# epochs; the long points and the closed loop not yet run.
 base: paper.yaml
 name: paper_online
 data:
@@ -24,3 +24,5 @@ sweep:
   file: [model.name=det_mph]
   online: [model.name=det_mph, train.source=online]
   online_long: [model.name=det_mph, train.source=online, train.epochs=120]   # 6x the samples: 7200 fresh groups
+  online_long_nobench: [model.name=det_mph, train.source=online, train.epochs=120, train.benchmark_weight=0]  # do the
+                                    # benchmark samples (label 0, ~5%, more than the data within 2 mm) teach a snap to 0?

@@ -17,6 +17,7 @@ from research.data.dataset import Dataset
 from research.data.device import DeviceExecutor, shared_executor
 from research.data.host import HostExecutor
 from research.data.plan import Plan
+from research.data.schema import is_benchmark
 
 TINY = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=3",
         "data.val_fraction=0.2", "data.test_fraction=0.2", "scene.image_scale=0.125"]
@@ -64,6 +65,16 @@ def _labels_recomputed_with_pinocchio(ds: Dataset) -> np.ndarray:
 def test_label_recomputed_with_pinocchio_from_the_stored_model(dataset_pair):
     ds, _ = dataset_pair
     assert np.abs(_labels_recomputed_with_pinocchio(ds) - ds.array("label")).max() < 1e-6
+
+
+def test_the_benchmarks_are_the_samples_with_a_zero_label(dataset_pair):
+    """`schema.is_benchmark` (label exactly 0) picks each group's benchmark, the sample whose joints are its
+    benchmark's readings, and nothing else: at most one per group, and most groups have theirs."""
+    ds, _ = dataset_pair
+    bench = is_benchmark(ds.array("label"))
+    assert np.array_equal(bench, np.all(ds.array("q_arm") == ds.array("q_arm_bench"), axis=1))
+    per_group = np.bincount(ds.array("group")[bench], minlength=ds.array("group").max() + 1)
+    assert per_group.max() == 1 and per_group.sum() >= len(per_group) // 2
 
 
 def test_groups_never_cross_splits_and_points_per_group(dataset_pair):

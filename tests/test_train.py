@@ -337,6 +337,39 @@ def test_four_device_step_equals_one_device_step(dataset):
     assert "data-parallel OK" in result.stdout
 
 
+def test_benchmark_weight_scales_only_the_benchmarks_in_the_train_loss(dataset):
+    """train.benchmark_weight w: one step equals the default step on the same batch whose benchmark samples
+    (label exactly 0) carry weight w, and differs from the default step on the batch as it is."""
+    cfg = load_config(None, SMALL)
+    mesh = data_mesh(jax.local_devices()[:1])
+    batch = padded(next(Dataset.open(dataset).batches("train", 8, shuffle=False)), 8)
+    bench = np.all(batch["label"] == 0, axis=1)
+    assert 0 < bench.sum() < len(bench)
+    graphdef, params = nnx.split(registry.build(cfg.model, (H, W), registry.init_rngs(cfg.seed)))
+    params = jax.tree.map(np.array, params)  # host copies: each step below gets fresh (donated) device buffers
+    tx = make_optimizer(cfg.train, 1000)
+    steps = {w: Steps(graphdef, head_spec(cfg.model), tx, cfg.train.loss_k, False, jax_key(0, "noise"), mesh,
+                      benchmark_weight=w) for w in (0.25, 1.0)}
+
+    def one_step(w, manual_weight=None):
+        rows = batch if manual_weight is None else {
+            **batch, "weight": np.where(bench, manual_weight, 1.0).astype(np.float32)}
+        s = steps[w]
+        p, _, _ = s.train(s.replicate(params), s.replicate(tx.init(params)), s.shard_batch(rows), np.int32(0))
+        return [np.asarray(x) for x in jax.tree.leaves(p)]
+
+    weighted = one_step(0.25)
+    for a, b in zip(weighted, one_step(1.0, manual_weight=0.25)):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)  # the same sums in another order
+    assert max(np.abs(a - b).max() for a, b in zip(weighted, one_step(1.0))) > 1e-4
+
+
+@pytest.mark.parametrize("value", ["-1", "inf", "nan"])
+def test_a_negative_or_nonfinite_benchmark_weight_is_refused(value):
+    with pytest.raises(ConfigError, match="train.benchmark_weight"):
+        load_config(None, [f"train.benchmark_weight={value}"])
+
+
 def test_random_shift_translates_each_image_by_its_own_amount():
     """Each image is its own integer translation within +-pixels, edges replicated; 0 pixels is the identity."""
     rng = np.random.default_rng(0)

@@ -46,6 +46,12 @@ ATTRS = ("schema_version", "config_yaml", "seed", "provenance_json", "nominal_mj
          "image_height", "image_width", "preprocessing", "groups_total", "groups_done", "complete")
 
 
+def is_benchmark(label):
+    """True where a sample is its group's benchmark, the tool on the slot: its label is exactly zero
+    (`p_ee(q_arm_bench) - p_ee(q_arm_bench)`; a data point's never is). `label` (..., 3), numpy or JAX."""
+    return (label == 0).all(axis=-1)
+
+
 def trailing_shape(name: str, height: int, width: int) -> tuple[int, ...]:
     """The per-sample shape of dataset `name` for images of height x width."""
     shape = DATASETS[name][1]

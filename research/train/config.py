@@ -22,6 +22,10 @@ class TrainConfig:
     schedule: str = "constant"  # 'constant' (paper) or 'cosine'
     grad_clip: float = 1.0  # global-norm clip; 0 disables
     loss_k: float = 1.0  # weight k of the distance loss against the confidence loss
+    # Loss weight of the benchmark samples (the tool on the slot, label exactly 0: one per group, ~5% of the
+    # samples, more than the data points within 2 mm of the slot): 1 as generated, 0 trains without them.
+    # Validation and the metrics count every sample alike.
+    benchmark_weight: float = 1.0
     augment: bool = True  # small photometric augmentation of training images
     shift_pixels: int = 0  # random translation of each training image by up to this many pixels per axis
     eval_every: int = 1  # epochs between validation passes
@@ -43,6 +47,8 @@ class TrainConfig:
                 f"must be 'constant' or 'cosine', got {self.schedule!r}")
         require(self.grad_clip >= 0, "train.grad_clip", "must be >= 0")
         require(self.loss_k > 0, "train.loss_k", f"must be > 0, got {self.loss_k}")
+        require(0 <= self.benchmark_weight < float("inf"), "train.benchmark_weight",
+                f"must be a finite number >= 0, got {self.benchmark_weight}")
         require(self.shift_pixels >= 0, "train.shift_pixels", f"must be >= 0, got {self.shift_pixels}")
         require(self.eval_every >= 1, "train.eval_every", "must be >= 1")
         require(self.checkpoint_every >= 1, "train.checkpoint_every", "must be >= 1")

@@ -4,7 +4,8 @@ Parameters and optimiser state are replicated on every device; each batch is spl
 over the mesh. Under `jax.jit` the program is written for the global batch, so XLA inserts the gradient
 all-reduce and the result equals a one-device step on the same global batch (up to float summation order).
 A batch is a dict of numpy arrays: head, torso uint8 (B, H, W, 3), head_angles (B, 2) rad, label (B, 3) m,
-and weight (B,) (0 marks padding, so every batch has one shape and compiles once).
+and weight (B,) (0 marks padding, so every batch has one shape and compiles once). The train step's loss
+weighs the benchmark samples by `benchmark_weight` on top (`train.benchmark_weight`); its metrics do not.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import optax
 from flax import nnx
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from research.data.schema import is_benchmark
 from research.loss import HeadSpec, mph_loss
 from research.train import metrics
 
@@ -58,12 +60,14 @@ class Steps:
     """Compiled steps for one network structure (`graphdef`), head spec, optimiser and mesh."""
 
     def __init__(self, graphdef: nnx.GraphDef, spec: HeadSpec, tx: optax.GradientTransformation, k: float,
-                 augment_images: bool, noise_key: jax.Array, mesh: Mesh, shift_pixels: int = 0):
+                 augment_images: bool, noise_key: jax.Array, mesh: Mesh, shift_pixels: int = 0,
+                 benchmark_weight: float = 1.0):
         self.mesh = mesh
         self.replicated = NamedSharding(mesh, PartitionSpec())
         self.split = NamedSharding(mesh, PartitionSpec("data"))
         self._graphdef, self._spec, self._tx, self._k = graphdef, spec, tx, k
         self._augment, self._noise_key, self._shift = augment_images, noise_key, shift_pixels
+        self._benchmark_weight = benchmark_weight
         self.train = jax.jit(self._train, donate_argnums=(0, 1),
                              out_shardings=(self.replicated, self.replicated, self.replicated))
         self.eval = jax.jit(self._eval, out_shardings=self.replicated)
@@ -82,12 +86,18 @@ class Steps:
                 for key in BATCH_KEYS}
 
     def _forward(self, params: nnx.State, batch: dict, dropout_key: jax.Array | None, head: jax.Array,
-                 torso: jax.Array):
+                 torso: jax.Array, weight: jax.Array):
         rngs = None if dropout_key is None else nnx.Rngs(dropout=dropout_key)
         out = nnx.merge(self._graphdef, params)(head, torso, batch["head_angles"], rngs=rngs)
         with jax.named_scope("loss"):  # scopes name the ops in profiles (experiments/benchmarks/)
-            loss, terms = mph_loss(out, batch["label"], self._spec, self._k, weight=batch["weight"])
+            loss, terms = mph_loss(out, batch["label"], self._spec, self._k, weight=weight)
         return loss, (out, terms)
+
+    def _loss_weight(self, batch: dict) -> jax.Array:
+        """Each sample's weight in the train step's loss: padding 0, benchmarks `benchmark_weight`, others 1."""
+        if self._benchmark_weight == 1.0:
+            return batch["weight"]
+        return batch["weight"] * jnp.where(is_benchmark(batch["label"]), self._benchmark_weight, 1.0)
 
     def _train(self, params: nnx.State, opt_state: optax.OptState, batch: dict, step: jax.Array):
         key = jax.random.fold_in(self._noise_key, step)
@@ -100,12 +110,13 @@ class Steps:
                 k_head, k_torso = jax.random.split(jax.random.fold_in(key, 2))
                 head, torso = random_shift(head, k_head, self._shift), random_shift(torso, k_torso, self._shift)
         grad_fn = jax.value_and_grad(self._forward, has_aux=True)
-        (_, (out, terms)), grads = grad_fn(params, batch, jax.random.fold_in(key, 0), head, torso)
+        (_, (out, terms)), grads = grad_fn(params, batch, jax.random.fold_in(key, 0), head, torso,
+                                           self._loss_weight(batch))
         with jax.named_scope("optimizer"):
             updates, opt_state = self._tx.update(grads, opt_state, params)
             params = optax.apply_updates(params, updates)
         return params, opt_state, metrics.batch_sums(out, terms, batch["label"], batch["weight"], self._spec, self._k)
 
     def _eval(self, params: nnx.State, batch: dict):
-        _, (out, terms) = self._forward(params, batch, None, batch["head"], batch["torso"])
+        _, (out, terms) = self._forward(params, batch, None, batch["head"], batch["torso"], batch["weight"])
         return metrics.batch_sums(out, terms, batch["label"], batch["weight"], self._spec, self._k)

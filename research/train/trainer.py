@@ -182,7 +182,7 @@ def train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
     graphdef, params = nnx.split(registry.build(config.model, ds.image_shape, registry.init_rngs(config.seed)))
     tx = make_optimizer(cfg, cfg.epochs * epoch_steps)
     steps = Steps(graphdef, head_spec(config.model), tx, cfg.loss_k, cfg.augment, jax_key(config.seed, "noise"), mesh,
-                  cfg.shift_pixels)
+                  cfg.shift_pixels, cfg.benchmark_weight)
     source = FileSource(ds, config, steps) if cfg.source == "file" else OnlineTrainSource(config, steps)
     params = steps.replicate(params)
     opt_state = steps.replicate(tx.init(params))
