@@ -1,5 +1,28 @@
-"""Test-wide environment: set before any test module imports jax or mujoco."""
+"""Test-wide environment: set before any test module imports jax or mujoco.
+
+Compiling, not running, is most of the suite's time on a CPU (a tiny network's train step takes ~30 s to
+compile at LLVM's default optimisation, a few seconds at level 0, and its steps run about as fast either way
+at test sizes). So the tests compile with `--xla_backend_optimization_level=0`: XLA's own passes, and so what
+every program computes, are the same; only LLVM's machine-code optimisation is skipped (float rounding may
+differ in the last bit where it would have fused a multiply and an add). Compiled programs
+go to one persistent cache per session (a fresh temporary folder, as on a clean clone), shared with the
+processes the tests start, so that a program compiled once is read back by every later run of the same
+structure.
+"""
+
+import atexit
+import os
+import shutil
+import tempfile
 
 from research.env import configure
 
+OPT_LEVEL = "--xla_backend_optimization_level=0"
+
+if OPT_LEVEL not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {OPT_LEVEL}".strip()
+_cache = tempfile.mkdtemp(prefix="research-tests-jax-cache-")
+atexit.register(shutil.rmtree, _cache, ignore_errors=True)
+os.environ["JAX_COMPILATION_CACHE_DIR"] = _cache
+os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
 configure()

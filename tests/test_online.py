@@ -34,12 +34,6 @@ ONLINE = [*DATA, "train.source=online", "train.online.buffer_groups=6", "train.o
 MODEL = [*TINY_MODEL, "model.stage_sizes=[1]", "model.enc_layers=0", "train.lr=3e-3", "train.augment=false"]
 
 
-@pytest.fixture(scope="module", autouse=True)
-def compile_cache(tmp_path_factory):
-    jax.config.update("jax_compilation_cache_dir", str(tmp_path_factory.mktemp("jax_cache")))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
-
-
 @pytest.fixture(scope="module")
 def val_file(tmp_path_factory):
     """The dataset file whose val and test splits the online runs validate on (device executor, 6 groups)."""

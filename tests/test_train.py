@@ -38,13 +38,6 @@ SMALL = [*TINY, "scene.image_scale=0.05", "model.stage_sizes=[1]", "model.enc_la
          "train.lr=3e-3", "train.augment=false"]  # image_scale 0.05: the 24x32 images of the synthetic data
 
 
-@pytest.fixture(scope="module", autouse=True)
-def compile_cache(tmp_path_factory):
-    """Runs of one structure compile once: later train() calls hit the persistent compilation cache."""
-    jax.config.update("jax_compilation_cache_dir", str(tmp_path_factory.mktemp("jax_cache")))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
-
-
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     """6 groups of 8 points: 32 train, 8 val, 8 test samples of 24x32 images."""
