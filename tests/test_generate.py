@@ -148,7 +148,6 @@ def test_four_devices_generate_the_one_device_dataset(dataset_pair, tmp_path):
     """The batched IK split over 4 (forced host) devices gives the same dataset: every quantised or
     planned array bit-identical; the float IK solution can differ in rounding (XLA compiles each shard
     size on its own), which moves the true offset by < 1e-6 m and a rare pixel by a grey level or two."""
-    import os
     import subprocess
     import sys
     import textwrap
@@ -156,7 +155,7 @@ def test_four_devices_generate_the_one_device_dataset(dataset_pair, tmp_path):
     path = tmp_path / "four.h5"
     code = textwrap.dedent(FOUR_DEVICES.format(overrides=TINY, path=str(path)))
     result = subprocess.run([sys.executable, "-c", code], cwd=pathlib.Path(__file__).parents[1],
-                            capture_output=True, text=True, timeout=600, env={**os.environ, "XLA_FLAGS": ""})
+                            capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     one, four = dataset_pair[0], Dataset.open(path)
     for name in ("label", "q_arm", "q_arm_bench", "head_angles", "group", "screw", "split"):

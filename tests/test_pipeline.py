@@ -7,6 +7,7 @@ part way is finished by a second call, and that the reproduce job writes its tab
 
 import csv
 import json
+import pathlib
 import shutil
 
 import pytest
@@ -200,10 +201,24 @@ def test_a_changed_config_invalidates_only_the_stages_it_affects(tiny_sweep):
     assert stage_done(sparse, "train") and stage_done(sparse, "eval")  # how often state is saved changes no result
 
 
-def test_a_point_stops_after_the_stage_asked_for(tmp_path):
+def finished_det_mph(tiny_sweep):
+    """The module run's finished det_mph point (its config, with the module's run root)."""
+    config, overrides, _ = tiny_sweep
+    return sweep_configs(config, overrides, only=["det_mph"])[0][1]
+
+
+def copy_dataset(made, run_root):
+    """The dataset of point `made` copied to where a point of the same data under `run_root` looks for it."""
+    target = pathlib.Path(run_root) / "datasets" / dataset_path(made).name
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(dataset_path(made), target)
+
+
+def test_a_point_stops_after_the_stage_asked_for(tiny_sweep, tmp_path):
     config = tmp_path / "staged.yaml"
     config.write_text("name: staged\nsweep:\n  det_mph: [model.name=det_mph]\n")
     _, point = sweep_configs(config, [*SCALE, f"run_root={tmp_path / 'runs'}"], only=["det_mph"])[0]
+    copy_dataset(finished_det_mph(tiny_sweep), tmp_path / "runs")  # the same data: made once, by the module run
     assert "dataset" in run_point(point, until="data") and not point_dir(point).exists()
     trained = run_point(point, until="train")
     assert stage_done(point, "train") == {**trained, "config_key": stage_done(point, "train")["config_key"]}
@@ -226,11 +241,14 @@ def test_ablation_figure_from_the_points_files(tiny_sweep, tmp_path):
     assert png.exists() and png.with_suffix(".pdf").exists()
 
 
-def test_a_point_identical_to_a_finished_one_adopts_its_results(tmp_path, monkeypatch):
+def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_path, monkeypatch):
     config = tmp_path / "twins.yaml"
     config.write_text("name: twins\nsweep:\n  base: []\n  same: []\n  other: [train.lr=0.002]\n")
     overrides = [*SCALE, "eval.trials=1", f"run_root={tmp_path / 'runs'}"]
     (_, base), (_, same), (_, other) = sweep_configs(config, overrides)
+    made = finished_det_mph(tiny_sweep)  # base's very config: the module run's det_mph, finished, copied as base
+    shutil.copytree(point_dir(made), point_dir(base))
+    copy_dataset(made, tmp_path / "runs")
     first = run_point(base)
     import research.train.trainer as trainer
 
