@@ -175,16 +175,24 @@ def test_two_worker_processes_write_the_one_process_file(dataset_pair, tmp_path)
         assert np.array_equal(one.array(name), two.array(name)), name
 
 
-def test_ik_batch_compiles_one_ik_program_and_moves_only_float_rounding(dataset_pair):
+def test_ik_batch_compiles_one_ik_program_and_moves_only_float_rounding(dataset_pair, monkeypatch):
     """`data.ik_batch` solves every IK target in calls of one size (one compiled program over every round and
     batch). The float32 solutions differ with the call's size only in rounding: the same groups keep the same
     points, encoders read at most one step apart and the true offsets agree to 1e-6 m."""
     host = HostExecutor(Plan(*_sections(load_config(overrides=[*TINY, "data.ik_batch=2"]))))
+    calls, solve = [], host.ik._solve  # the jitted solver, shared by the process's plans of this world
+
+    def recorded(*args):
+        calls.append([(a.shape, a.dtype) for a in args])
+        return solve(*args)
+
+    monkeypatch.setattr(host.ik, "_solve", recorded)
     try:
         groups = host.groups(0, 3) + host.groups(3, 6)
-        assert host.ik._solve._cache_size() == 1
     finally:
         host.close()
+    assert len(calls) > 2 and all(call == calls[0] for call in calls)  # one signature: one compiled program
+    assert calls[0][0][0] == (2, host.plan.model.nq)  # of data.ik_batch targets
     one = dataset_pair[0]
     assert np.array_equal(np.concatenate([g["group"] for g in groups]), one.array("group"))
     step = 2 * np.pi / 2 ** load_config(overrides=TINY).scene.encoder_bits

@@ -53,6 +53,9 @@ IK_ITERATIONS = 25  # damped least squares steps; >99% of points converge, rejec
 CANDIDATES = 8  # placements drawn per data point, in its band; the first reachable, visible (clear) one is kept
 
 
+_SHARED_IK: dict[tuple, BatchedIK] = {}  # Plan.batched_ik's, by (scene, Jacobian)
+
+
 @dataclass
 class Draw:
     """One measurement group's random draws, before any model: its world and where its points should go."""
@@ -139,9 +142,14 @@ class Plan:
         return randomize.apply(self.model, draw.params)
 
     def batched_ik(self) -> BatchedIK:
-        """The IK that places the ee site with the arm joints (`data.ik_jacobian`, IK_ITERATIONS steps)."""
-        return BatchedIK(self.model, world.EE_SITE, world.ARM_JOINTS, iterations=IK_ITERATIONS,
-                         jacobian=self.data.ik_jacobian)
+        """The IK that places the ee site with the arm joints (`data.ik_jacobian`, IK_ITERATIONS steps), built once
+        per process for each scene and Jacobian: it holds nothing but the nominal world and its traced programs,
+        so every later plan of the same world (a sweep's or a test session's datasets) reuses them."""
+        key = (repr(self.scene), self.data.ik_jacobian)  # the dataclass repr: every scene entry's value
+        if key not in _SHARED_IK:
+            _SHARED_IK[key] = BatchedIK(self.model, world.EE_SITE, world.ARM_JOINTS, iterations=IK_ITERATIONS,
+                                        jacobian=self.data.ik_jacobian)
+        return _SHARED_IK[key]
 
     def ik_call_size(self, multiple: int = 1) -> int:
         """Targets per IK call: `data.ik_batch`, rounded up to a multiple of `multiple` (the devices an IK
