@@ -118,22 +118,22 @@ def params_of(run, which="latest"):
 
 
 def test_online_training_resumes_bit_exactly_and_logs_what_it_saw(tmp_path, val_file):
-    whole = train(run_config(tmp_path, "whole", "train.epochs=2"), val_file)
-    part = train(run_config(tmp_path, "part", "train.epochs=2", "train.checkpoint_every=1"), val_file)
-    # Interrupt `part` after epoch 1: drop its last checkpoint, then resume it.
+    config = run_config(tmp_path, "run", "train.epochs=2", "train.checkpoint_every=1")
+    run = train(config, val_file)
+    (a, meta_a), lines = params_of(run), [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    # Interrupt the run after epoch 1: drop its last checkpoint, then resume it.
     import shutil
 
-    shutil.rmtree(part / "checkpoints" / "latest" / "2")
-    train(run_config(tmp_path, "part", "train.epochs=2", "train.checkpoint_every=1"), val_file)
-    (a, meta_a), (b, meta_b) = params_of(whole), params_of(part)
+    shutil.rmtree(run / "checkpoints" / "latest" / "2")
+    train(config, val_file)
+    b, meta_b = params_of(run)
     for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
         assert np.array_equal(np.asarray(x), np.asarray(y))
     assert meta_a["online_round"] == meta_b["online_round"] == 2
-    lines = [json.loads(line) for line in (whole / "metrics.jsonl").read_text().splitlines()]
     assert [line["train/samples_seen"] for line in lines] == [24, 48]
     assert [line["train/groups_seen"] for line in lines] == [6, 9]
     assert all(np.isfinite(line["val/err_mm"]) for line in lines)
-    again = [json.loads(line) for line in (part / "metrics.jsonl").read_text().splitlines()]
+    again = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
     assert [line["val/err_mm"] for line in again] == [line["val/err_mm"] for line in lines]
 
 
