@@ -15,6 +15,8 @@ import os
 import shutil
 import tempfile
 
+import pytest
+
 from research.env import configure
 
 OPT_LEVEL = "--xla_backend_optimization_level=0"
@@ -26,3 +28,17 @@ atexit.register(shutil.rmtree, _cache, ignore_errors=True)
 os.environ["JAX_COMPILATION_CACHE_DIR"] = _cache
 os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
 configure()
+
+
+@pytest.fixture(scope="session")
+def tiny_sweep(tmp_path_factory):
+    """The tiny sweep (tests/tiny_run.py) reproduced once: (its config file, the overrides, the results folder).
+    Tests only read it; a test that writes works on a copy."""
+    from research.reproduce import reproduce
+    from tiny_run import SCALE, SWEEP
+
+    root = tmp_path_factory.mktemp("tiny_sweep")
+    config = root / "tiny.yaml"
+    config.write_text(SWEEP)
+    overrides = [*SCALE, f"run_root={root / 'runs'}", f"results_dir={root / 'results'}"]
+    return config, overrides, reproduce(config, overrides)

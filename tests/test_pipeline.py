@@ -1,8 +1,9 @@
 """The whole slice at a tiny scale: sweep points -> data -> train -> closed-loop evaluation -> results.
 
-One module-scoped run (a few groups at 80x60, a tiny network, one epoch, one trial per screw) checks
-that every stage hands the next what it needs, that finished points are skipped, that a sweep stopped
-part way is finished by a second call, and that the reproduce job writes its table and figures.
+The session's tiny sweep (`tiny_sweep`, tests/tiny_run.py: a few groups at 80x60, a tiny network, one epoch,
+one trial per screw) checks that every stage hands the next what it needs, that finished points are skipped,
+that a sweep stopped part way is finished by a second call, and that the reproduce job writes its table and
+figures.
 """
 
 import csv
@@ -13,24 +14,10 @@ import shutil
 import pytest
 
 from research.config import ConfigError, load_config
-from research.model.config import TINY
 from research.pipeline import dataset_key, dataset_path, point_dir, run_point, stage_done, stage_key
 from research.reproduce import TABLES, remake_tables, reproduce
 from research.sweep import run_sweep, sweep_configs
-
-SCALE = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=6",
-         "data.val_fraction=0.2", "data.test_fraction=0.2", "scene.image_scale=0.125", *TINY,
-         "train.epochs=1", "train.batch_size=4", "eval.trials=1", "eval.workers=1", "eval.gif_trials=0",
-         "eval.batch=3", "control.time_limit=1.0"]
-
-
-@pytest.fixture(scope="module")
-def tiny_sweep(tmp_path_factory):
-    root = tmp_path_factory.mktemp("pipeline")
-    config = root / "tiny.yaml"
-    config.write_text("name: tiny\nsweep:\n  det_mph: [model.name=det_mph]\n  det_sph: [model.name=det_sph]\n")
-    overrides = [*SCALE, f"run_root={root / 'runs'}", f"results_dir={root / 'results'}"]
-    return config, overrides, reproduce(config, overrides)
+from tiny_run import SCALE
 
 
 def test_sweep_points_are_named_and_share_one_dataset(tiny_sweep):

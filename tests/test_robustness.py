@@ -3,6 +3,7 @@ and a condition reaching the views the estimator gets through the evaluation's r
 
 import csv
 import pathlib
+import shutil
 import subprocess
 import sys
 
@@ -111,22 +112,20 @@ def test_a_transform_reaches_the_views_the_estimator_gets_through_the_runner():
     assert brightness[1] < 0.5 * brightness[0]
 
 
-def test_the_suite_trials_a_sweeps_trained_network_and_keys_its_rows_on_the_checkpoint(tmp_path):
-    """A one-point sweep trained at a tiny scale: the suite labels the rows with the point, keeps each level's
-    rows in the point's run directory and reads them back on a second run; the key of the rows changes with
-    the bytes of the network's best checkpoint (a retrained network is trialled anew)."""
-    from research.model.config import TINY as TINY_MODEL
-    from research.pipeline import run_point
+def test_the_suite_trials_a_sweeps_trained_network_and_keys_its_rows_on_the_checkpoint(tiny_sweep, tmp_path):
+    """A one-point sweep trained at a tiny scale (the session's tiny sweep's DET-MPH point, copied): the suite
+    labels the rows with the point, keeps each level's rows in the point's run directory and reads them back on a
+    second run; the key of the rows changes with the bytes of the network's best checkpoint (a retrained network
+    is trialled anew)."""
     from research.sweep import sweep_configs
+    from tiny_run import SCALE
 
     sweep = tmp_path / "tiny.yaml"
     sweep.write_text("name: tiny\nsweep:\n  det_mph: [model.name=det_mph]\n")
-    overrides = ["data.groups=3", "data.points_min=2", "data.points_max=2", "data.batch_groups=3",
-                 "data.val_fraction=0.34", "data.test_fraction=0.0", "scene.image_scale=0.125", *TINY_MODEL,
-                 "train.epochs=1", "train.batch_size=2", "eval.trials=1", "eval.workers=1", "scene.screws=[6]",
-                 "control.time_limit=0.6", f"run_root={tmp_path / 'runs'}"]
+    overrides = [*SCALE, "scene.screws=[6]", "control.time_limit=0.6", f"run_root={tmp_path / 'runs'}"]
     (_, point), = sweep_configs(sweep, overrides)
-    run_point(point, until="train")
+    (_, trained), = sweep_configs(*tiny_sweep[:2], only=["det_mph"])
+    shutil.copytree(pathlib.Path(trained.run_root) / trained.name, tmp_path / "runs" / point.name)
 
     def suite():
         return subprocess.run([sys.executable, str(ROOT / "experiments" / "robustness.py"),
