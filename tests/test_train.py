@@ -257,9 +257,8 @@ def test_sparse_checkpoints_keep_training_and_the_best_epoch(dataset, tmp_path):
         assert np.array_equal(np.asarray(x), np.asarray(y))
 
 
-def test_predictor_loads_a_run_and_pickles(dataset, tmp_path):
-    run = train(config(tmp_path, "pred", "train.epochs=1"), dataset)
-    predictor = Predictor.load(run)
+def test_predictor_loads_a_run_and_pickles(dataset, finished, tmp_path):
+    predictor = Predictor.load(finished)
     batch = next(Dataset.open(dataset).batches("test", 1, shuffle=False))
     metres = predictor(batch["head"], batch["torso"], batch["head_angles"])
     assert metres.shape == (1, 3) and metres.dtype == np.float32
