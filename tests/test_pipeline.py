@@ -1,35 +1,23 @@
 """The whole slice at a tiny scale: sweep points -> data -> train -> closed-loop evaluation -> results.
 
-One module-scoped run (a few groups at 80x60, a tiny network, one epoch, one trial per screw) checks
-that every stage hands the next what it needs, that finished points are skipped, that a sweep stopped
-part way is finished by a second call, and that the reproduce job writes its table and figures.
+The session's tiny sweep (`tiny_sweep`, tests/tiny_run.py: a few groups at 80x60, a tiny network, one epoch,
+one trial per screw) checks that every stage hands the next what it needs, that finished points are skipped,
+that a sweep stopped part way is finished by a second call, and that the reproduce job writes its table and
+figures.
 """
 
 import csv
 import json
+import pathlib
 import shutil
 
 import pytest
 
 from research.config import ConfigError, load_config
-from research.model.config import TINY
 from research.pipeline import dataset_key, dataset_path, point_dir, run_point, stage_done, stage_key
 from research.reproduce import TABLES, remake_tables, reproduce
 from research.sweep import run_sweep, sweep_configs
-
-SCALE = ["data.groups=6", "data.points_min=3", "data.points_max=4", "data.batch_groups=6",
-         "data.val_fraction=0.2", "data.test_fraction=0.2", "scene.image_scale=0.125", *TINY,
-         "train.epochs=1", "train.batch_size=4", "eval.trials=1", "eval.workers=1", "eval.gif_trials=0",
-         "eval.batch=3", "control.time_limit=1.0"]
-
-
-@pytest.fixture(scope="module")
-def tiny_sweep(tmp_path_factory):
-    root = tmp_path_factory.mktemp("pipeline")
-    config = root / "tiny.yaml"
-    config.write_text("name: tiny\nsweep:\n  det_mph: [model.name=det_mph]\n  det_sph: [model.name=det_sph]\n")
-    overrides = [*SCALE, f"run_root={root / 'runs'}", f"results_dir={root / 'results'}"]
-    return config, overrides, reproduce(config, overrides)
+from tiny_run import SCALE
 
 
 def test_sweep_points_are_named_and_share_one_dataset(tiny_sweep):
@@ -200,10 +188,24 @@ def test_a_changed_config_invalidates_only_the_stages_it_affects(tiny_sweep):
     assert stage_done(sparse, "train") and stage_done(sparse, "eval")  # how often state is saved changes no result
 
 
-def test_a_point_stops_after_the_stage_asked_for(tmp_path):
+def finished_det_mph(tiny_sweep):
+    """The module run's finished det_mph point (its config, with the module's run root)."""
+    config, overrides, _ = tiny_sweep
+    return sweep_configs(config, overrides, only=["det_mph"])[0][1]
+
+
+def copy_dataset(made, run_root):
+    """The dataset of point `made` copied to where a point of the same data under `run_root` looks for it."""
+    target = pathlib.Path(run_root) / "datasets" / dataset_path(made).name
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(dataset_path(made), target)
+
+
+def test_a_point_stops_after_the_stage_asked_for(tiny_sweep, tmp_path):
     config = tmp_path / "staged.yaml"
     config.write_text("name: staged\nsweep:\n  det_mph: [model.name=det_mph]\n")
     _, point = sweep_configs(config, [*SCALE, f"run_root={tmp_path / 'runs'}"], only=["det_mph"])[0]
+    copy_dataset(finished_det_mph(tiny_sweep), tmp_path / "runs")  # the same data: made once, by the module run
     assert "dataset" in run_point(point, until="data") and not point_dir(point).exists()
     trained = run_point(point, until="train")
     assert stage_done(point, "train") == {**trained, "config_key": stage_done(point, "train")["config_key"]}
@@ -226,11 +228,14 @@ def test_ablation_figure_from_the_points_files(tiny_sweep, tmp_path):
     assert png.exists() and png.with_suffix(".pdf").exists()
 
 
-def test_a_point_identical_to_a_finished_one_adopts_its_results(tmp_path, monkeypatch):
+def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_path, monkeypatch):
     config = tmp_path / "twins.yaml"
     config.write_text("name: twins\nsweep:\n  base: []\n  same: []\n  other: [train.lr=0.002]\n")
     overrides = [*SCALE, "eval.trials=1", f"run_root={tmp_path / 'runs'}"]
     (_, base), (_, same), (_, other) = sweep_configs(config, overrides)
+    made = finished_det_mph(tiny_sweep)  # base's very config: the module run's det_mph, finished, copied as base
+    shutil.copytree(point_dir(made), point_dir(base))
+    copy_dataset(made, tmp_path / "runs")
     first = run_point(base)
     import research.train.trainer as trainer
 

@@ -38,13 +38,6 @@ SMALL = [*TINY, "scene.image_scale=0.05", "model.stage_sizes=[1]", "model.enc_la
          "train.lr=3e-3", "train.augment=false"]  # image_scale 0.05: the 24x32 images of the synthetic data
 
 
-@pytest.fixture(scope="module", autouse=True)
-def compile_cache(tmp_path_factory):
-    """Runs of one structure compile once: later train() calls hit the persistent compilation cache."""
-    jax.config.update("jax_compilation_cache_dir", str(tmp_path_factory.mktemp("jax_cache")))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
-
-
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     """6 groups of 8 points: 32 train, 8 val, 8 test samples of 24x32 images."""
@@ -264,9 +257,8 @@ def test_sparse_checkpoints_keep_training_and_the_best_epoch(dataset, tmp_path):
         assert np.array_equal(np.asarray(x), np.asarray(y))
 
 
-def test_predictor_loads_a_run_and_pickles(dataset, tmp_path):
-    run = train(config(tmp_path, "pred", "train.epochs=1"), dataset)
-    predictor = Predictor.load(run)
+def test_predictor_loads_a_run_and_pickles(dataset, finished, tmp_path):
+    predictor = Predictor.load(finished)
     batch = next(Dataset.open(dataset).batches("test", 1, shuffle=False))
     metres = predictor(batch["head"], batch["torso"], batch["head_angles"])
     assert metres.shape == (1, 3) and metres.dtype == np.float32
