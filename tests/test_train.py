@@ -50,6 +50,16 @@ def finished(dataset, tmp_path_factory):
     return train(config(tmp_path_factory.mktemp("finished"), "r", "train.epochs=1"), dataset)
 
 
+@pytest.fixture(scope="module")
+def interrupted(dataset, tmp_path_factory):
+    """A run 'r' of 2 epochs killed just before its epoch-2 checkpoint (`killed_before_checkpoint`); tests work
+    on a copy (`copy_of`)."""
+    root = tmp_path_factory.mktemp("interrupted")
+    with killed_before_checkpoint(2):
+        train(config(root, "r", "train.epochs=2"), dataset)
+    return root / "r"
+
+
 def copy_of(run, tmp_path):
     shutil.copytree(run, tmp_path / run.name)
     return tmp_path / run.name
@@ -167,26 +177,24 @@ def test_a_finished_run_refuses_another_dataset_and_keeps_its_files(dataset, fin
     assert files(run) == before
 
 
-def test_an_unfinished_run_refuses_another_config_and_keeps_its_files(dataset, tmp_path):
+def test_an_unfinished_run_refuses_another_config_and_keeps_its_files(dataset, interrupted, tmp_path):
     """A killed run resumed with another learning rate, or with another image size (and its dataset), is
     refused naming the entries that differ, before config.yaml, the provenance or a checkpoint change."""
-    with killed_before_checkpoint(2):
-        train(config(tmp_path, "r", "train.epochs=3"), dataset)
-    run = tmp_path / "r"
+    run = copy_of(interrupted, tmp_path)
     before = files(run)
     with pytest.raises(RunMismatch, match="another config \\(train.lr 0.003 -> 0.001\\).*name=.*delete"):
-        train(config(tmp_path, "r", "train.epochs=3", "train.lr=1e-3"), dataset)
+        train(config(tmp_path, "r", "train.epochs=2", "train.lr=1e-3"), dataset)
     bigger = write_synthetic(tmp_path / "bigger.h5", groups=6, points=8, height=60, width=80, seed=0)
     with pytest.raises(RunMismatch, match="scene.image_scale 0.05 -> 0.125"):
-        train(config(tmp_path, "r", "train.epochs=3", "scene.image_scale=0.125"), bigger)
-    with pytest.raises(RunMismatch, match="train.epochs 3 -> 5"):  # more epochs: another schedule, another run
+        train(config(tmp_path, "r", "train.epochs=2", "scene.image_scale=0.125"), bigger)
+    with pytest.raises(RunMismatch, match="train.epochs 2 -> 5"):  # more epochs: another schedule, another run
         train(config(tmp_path, "r", "train.epochs=5"), dataset)
     assert files(run) == before
 
 
-def test_a_run_resumes_from_a_copy_of_its_dataset_and_with_entries_that_change_no_result(dataset, tmp_path):
-    with killed_before_checkpoint(2):
-        train(config(tmp_path, "r", "train.epochs=2"), dataset)
+def test_a_run_resumes_from_a_copy_of_its_dataset_and_with_entries_that_change_no_result(dataset, interrupted,
+                                                                                         tmp_path):
+    copy_of(interrupted, tmp_path)
     copy = tmp_path / "copy.h5"
     copy.write_bytes(pathlib.Path(dataset).read_bytes())
     run = train(config(tmp_path, "r", "train.epochs=2", "train.checkpoint_every=2", "eval.trials=3"), copy)
@@ -273,11 +281,9 @@ def test_predictor_loads_a_run_and_pickles(dataset, finished, tmp_path):
         Predictor.load(tmp_path / "nowhere")
 
 
-def test_nonfinite_loss_stops_and_keeps_last_checkpoint(dataset, tmp_path, monkeypatch):
-    cfg = config(tmp_path, "nan", "train.epochs=2")
-    with killed_before_checkpoint(2):
-        train(cfg, dataset)
-    run = tmp_path / "nan"
+def test_nonfinite_loss_stops_and_keeps_last_checkpoint(dataset, interrupted, tmp_path, monkeypatch):
+    cfg = config(tmp_path, "r", "train.epochs=2")
+    run = copy_of(interrupted, tmp_path)
     real = step_module.mph_loss
 
     def poisoned(*args, **kwargs):
