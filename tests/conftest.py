@@ -1,13 +1,12 @@
 """Test-wide environment: set before any test module imports jax or mujoco.
 
-Compiling, not running, is most of the suite's time on a CPU (a tiny network's train step takes ~30 s to
-compile at LLVM's default optimisation, a few seconds at level 0, and its steps run about as fast either way
-at test sizes). So the tests compile with `--xla_backend_optimization_level=0`: XLA's own passes, and so what
-every program computes, are the same; only LLVM's machine-code optimisation is skipped (float rounding may
-differ in the last bit where it would have fused a multiply and an add). Compiled programs
-go to one persistent cache per session (a fresh temporary folder, as on a clean clone), shared with the
-processes the tests start, so that a program compiled once is read back by every later run of the same
-structure.
+Compiling, not running, is most of the suite's time on a CPU: a tiny network's train step takes ~30 s to
+compile at LLVM's default optimisation and a few seconds at level 0, and at test sizes its steps run no
+slower. So the tests compile with `--xla_backend_optimization_level=0`: XLA's own passes, and so what every
+program computes, are the same; only LLVM's machine-code optimisation is skipped (float rounding may differ
+in the last bit where it would have fused a multiply and an add). Compiled programs go to one persistent cache
+per session (a fresh temporary folder, as on a clean clone) that the processes the tests start share, so a
+program compiled once is read back by every later run of the same structure.
 """
 
 import atexit

@@ -124,7 +124,8 @@ def test_the_suite_trials_a_sweeps_trained_network_and_keys_its_rows_on_the_chec
     sweep.write_text("name: tiny\nsweep:\n  det_mph: [model.name=det_mph]\n")
     overrides = [*SCALE, "scene.screws=[6]", "control.time_limit=0.6", f"run_root={tmp_path / 'runs'}"]
     (_, point), = sweep_configs(sweep, overrides)
-    (_, trained), = sweep_configs(*tiny_sweep[:2], only=["det_mph"])
+    tiny_config, tiny_overrides, _ = tiny_sweep
+    (_, trained), = sweep_configs(tiny_config, tiny_overrides, only=["det_mph"])
     shutil.copytree(pathlib.Path(trained.run_root) / trained.name, tmp_path / "runs" / point.name)
 
     def suite():
