@@ -1,12 +1,13 @@
 """Test-wide environment: set before any test module imports jax or mujoco.
 
-Compiling, not running, is most of the suite's time on a CPU: a tiny network's train step takes ~30 s to
-compile at LLVM's default optimisation and a few seconds at level 0, and at test sizes its steps run no
-slower. So the tests compile with `--xla_backend_optimization_level=0`: XLA's own passes, and so what every
-program computes, are the same; only LLVM's machine-code optimisation is skipped (float rounding may differ
-in the last bit where it would have fused a multiply and an add). Compiled programs go to one persistent cache
-per session (a fresh temporary folder, as on a clean clone) that the processes the tests start share, so a
-program compiled once is read back by every later run of the same structure.
+Compiling, not running, is most of the suite's time on a CPU: a tiny network's train step takes ~25 s to
+compile at LLVM's default optimisation and ~5 s at level 0, where it runs 2-3x slower (8 -> 23 ms a step at
+24x32, batch 8), a loss that the tens of steps a test runs never make up. So the tests compile with
+`--xla_backend_optimization_level=0`: XLA's own passes, and so what every program computes, are the same; only
+LLVM's machine-code optimisation is skipped (float rounding may differ in the last bit where it would have
+fused a multiply and an add). Compiled programs go to one persistent cache per session (a fresh temporary
+folder, as on a clean clone) that the processes the tests start share, so a program compiled once is read back
+by every later run of the same structure.
 """
 
 import atexit
