@@ -33,7 +33,7 @@ def main() -> None:
                            "or discard it with --fresh")
     resume_attrs = {"config_yaml": to_yaml(config), "seed": config.seed} if args.resume else None
     check_writable(path, resume_attrs)  # before the generator starts (seconds), as the writer will again
-    print(generate(config, path, resume=args.resume))
+    print(generate(config.scene, config.data, config.seed, path, resume=args.resume))
 
 
 if __name__ == "__main__":

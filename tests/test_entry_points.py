@@ -9,7 +9,7 @@ import pytest
 
 from research import cli
 from research.config import ConfigError, load_config, to_yaml
-from research.data.dataset import DatasetWriter, partial_path
+from research.data.dataset import Dataset, DatasetWriter, partial_path
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TINY_DATA = ["data.groups=4", "data.points_min=2", "data.points_max=2", "data.batch_groups=2",
@@ -78,3 +78,11 @@ def test_generate_into_a_directory_is_refused_before_any_group_is_made(tmp_path)
     done = run("generate.py", *TINY_DATA, "--out", tmp_path)
     assert done.returncode == 1 and done.stderr.strip().splitlines() == [
         f"error: dataset path {tmp_path} is a directory: give a file name (e.g. {tmp_path / 'data.h5'})"]
+
+
+def test_generate_writes_a_complete_dataset_from_the_command_line(tmp_path):
+    out = tmp_path / "tiny.h5"
+    result = run("generate.py", "configs/cpu_default.yaml", "data.groups=2", "data.points_min=2", "data.points_max=2",
+                 "data.batch_groups=2", "scene.image_scale=0.125", "--out", out)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert Dataset.open(out).array("label").shape[1] == 3
