@@ -86,9 +86,9 @@ def online_plan(config) -> OnlinePlan:
     steps = max(1, round(online.reuse * data.batch_groups * nominal / batch_size))
     width, height = crop_size(config.scene.image_scale)
     return OnlinePlan(first_group=data.groups, batch_groups=data.batch_groups,
-                slots=online.buffer_groups // data.batch_groups,
-                rounds_per_epoch=online.epoch_groups // data.batch_groups, steps_per_round=steps,
-                batch_size=batch_size, capacity=batch_capacity(data), image_shape=(height, width))
+                      slots=online.buffer_groups // data.batch_groups,
+                      rounds_per_epoch=online.epoch_groups // data.batch_groups, steps_per_round=steps,
+                      batch_size=batch_size, capacity=batch_capacity(data), image_shape=(height, width))
 
 
 class OnlineSource:
