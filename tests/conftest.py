@@ -8,6 +8,11 @@ LLVM's machine-code optimisation is skipped (float rounding may differ in the la
 fused a multiply and an add). Compiled programs go to one persistent cache per session (a fresh temporary
 folder, as on a clean clone) that the processes the tests start share, so a program compiled once is read back
 by every later run of the same structure.
+
+The suite runs on as many worker processes as the machine has cores (pytest-xdist, `-n auto` in
+pyproject.toml; `-n 0` runs it in this one process). Each test file stays on one worker, and the files that
+share a session fixture (`SHARED_FIXTURE_FILES`) share one, so that fixture is made once. The workers share the
+compilation cache that the first process made.
 """
 
 import atexit
@@ -23,11 +28,22 @@ OPT_LEVEL = "--xla_backend_optimization_level=0"
 
 if OPT_LEVEL not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {OPT_LEVEL}".strip()
-_cache = tempfile.mkdtemp(prefix="research-tests-jax-cache-")
-atexit.register(shutil.rmtree, _cache, ignore_errors=True)
-os.environ["JAX_COMPILATION_CACHE_DIR"] = _cache
+if "PYTEST_XDIST_WORKER" not in os.environ:  # the first process; its workers inherit the folder
+    _cache = tempfile.mkdtemp(prefix="research-tests-jax-cache-")
+    atexit.register(shutil.rmtree, _cache, ignore_errors=True)
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = _cache
 os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
 configure()
+
+# Test files that use one session fixture, run on one worker: the fixture (and its compiled programs) once.
+SHARED_FIXTURE_FILES = {"test_pipeline.py": "tiny_sweep", "test_robustness.py": "tiny_sweep"}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Each test's worker group (`--dist loadgroup`): its file, or the group of files sharing a fixture."""
+    for item in items:
+        name = item.path.name
+        item.add_marker(pytest.mark.xdist_group(SHARED_FIXTURE_FILES.get(name, name)))
 
 
 @pytest.fixture(scope="session")
