@@ -26,3 +26,5 @@ sweep:
   online_long: [model.name=det_mph, train.source=online, train.epochs=120]   # 6x the samples: 7200 fresh groups
   online_long_nobench: [model.name=det_mph, train.source=online, train.epochs=120, train.benchmark_weight=0]  # do the
                                     # benchmark samples (label 0, ~5%, more than the data within 2 mm) teach a snap to 0?
+  online_long_beside: [model.name=det_mph, train.source=online, train.epochs=120, data.beside_head=true]  # points
+                                    # beside the head too, where the closed loop goes (its own val file: compare SR/CE)

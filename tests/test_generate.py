@@ -245,13 +245,46 @@ def test_host_and_device_executors_keep_the_same_points(device_executor):
     """One plan, both executors, the same groups: the same samples per group (benchmark and points, in order)
     with the same joints, and labels, true offsets and readings equal to float32 (float64 MuJoCo against
     float32 JAX); only the images' noise generator differs, so their views are of the same scene."""
+    on_host, on_device = _both_executors(device_executor, 3)
+    assert sum(len(g["label"]) for g in on_host) > 3  # points kept beside the benchmarks
+    _assert_same_samples(on_host, on_device)
+
+
+def test_host_and_device_executors_keep_the_same_points_beside_the_head():
+    """With `data.beside_head` both executors reject the candidates whose tool would be inside the screw or the
+    fixture (the device one by the same host contact query) and keep the same points; within 4 mm of the slot
+    that check decides which candidates are kept (without it the device executor keeps others)."""
+    config = load_config(overrides=[*DEVICE, "data.band_edges=[0.0,0.004]", "data.beyond_fraction=0",
+                                    "data.max_distance=0.004", "data.beside_head=true"])
+    executor = shared_executor(*_sections(config))
+    on_host, on_device = _both_executors(executor, 6)
+    _assert_same_samples(on_host, on_device)
+    clearance, executor.clearance = executor.clearance, None
+    try:
+        unchecked = _batches(executor, 6)
+    finally:
+        executor.clearance = clearance
+    assert any(len(a["q_true"]) != len(b["q_true"]) or not np.allclose(a["q_true"], b["q_true"])
+               for a, b in zip(on_device, unchecked))
+
+
+def _both_executors(device_executor: DeviceExecutor, groups: int) -> tuple[list[dict], list[dict]]:
+    """Groups 0..groups-1 of the device executor's plan, made by a host executor and by it."""
     host = HostExecutor(device_executor.plan)
     try:
-        on_host = host.groups(0, 3)
+        on_host = _batches(host, groups)
     finally:
         host.close()
-    on_device = device_executor.groups(0, 3)
-    assert sum(len(g["label"]) for g in on_host) > 3  # points kept beside the benchmarks
+    return on_host, _batches(device_executor, groups)
+
+
+def _batches(executor: HostExecutor | DeviceExecutor, groups: int) -> list[dict]:
+    """Groups 0..groups-1 of the executor's plan, in batches of data.batch_groups."""
+    size = executor.plan.data.batch_groups
+    return [g for a in range(0, groups, size) for g in executor.groups(a, min(groups, a + size))]
+
+
+def _assert_same_samples(on_host: list[dict], on_device: list[dict]) -> None:
     for a, b in zip(on_host, on_device, strict=True):
         for name in ("group", "screw", "split"):
             assert np.array_equal(a[name], b[name]), name
@@ -298,10 +331,8 @@ def test_device_pipeline_compiles_only_in_its_first_batch(device_executor):
     assert sum(batch.group_sizes) > 0 and compiles == []
 
 
-@pytest.mark.parametrize("override, names", [("data.renderer=classic", "data.renderer"),
-                                             ("data.beside_head=true", "data.beside_head")])
-def test_device_pipeline_refuses_what_it_cannot_do(override, names):
+def test_device_pipeline_refuses_the_classic_renderer():
     from research.config import ConfigError
 
-    with pytest.raises(ConfigError, match=names):
-        load_config(overrides=[*DEVICE, override])
+    with pytest.raises(ConfigError, match="data.renderer"):
+        load_config(overrides=[*DEVICE, "data.renderer=classic"])

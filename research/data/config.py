@@ -101,8 +101,6 @@ class DataConfig:
                 f"must be 'host' or 'device', got {self.pipeline!r}")
         if self.pipeline == "device":
             require(self.renderer == "warp", "data.renderer", "data.pipeline 'device' renders with Warp: set it to 'warp'")
-            require(not self.beside_head, "data.beside_head",
-                    "the device pipeline has no tool clearance check (a CPU collision query): use data.pipeline=host")
         require(self.batch_groups >= 1, "data.batch_groups", "must be >= 1")
         require(self.ik_batch >= 1, "data.ik_batch", f"must be >= 1, got {self.ik_batch}")
         require(self.ik_jacobian in JACOBIANS, "data.ik_jacobian", f"must be one of {JACOBIANS}, got {self.ik_jacobian!r}")

@@ -8,7 +8,9 @@ each group's model fields, by `research.data.plan`'s rules:
 1. at the home pose: each group's frames, and from them its benchmark's true ee pose (`plan.bench_target`);
 2. the benchmark: batched IK of the true robot, its encoder readings, the nominal ee pose there;
 3. candidate rounds (`plan.candidate_rounds`): each round's IK in calls of `Plan.ik_call_size` targets, a
-   candidate kept if the IK reached it and both cameras see tip and slot (`cameras.in_view`);
+   candidate kept if the IK reached it and both cameras see tip and slot (`cameras.in_view`) and, with
+   `data.beside_head`, the tool is clear (`plan.ToolClearance`: the one step on the host, a contact query
+   per candidate the views kept);
 4. the kept samples (`plan.kept_rows`): labels from the nominal model at the encoder readings, Warp renders
    with the sample's group fields, exposure and camera noise (`render.exposed`) from a JAX key per sample
    and camera (the group's noise seed, the sample's point id, the camera).
@@ -66,6 +68,7 @@ class DeviceExecutor:
         self.renderer = plan.renderer()  # Warp: DataConfig requires data.renderer 'warp' for this pipeline
         self.ik = plan.batched_ik()
         self.ik_size = plan.ik_call_size()
+        self.clearance = plan.tool_clearance()
         self.mx = mjx.put_model(kinematics_only(self.model))
         self.blank = mjx.make_data(self.mx)
         site = lambda name: self.model.site(name).id  # noqa: E731
@@ -210,6 +213,7 @@ class DeviceExecutor:
         buffer_rows = rules.CANDIDATES * self.round_rows + self.size
         q_buffer, t_buffer = jnp.zeros((buffer_rows, self.model.nq)), jnp.zeros((buffer_rows, 3))
         done = 0
+        tool_clear = [self.clearance.for_group(d) for d in draws] if self.clearance is not None else None
 
         def attempt(pending: np.ndarray, rows: np.ndarray) -> np.ndarray:
             nonlocal q_buffer, t_buffer, done
@@ -220,6 +224,9 @@ class DeviceExecutor:
                     *(a[g] for a in (*body, slot_pos, enc_bench, nom_pos, nom_mat)), offsets[g, row], head_q[g, row])
                 q_buffer, t_buffer = self._put(q_buffer, q_true, done), self._put(t_buffer, true_offset, done)
                 kept = np.asarray(kept)[:count]
+                if tool_clear is not None:
+                    q_host = np.asarray(q_true)
+                    kept = np.array([k and tool_clear[i](q) for i, k, q in zip(g, kept, q_host)], bool)
                 handles[index[:count][kept]] = done + np.flatnonzero(kept)
                 done += self.ik_size
             return handles

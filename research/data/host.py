@@ -10,6 +10,7 @@ noise drawn per group from its noise seed, head camera then torso camera. The ru
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -23,13 +24,12 @@ from research.sim import placement, randomize, render, world
 @dataclass
 class _World:
     """One group's world on the CPU: its model with a scratch MjData, its target screw's slot site, and its
-    contact model (the tool's contacts on, for `data.beside_head`) with one, else None."""
+    tool clearance check (`plan.ToolClearance.for_group`, for `data.beside_head`), else None."""
 
     model: mujoco.MjModel
     data: mujoco.MjData
     slot: str
-    collider: mujoco.MjModel | None
-    collider_data: mujoco.MjData | None
+    tool_clear: Callable[[np.ndarray], bool] | None
 
 
 class HostExecutor:
@@ -40,8 +40,7 @@ class HostExecutor:
         self.ik = plan.batched_ik()
         self.ik_size = plan.ik_call_size(self.ik.multiple)  # whole shares of the devices the IK is split over
         self.renderer = plan.renderer()
-        # Only to check that a point's tool is clear of the screw and fixture: IK and rendering use plan.model.
-        self.contact_model = world.build(plan.scene, tool_contacts=True).model if plan.data.beside_head else None
+        self.clearance = plan.tool_clearance()
         self.ee_id = plan.model.site(world.EE_SITE).id
 
     def close(self) -> None:
@@ -85,9 +84,8 @@ class HostExecutor:
     # ---- one group's world on the CPU -----------------------------------------------------------------------
     def _world(self, draw: Draw) -> _World:
         model = self.plan.group_model(draw)
-        collider = randomize.apply(self.contact_model, draw.params) if self.contact_model is not None else None
-        return _World(model, mujoco.MjData(model), world.slot_site(draw.screw), collider,
-                      mujoco.MjData(collider) if collider is not None else None)
+        return _World(model, mujoco.MjData(model), world.slot_site(draw.screw),
+                      self.clearance.for_group(draw) if self.clearance is not None else None)
 
     def _home_frames(self, w: _World) -> list[np.ndarray]:
         """Positions (3,) m and rotations (3, 3) of the ee, the tool tip and the slot site at the home pose,
@@ -109,7 +107,7 @@ class HostExecutor:
         tip, slot = w.data.site(world.TIP_SITE).xpos.copy(), w.data.site(w.slot).xpos.copy()
         if not placement.in_views(w.model, w.data, (tip, slot), self.plan.scene.image_scale):
             return -1
-        if clearance and w.collider is not None and not _tool_clear(w.collider, w.collider_data, q_true):
+        if clearance and w.tool_clear is not None and not w.tool_clear(q_true):
             return -1
         placed.append((q_true, tip - slot))
         return len(placed) - 1
@@ -177,12 +175,3 @@ class HostExecutor:
             for cam in world.CAMERAS:
                 views[cam].append(rendered[cam][:n])
         return {cam: np.concatenate(v) for cam, v in views.items()}
-
-
-def _tool_clear(collider: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray) -> bool:
-    """True unless the bit or blade would be inside the screw, the fixture or the bench at joints `q`
-    (checked only with `data.beside_head`: on the upper hemisphere the tool stays above the head)."""
-    data.qpos[:] = q
-    mujoco.mj_kinematics(collider, data)
-    mujoco.mj_collision(collider, data)
-    return not np.any(data.contact.dist[:data.ncon] < 0)

@@ -25,7 +25,8 @@ An executor's steps, each with its rule here:
    (`Plan.encoders`) and the nominal ee pose there.
 3. `candidate_rounds`: a point's candidate is the nominal ee moved by its offset at the nominal orientation,
    solved by IK from the benchmark's readings; at `Plan.true_joints` it is kept if `reached` and both views
-   see tip and slot (`research.sim.cameras.in_view`, margin `placement.VIEW_MARGIN`).
+   see tip and slot (`research.sim.cameras.in_view`, margin `placement.VIEW_MARGIN`) and, with
+   `data.beside_head`, `ToolClearance` finds the tool clear (a CPU contact query, in both executors).
 4. `kept_rows`: the samples, group-major; `Plan.readings` and `group_columns` their arrays; images with
    exposure and camera noise (`research.sim.render.exposed`); `per_group` splits a batch into its groups.
 """
@@ -141,6 +142,11 @@ class Plan:
         """The nominal model with group `draw`'s world (its randomised fields) applied."""
         return randomize.apply(self.model, draw.params)
 
+    def tool_clearance(self) -> ToolClearance | None:
+        """The tool clearance check of `data.beside_head` (None without it: on the upper hemisphere the tool
+        stays above the head)."""
+        return ToolClearance(self.scene) if self.data.beside_head else None
+
     def batched_ik(self) -> BatchedIK:
         """The IK that places the ee site with the arm joints (`data.ik_jacobian`, IK_ITERATIONS steps), built once
         per process for each scene and Jacobian: it holds nothing but the nominal world and its traced programs,
@@ -184,6 +190,29 @@ class Plan:
         enc = self.encoders(q_true)
         return {"head_angles": enc[:, self.head_adr], "q_arm": enc[:, self.arm_adr],
                 "q_arm_bench": enc_bench[:, self.arm_adr], "label": nominal_position(enc) - nom_bench}
+
+
+class ToolClearance:
+    """`data.beside_head`'s rule that a point's tool is clear: the bit and blade not inside the screw, the fixture
+    or the bench at the point's true joints. A MuJoCo contact query on the group's world with the tool's
+    contacts on (the plan's model, which the IK and renderers use, has none); it takes microseconds on the CPU,
+    so both executors run it there, on the candidates their views kept."""
+
+    def __init__(self, scene: SceneConfig):
+        self.model = world.build(scene, tool_contacts=True).model
+
+    def for_group(self, draw: Draw) -> Callable[[np.ndarray], bool]:
+        """The check of group `draw`'s world: true joints (nq,) rad -> whether the tool is clear."""
+        model = randomize.apply(self.model, draw.params)
+        data = mujoco.MjData(model)
+
+        def clear(q_true: np.ndarray) -> bool:
+            data.qpos[:] = q_true
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_collision(model, data)
+            return not np.any(data.contact.dist[:data.ncon] < 0)
+
+        return clear
 
 
 def rotation_matrix(rotvec):
