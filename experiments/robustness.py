@@ -9,7 +9,8 @@ every point of a sweep config (runs/<name>-<point>/, each trialled under its poi
 (each under its own config.yaml), or the oracle (under SUITE.yaml's config); the overrides apply to each. Writes
 <out>/<name>.md (SR with its Wilson interval and CE per condition and level, beside the nominal), <name>.png/.pdf
 (the figure) and <name>_trials.csv (every trial); <name>: the sweep config's name, the run directory's, or
-<config name>-oracle. A level's trials are kept in the run directory (robustness/): a stopped suite goes on.
+<config name>-oracle. A level's trials are kept in the run directory (robustness/): a stopped suite goes on;
+--earlier takes the levels of an earlier report's trials file when its nominal trials are this run's.
 """
 
 from research.env import configure
@@ -58,6 +59,9 @@ def main() -> None:
     p.add_argument("--conditions", nargs="+", default=None, help="only these conditions of SUITE.yaml")
     p.add_argument("--out", default="results/robustness", help="folder of the report, figure and trials")
     p.add_argument("--name", default=None, help="file name of the report (default: see above)")
+    p.add_argument("--earlier", default=None,
+                   help="an earlier report's <name>_trials.csv: its levels are not run again if its nominal trials "
+                        "of the model are this run's (the same network; e.g. after its run directory was lost)")
     args = p.parse_args()
     cli.one_line_refusals(args)
     if args.config is None or "=" in args.config:
@@ -67,7 +71,8 @@ def main() -> None:
     name = args.name or name
     rule = robustness.stopping_rule(models)
     start = time.perf_counter()
-    rows = robustness.run_suite(models, levels)
+    earlier = stats.read_rows([args.earlier]) if args.earlier else ()
+    rows = robustness.run_suite(models, levels, earlier=earlier)
     wall = time.perf_counter() - start
     command = "python experiments/robustness.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     machine = provenance()["machine"]

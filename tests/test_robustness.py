@@ -54,6 +54,29 @@ def test_the_suite_command_writes_the_report_the_figure_and_every_trial(tmp_path
     assert (out / f"{name}_trials.csv").read_text() == first
 
 
+def test_a_lost_run_directory_goes_on_from_the_committed_trials_of_the_same_model(tmp_path):
+    """--earlier: with the run directory gone, levels are read from an earlier trials file whose nominal trials are
+    this run's; if they are not (another network, another world), every level is run again."""
+    first = command(tmp_path, "--conditions", "encoder_bits")
+    assert first.returncode == 0, first.stderr
+    trials = tmp_path / "out" / "cpu_default-oracle_trials.csv"
+    earlier = tmp_path / "earlier.csv"
+    shutil.copy(trials, earlier)
+    shutil.rmtree(tmp_path / "runs")
+    again = command(tmp_path, "--conditions", "encoder_bits", "--earlier", earlier)
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.count("rows of the earlier trials") == 1 and trials.read_text() == earlier.read_text()
+    other = tmp_path / "other.csv"
+    lines = earlier.read_text().splitlines()
+    row = lines[1].split(",")
+    row[lines[0].split(",").index("ce_mm")] = "9.0"  # the nominal trial of another network
+    other.write_text("\n".join([lines[0], ",".join(row), *lines[2:]]) + "\n")
+    shutil.rmtree(tmp_path / "runs")
+    third = command(tmp_path, "--conditions", "encoder_bits", "--earlier", other)
+    assert third.returncode == 0 and "rows of the earlier trials" not in third.stdout
+    assert trials.read_text() == earlier.read_text()  # run again: the same trials
+
+
 def test_the_suite_refuses_an_unknown_condition_and_missing_networks_in_one_line(tmp_path):
     done = command(tmp_path, "--conditions", "fog")
     assert done.returncode == 1 and done.stderr.strip().splitlines() == [

@@ -101,13 +101,43 @@ def run_level(model: Model, level: Level, log=print) -> list[dict]:
     return [{"condition": level.condition, "level": level.label, **r} for r in rows]
 
 
-def run_suite(models: Sequence[Model], levels: Sequence[Level], log=print) -> list[dict]:
-    """Every model's rows under every level (`levels` starts with the nominal one), model by model."""
+def run_suite(models: Sequence[Model], levels: Sequence[Level], log=print, earlier: Sequence[dict] = ()) -> list[dict]:
+    """Every model's rows under every level (`levels` starts with the nominal one), model by model. A level whose
+    rows `earlier` (an earlier suite's <name>_trials.csv, `stats.read_rows`) holds for the model is taken from
+    it, if its nominal rows of the model are this run's (`earlier_levels`)."""
     if not levels or levels[0] != NOMINAL:
         raise ValueError("the levels of a suite start with the nominal one (conditions.levels)")
     for model in models:  # every network checked (checkpoint, image size) before any trial
         estimator_factory(model.config, model.run_dir)
-    return [row for model in models for level in levels for row in run_level(model, level, log)]
+    rows = []
+    for model in models:
+        nominal = run_level(model, levels[0], log)
+        reused = earlier_levels(earlier, model.label, nominal)
+        rows += nominal
+        for level in levels[1:]:
+            if (level.condition, level.label) in reused:
+                log(f"[robustness] {model.label} {level.condition} {level.label}: rows of the earlier trials")
+                kept = rejudge([{k: v for k, v in r.items() if k not in ("condition", "level")}
+                                for r in reused[level.condition, level.label]], level_config(model, level).eval)
+                rows += [{"condition": level.condition, "level": level.label, **r} for r in kept]
+            else:
+                rows += run_level(model, level, log)
+    return rows
+
+
+def earlier_levels(earlier: Sequence[dict], label: str, nominal: Sequence[dict]) -> dict[tuple[str, str], list[dict]]:
+    """The rows an earlier suite's trials hold for model `label`, by (condition, level label), if its nominal
+    rows of that model are `nominal` to the last digit written (the same network in the same worlds: a suite
+    whose run directory was lost goes on from its committed trials); else none."""
+    mine = [r for r in earlier if r["model"] == label]
+    as_text = lambda rows: stats.to_csv([{k: str(v) for k, v in r.items()} for r in rows]) if rows else ""  # noqa: E731
+    if not nominal or as_text([r for r in mine if r["condition"] == NOMINAL.condition]) != as_text(nominal):
+        return {}
+    reused: dict[tuple[str, str], list[dict]] = {}
+    for r in mine:
+        if r["condition"] != NOMINAL.condition:
+            reused.setdefault((r["condition"], r["level"]), []).append(r)
+    return reused
 
 
 def summarize(rows: Sequence[dict]) -> list[dict]:
