@@ -1,8 +1,8 @@
 # DET-MPH (320x240) trained online on fresh groups against the 300-group file; data, training and closed loop
 # rendered by MuJoCo Warp; every point validates on the file's val split. GPU, after staging, one warm machine:
 #   CONFIG=configs/paper_online.yaml BUDGET_S=570 bash experiments/gpu/paper_run.sh train file online, then eval;
-#   online_60: `... paper_run.sh all online_60` (one call); online_long(_nobench, _beside), 120 epochs: the train
-#   call twice (it resumes), then eval. Here:
+#   online_40: `... BUDGET_S=420 paper_run.sh train online_40`, then `BUDGET_S=220 ... eval online_40`;
+#   online_long(_nobench, _beside), 120 epochs: the train call twice (it resumes), then eval. Here:
 #   python experiments/reproduce.py configs/paper_online.yaml; python experiments/plot.py samples configs/paper_online.yaml
 # Expected time on one H100: data ~2 min, file + online side by side ~4 min, the two long ones ~12 min, 30 trials/screw ~4 min.
 # Expected result (results/paper_online/): val error |d| < 16 mm online 1.58 mm, file 1.77 (zero 6.49) at 20
@@ -24,7 +24,7 @@ eval:
 sweep:
   file: [model.name=det_mph]
   online: [model.name=det_mph, train.source=online]
-  online_60: [model.name=det_mph, train.source=online, train.epochs=60]     # 3x the samples: one call of data, training, 30 trials/screw
+  online_40: [model.name=det_mph, train.source=online, train.epochs=40]     # paper.yaml's 40 epochs, online (2x `online`)
   online_long: [model.name=det_mph, train.source=online, train.epochs=120]   # 6x the samples: 7200 fresh groups
   online_long_nobench: [model.name=det_mph, train.source=online, train.epochs=120, train.benchmark_weight=0]  # do the
                                     # benchmark samples (label 0, ~5%, more than the data within 2 mm) teach a snap to 0?
