@@ -14,6 +14,7 @@ import shutil
 from omegaconf import OmegaConf
 
 from research.config import Config, to_yaml
+from research.data import visited
 from research.data.config import SPEED_ONLY
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
@@ -38,9 +39,10 @@ def _hashed(config: Config, section: str) -> dict:
 
 
 def dataset_key(config: Config) -> str:
-    """A short hash of everything that determines a dataset's contents (scene, data, seed)."""
-    return _key({"scene": _hashed(config, "scene"), "data": {**_hashed(config, "data"), "path": ""},
-                 "seed": config.seed})
+    """A short hash of everything that determines a dataset's contents (scene, data, seed; of `data.visited`
+    its file's contents, not its path)."""
+    data = {**_hashed(config, "data"), "path": "", "visited": visited.fingerprint(config.data.visited)}
+    return _key({"scene": _hashed(config, "scene"), "data": data, "seed": config.seed})
 
 
 def stage_key(config: Config, stage: str) -> str:

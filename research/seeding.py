@@ -1,4 +1,4 @@
-"""One seed per run, split into named, independent streams (scene, data, init, shuffle, eval, noise, condition).
+"""One seed per run, split into named, independent streams (scene, data, init, shuffle, eval, noise, condition, visited).
 
 `stream(seed, "data", 17)` is the generator for item 17 of the data stream: the same arguments always
 give the same numbers, and different names or indices never share a sequence.
@@ -10,7 +10,7 @@ import zlib
 
 import numpy as np
 
-STREAMS = ("scene", "data", "init", "shuffle", "eval", "noise", "condition")
+STREAMS = ("scene", "data", "init", "shuffle", "eval", "noise", "condition", "visited")
 
 
 def _stream_key(name: str) -> int:

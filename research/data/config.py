@@ -48,6 +48,11 @@ class DataConfig:
     # fixture are rejected (a contact check on the group's world).
     beside_head: bool = False
     beside_head_clearance: float = 0.0005  # m, tip above the plate at the lowest
+    # A DAgger-like round: this share of the data points takes its candidate offsets from where a closed loop
+    # went (`visited`: an evaluation's eval/trajectories.csv, the true tip-to-slot offsets of its estimates, of
+    # the group's screw size, within max_distance), the others from the bands; the tool clearance check is on.
+    visited: str = ""
+    visited_fraction: float = 0.0
     alignment_noise: float = 0.0002  # benchmark tip-to-slot error left by "teleoperation", m (1 sigma)
     val_fraction: float = 0.1
     test_fraction: float = 0.1
@@ -87,6 +92,9 @@ class DataConfig:
         require(0 <= self.beyond_fraction < 1, "data.beyond_fraction", f"must be in [0, 1), got {self.beyond_fraction}")
         require(self.max_distance >= edges[-1], "data.max_distance", "must be >= the last band edge")
         require(self.alignment_noise >= 0, "data.alignment_noise", "must be >= 0")
+        require(0 <= self.visited_fraction <= 1, "data.visited_fraction", f"must be in [0, 1], got {self.visited_fraction}")
+        require(self.visited_fraction == 0 or self.visited, "data.visited",
+                "data.visited_fraction > 0 needs the trajectories file of an evaluation (eval/trajectories.csv)")
         from research.sim.world import ISO1207  # the screw heads' heights bound the clearance
 
         lowest = min(head.k for head in ISO1207.values())

@@ -26,7 +26,8 @@ An executor's steps, each with its rule here:
 3. `candidate_rounds`: a point's candidate is the nominal ee moved by its offset at the nominal orientation,
    solved by IK from the benchmark's readings; at `Plan.true_joints` it is kept if `reached` and both views
    see tip and slot (`research.sim.cameras.in_view`, margin `placement.VIEW_MARGIN`) and, with
-   `data.beside_head`, `ToolClearance` finds the tool clear (a CPU contact query, in both executors).
+   `data.beside_head` or visited points (`data.visited`), `ToolClearance` finds the tool clear (a CPU contact
+   query, in both executors).
 4. `kept_rows`: the samples, group-major; `Plan.readings` and `group_columns` their arrays; images with
    exposure and camera noise (`research.sim.render.exposed`); `per_group` splits a batch into its groups.
 """
@@ -42,6 +43,7 @@ import numpy as np
 from research.arrays import namespace
 from research.data.batched_ik import BatchedIK
 from research.data.config import DataConfig
+from research.data import visited
 from research.data.distances import (assign_splits, sample_bands, sample_directions, sample_in_bands,
                                      sample_zone_directions)
 from research.seeding import stream
@@ -89,6 +91,7 @@ class Plan:
         self.width, self.height = cameras.crop_size(scene.image_scale)
         self.home = self._home_pose()
         self.splits = assign_splits(data, stream(seed, "data"), data.groups)
+        self.visited = visited.load(data.visited, scene.screws, data.max_distance) if data.visited_fraction else None
 
     def _home_pose(self) -> np.ndarray:
         """Nominal qpos (nq,) with the tool tip 3 cm over the first screw, tool along the screw axis."""
@@ -111,6 +114,8 @@ class Plan:
         distances = sample_in_bands(self.data, rng, bands)
         offsets = distances[:, None] * self._directions(rng, screw, distances)
         offsets = np.concatenate([np.zeros((1, 3)), offsets])
+        if self.visited is not None:
+            offsets = self._visited_candidates(index, screw, offsets)
         # Head angles are drawn independently of the tool's offset (as the group's own are): aiming the head
         # at the tool would let the network read the offset from its head-angle input.
         jitter = rng.uniform(-1, 1, (len(offsets) - 1, 2)) * [self.scene.head_yaw_range, self.scene.head_pitch_range]
@@ -126,6 +131,18 @@ class Plan:
             return sample_directions(rng, len(distances))
         depth = world.ISO1207[screw].k - self.data.beside_head_clearance
         return sample_zone_directions(rng, -np.minimum(depth / np.maximum(distances, 1e-9), 1.0))
+
+    def _visited_candidates(self, index: int, screw: int, offsets: np.ndarray) -> np.ndarray:
+        """`offsets` (1 + P*K, 3) m with every candidate of a `data.visited_fraction` share of the points replaced
+        by true offsets the closed loop visited around this screw size (drawn with replacement; from their own
+        stream, so the other points' draws are those of the same dataset without visited points)."""
+        rng = stream(self.seed, "visited", index)
+        chosen = np.flatnonzero(rng.random((len(offsets) - 1) // CANDIDATES) < self.data.visited_fraction)
+        rows = 1 + (chosen[:, None] * CANDIDATES + np.arange(CANDIDATES)).ravel()
+        table = self.visited[screw]
+        offsets = offsets.copy()
+        offsets[rows] = table[rng.integers(len(table), size=len(rows))]
+        return offsets
 
     def _alignment(self, index: int) -> np.ndarray:
         """Group `index`'s benchmark tip error left by teleoperation (3,) m, torso frame, never below the slot."""
@@ -143,9 +160,9 @@ class Plan:
         return randomize.apply(self.model, draw.params)
 
     def tool_clearance(self) -> ToolClearance | None:
-        """The tool clearance check of `data.beside_head` (None without it: on the upper hemisphere the tool
-        stays above the head)."""
-        return ToolClearance(self.scene) if self.data.beside_head else None
+        """The tool clearance check of `data.beside_head` and of visited points (None without either: on the
+        upper hemisphere the tool stays above the head)."""
+        return ToolClearance(self.scene) if self.data.beside_head or self.data.visited_fraction else None
 
     def batched_ik(self) -> BatchedIK:
         """The IK that places the ee site with the arm joints (`data.ik_jacobian`, IK_ITERATIONS steps), built once
