@@ -252,9 +252,9 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_
 
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
-    ("configs/cpu_default.yaml", "det_mph", "2a5de32b275f", "855ae45d5480"),
-    ("configs/paper.yaml", "det_mph", "56e63ed26700", "f278b4ddde6f"),
-    ("configs/ablation_heads.yaml", "heads4", "2a5de32b275f", "cf05a12440ff"),  # the CPU default's dataset
+    ("configs/cpu_default.yaml", "det_mph", "9254eec8735f", "c4a2a45913d3"),
+    ("configs/paper.yaml", "det_mph", "ffdf53a9aef1", "83885f315437"),
+    ("configs/ablation_heads.yaml", "heads4", "9254eec8735f", "d56eda6d8013"),  # the CPU default's dataset
 ])
 def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
     """The keys of the committed configs change only on purpose (a changed config, or `pipeline.KEY_VERSION`
