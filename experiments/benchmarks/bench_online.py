@@ -51,7 +51,15 @@ def row_config(base, scale: float, batch: int, reuse: float, groups: int):
 
 
 def measure(config, rounds: int, steps_only: int) -> dict:
-    """One row's three rates (samples/s) on the first local device."""
+    """One row's three rates (samples/s) on the first local device; each phase's seconds on stderr as it ends, so
+    that a call cut short shows where its time went."""
+    clock = [time.perf_counter()]
+
+    def phase(name: str) -> None:
+        now = time.perf_counter()
+        print(f"[bench_online] {name}: {now - clock[0]:.1f} s", file=sys.stderr, flush=True)
+        clock[0] = now
+
     mesh = data_mesh(jax.local_devices())
     tx = make_optimizer(config.train, 10_000)
     sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("data"))
@@ -61,6 +69,7 @@ def measure(config, rounds: int, steps_only: int) -> dict:
     steps = Steps(graphdef, head_spec(config.model), tx, config.train.loss_k, config.train.augment,
                   jax_key(config.seed, "noise"), mesh, config.train.shift_pixels)
     state = [steps.replicate(params), steps.replicate(tx.init(params))]
+    phase("source and model built")
 
     def train_on(batches) -> int:
         count, sums = 0, None
@@ -72,15 +81,18 @@ def measure(config, rounds: int, steps_only: int) -> dict:
 
     # Online: round 0 fills the buffer and compiles; rounds 1.. each generate one batch and train on the buffer.
     train_on(source.round_batches(0))
+    phase("round 0 (buffer filled, generator and train step compiled)")
     start = time.perf_counter()
     trained = sum(train_on(source.round_batches(r)) for r in range(1, 1 + rounds))
     online = trained * config.train.batch_size / (time.perf_counter() - start)
+    phase(f"{rounds} online rounds ({trained} steps)")
     # Train only: one batch the source drew, again and again.
     batch = next(source.round_batches(1 + rounds))
     train_on([batch])
     start = time.perf_counter()
     train_on([batch] * steps_only)
     train_only = steps_only * config.train.batch_size / (time.perf_counter() - start)
+    phase(f"train only ({steps_only} steps)")
     # Generator: fresh batches of groups into device memory (the first of them may still compile a round size).
     rates = []
     for b in range(2):
@@ -89,6 +101,7 @@ def measure(config, rounds: int, steps_only: int) -> dict:
         samples = source.device.samples(first, first + config.data.batch_groups).block_until_ready()
         rates.append(int(np.sum(samples.group_sizes)) / (time.perf_counter() - start))
     generator = rates[-1]
+    phase("generator (2 batches)")
     source.release()
     h, w = source_shape
     return {"resolution": f"{h}x{w}", "batch": config.train.batch_size, "reuse": config.train.online.reuse,
