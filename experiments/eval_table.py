@@ -2,11 +2,12 @@
 from trial rows, each re-judged under the current rule with the config's bit (`research.evaluate.trial.rejudge`).
 
     python experiments/eval_table.py [CONFIG.yaml] [key=value ...] --trials A/trials.csv [B/trials.csv ...]
-        [--out results/tables/table2]
+        [--labels A B ...] [--out results/tables/table2]
 
 Writes OUT.csv and OUT.md and prints the Markdown; with several models, the first is tested against each other
 one per screw (two-sided Fisher exact test, and the exact McNemar test on the seeds both ran), and
-OUT_paired.csv holds the paired comparison (SR difference, discordant seeds, McNemar p).
+OUT_paired.csv holds the paired comparison (SR difference, discordant seeds, McNemar p). --labels names the
+model of each trials file (default: its rows' own `model`), e.g. two trainings of one model.
 """
 
 import pathlib
@@ -21,10 +22,18 @@ from research.evaluate.trial import rejudge
 def main() -> None:
     p = cli.parser(__doc__)
     p.add_argument("--trials", nargs="+", required=True, help="trials.csv files written by experiments/evaluate.py")
+    p.add_argument("--labels", nargs="+", default=None, help="the model label of each trials file, in order")
     p.add_argument("--out", default="results/tables/table2")
     args, config = cli.parse(p)
+    if args.labels is not None and len(args.labels) != len(args.trials):
+        sys.exit(f"error: --labels names {len(args.labels)} models for {len(args.trials)} trials files")
     try:
-        rows = rejudge(stats.read_rows(args.trials), config.eval)
+        files = [stats.read_rows([path]) for path in args.trials]
+        if args.labels is not None:
+            files = [[{**r, "model": label} for r in rows] for label, rows in zip(args.labels, files)]
+        rows = rejudge([r for rows in files for r in rows], config.eval)
+    except FileNotFoundError as err:
+        sys.exit(f"error: no trials file {err.filename}")
     except ValueError as err:
         sys.exit(f"error: {err}")
     models = list(dict.fromkeys(r["model"] for r in rows))

@@ -86,3 +86,25 @@ def test_generate_writes_a_complete_dataset_from_the_command_line(tmp_path):
                  "data.batch_groups=2", "scene.image_scale=0.125", "--out", out)
     assert result.returncode == 0, result.stderr[-2000:]
     assert Dataset.open(out).array("label").shape[1] == 3
+
+
+def test_eval_table_compares_two_trainings_of_one_model_under_their_labels(tmp_path):
+    """--labels names each trials file's model, so two runs of det_mph get a paired comparison (here the second
+    times out in every M8 trial the first won: as many discordant pairs, all one way); a wrong count is refused."""
+    lines = (ROOT / "results" / "cpu_learning_curve" / "trials.csv").read_text().splitlines()
+    header, rows = lines[0].split(","), [line.split(",") for line in lines[1:]]
+    column = {name: header.index(name) for name in ("screw", "success", "success_strict", "reason")}
+    won = [row for row in rows if row[column["screw"]] == "8" and row[column["success"]] == "True"]
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text("\n".join(lines) + "\n")
+    for row in won:
+        row[column["success"]] = row[column["success_strict"]] = "False"
+        row[column["reason"]] = "timeout"
+    b.write_text("\n".join([lines[0], *map(",".join, rows)]) + "\n")
+    done = run("eval_table.py", "--trials", a, b, "--labels", "first", "second", "--out", tmp_path / "t")
+    assert done.returncode == 0, done.stderr
+    paired = (tmp_path / "t_paired.csv").read_text().splitlines()
+    assert len(won) > 0 and any(line.startswith("first,second,M8,30,") and f",{len(won)},0," in line
+                                for line in paired), paired
+    refused = run("eval_table.py", "--trials", a, b, "--labels", "first")
+    assert refused.returncode == 1 and refused.stderr.strip() == "error: --labels names 1 models for 2 trials files"
