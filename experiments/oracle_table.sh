@@ -5,7 +5,7 @@
 #
 #   bash experiments/oracle_table.sh        -> results/tables/oracle.{md,csv} (and oracle_paired.csv)
 #
-# Machine: 2 CPU cores. Time: ~16 min (noise 0 and 1 mm: 100 trials per screw; the others 30; the same seeds for
+# Machine: 2 CPU cores. Time: ~13 min (noise 0 and 1 mm: 100 trials per screw; the others 30; the same seeds for
 # every row). Trials go to runs/oracle_table/<label>/ (re-run each time).
 set -euo pipefail
 cd "$(dirname "$0")/.."

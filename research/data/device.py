@@ -9,8 +9,8 @@ each group's model fields, by `research.data.plan`'s rules:
 2. the benchmark: batched IK of the true robot, its encoder readings, the nominal ee pose there;
 3. candidate rounds (`plan.candidate_rounds`): each round's IK in calls of `Plan.ik_call_size` targets, a
    candidate kept if the IK reached it and both cameras see tip and slot (`cameras.in_view`) and, with
-   `data.beside_head`, the tool is clear (`plan.ToolClearance`: the one step on the host, a contact query
-   per candidate the views kept);
+   `data.beside_head` or visited points (`Plan.tool_clearance`), the tool is clear (`plan.ToolClearance`: the
+   one step on the host, a contact query per candidate the views kept);
 4. the kept samples (`plan.kept_rows`): labels from the nominal model at the encoder readings, Warp renders
    with the sample's group fields, exposure and camera noise (`render.exposed`) from a JAX key per sample
    and camera (the group's noise seed, the sample's point id, the camera).

@@ -130,14 +130,18 @@ def earlier_levels(earlier: Sequence[dict], label: str, nominal: Sequence[dict])
     rows of that model are `nominal` to the last digit written (the same network in the same worlds: a suite
     whose run directory was lost goes on from its committed trials); else none."""
     mine = [r for r in earlier if r["model"] == label]
-    as_text = lambda rows: stats.to_csv([{k: str(v) for k, v in r.items()} for r in rows]) if rows else ""  # noqa: E731
-    if not nominal or as_text([r for r in mine if r["condition"] == NOMINAL.condition]) != as_text(nominal):
+    if not nominal or _as_text([r for r in mine if r["condition"] == NOMINAL.condition]) != _as_text(nominal):
         return {}
     reused: dict[tuple[str, str], list[dict]] = {}
     for r in mine:
         if r["condition"] != NOMINAL.condition:
             reused.setdefault((r["condition"], r["level"]), []).append(r)
     return reused
+
+
+def _as_text(rows: Sequence[dict]) -> str:
+    """Trial rows as the CSV text a report's trials file holds them ('' for none)."""
+    return stats.to_csv([{k: str(v) for k, v in r.items()} for r in rows]) if rows else ""
 
 
 def summarize(rows: Sequence[dict]) -> list[dict]:
