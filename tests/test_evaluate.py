@@ -14,7 +14,7 @@ from research.evaluate import stats
 from research.evaluate.engagement import Bit, LateralOffset, engages, lateral_offset
 from research.evaluate.estimators import Estimate, NetworkEstimator, OracleEstimator, head_columns
 from research.evaluate.runner import evaluate, run_trials, estimator_factory
-from research.evaluate.trial import TrialSpec, bit_for, judge, rejudge, trial_specs
+from research.evaluate.trial import STOP_FIELDS, TrialSpec, bit_for, judge, rejudge, trial_specs
 
 M6 = Bit(slot_width=1.6e-3, head_diameter=10e-3, blade_thickness=1.28e-3, blade_width=8e-3)
 
@@ -159,11 +159,15 @@ def test_network_estimator_reports_every_head(monkeypatch):
         Estimate(np.zeros((2, 3)), np.zeros(2), np.zeros((2, 2)), np.zeros((2, 3, 3))).check(2)
 
 
-def test_oracle_noise_has_its_size_and_seed():
-    truth = np.zeros((20000, 3))
-    noisy = OracleEstimator(noise=0.001, seed=3)(None, None, None, truth).offset
-    assert abs(noisy.std() - 0.001) < 3e-5
-    np.testing.assert_array_equal(noisy, OracleEstimator(noise=0.001, seed=3)(None, None, None, truth).offset)
+def test_oracle_noise_has_its_size_and_seed_and_answers_each_row_alone():
+    truth = np.random.default_rng(0).uniform(-0.05, 0.05, (20000, 3))
+    oracle = OracleEstimator(noise=0.001, seed=3)
+    noise = oracle(None, None, None, truth).offset - truth
+    assert abs(noise.std() - 0.001) < 3e-5 and abs(np.corrcoef(noise[:-1, 0], noise[1:, 0])[0, 1]) < 0.03
+    np.testing.assert_array_equal(noise + truth, OracleEstimator(noise=0.001, seed=3)(None, None, None, truth).offset)
+    assert not np.array_equal(noise + truth, OracleEstimator(noise=0.001, seed=4)(None, None, None, truth).offset)
+    alone = np.stack([oracle(None, None, None, truth[[k]]).offset[0] for k in (7, 3)])
+    np.testing.assert_array_equal(alone, oracle(None, None, None, truth[[7, 3]]).offset)  # any batch, any order
     np.testing.assert_array_equal(OracleEstimator()(None, None, None, truth + 1).offset, truth + 1)
 
 
@@ -259,7 +263,9 @@ def test_evaluate_writes_rows_trajectories_and_table_but_no_figure(tmp_path):
         assert key in header
     with open(tmp_path / "trajectories.csv", newline="") as f:
         trajectory = list(csv.DictReader(f))
-    assert list(trajectory[0])[-1] == "chosen_head" and {t["chosen_head"] for t in trajectory} == {""}  # no heads
+    assert {t["chosen_head"] for t in trajectory} == {""}  # the oracle has no heads
+    trial = next(csv.DictReader(open(tmp_path / "trials.csv")))
+    assert {k: trajectory[-1][f"stop_{k}"] for k in STOP_FIELDS} == {k: trial[k] for k in STOP_FIELDS}  # it stopped
     assert "| oracle | M6 | 1 | 100% [" in (tmp_path / "table.md").read_text()
     assert not list(tmp_path.glob("*.png"))  # figures are the jobs' and plots', from these files
     assert not (tmp_path / "partial").exists()  # the per-batch rows go once the whole run is written

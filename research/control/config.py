@@ -27,7 +27,8 @@ class ControlConfig:
     workspace_floor: float = 0.005  # ... whose bottom is only this far below the tip-on-slot pose, m
     max_estimate: float = 0.18  # an estimate longer than this stops the motion: data.max_distance (0.15 m) + 20%, m
     # The stopping rule (an evaluation setting: the same for every model of a Table II, which states it).
-    converge_threshold: float = 0.0005  # |estimated offset| below this, m ...
+    converge_threshold: float = 0.0005  # |estimated offset| below this, m ... (0: never converges, every trial
+    #                                     runs to time_limit: a recording run for research.evaluate.stopping)
     converge_ticks: int = 5  # ... for this many consecutive estimates: converged (the only success there is)
     time_limit: float = 15.0  # a trial still running after this long stops as a 'timeout' (a failure), s
 
@@ -57,8 +58,8 @@ class ControlConfig:
         require(0 <= self.workspace_floor <= self.workspace_half_size, "control.workspace_floor",
                 f"must be in [0, workspace_half_size], got {self.workspace_floor}")
         require(self.max_estimate > 0, "control.max_estimate", "must be > 0")
-        require(0 < self.converge_threshold < self.max_estimate, "control.converge_threshold",
-                f"must be in (0, max_estimate = {self.max_estimate}) m, got {self.converge_threshold}")
+        require(0 <= self.converge_threshold < self.max_estimate, "control.converge_threshold",
+                f"must be in [0, max_estimate = {self.max_estimate}) m, got {self.converge_threshold}")
         require(self.converge_ticks >= 1, "control.converge_ticks", f"must be >= 1, got {self.converge_ticks}")
         require(self.time_limit > 0, "control.time_limit", "must be > 0")
         require(self.converge_ticks / self.estimator_hz < self.time_limit, "control.converge_ticks",

@@ -14,8 +14,8 @@ each target is taken from where the last one led).
 inside the workspace box; IK (orientation held at the start) gives q, whose change per tick is
 clipped to `max_joint_speed` dt and to the joint limits; q is the joint command.
 
-Stopping rule: converged once |d| is below `converge_threshold` for `converge_ticks` consecutive estimates;
-still running at `time_limit`: stopped with reason 'timeout'. (An evaluation judges only a converged trial
+Stopping rule: converged once |d| is below `converge_threshold` for `converge_ticks` consecutive estimates
+(a threshold of 0 never converges); still running at `time_limit`: stopped with reason 'timeout'. (An evaluation judges only a converged trial
 a success, so these three settings are the protocol's, the same for every model of a table.)
 """
 

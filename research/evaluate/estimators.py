@@ -83,7 +83,13 @@ EstimatorFactory = Callable[[int], Estimator]  # called once per worker process 
 
 
 class OracleEstimator:
-    """The true offset plus optional isotropic Gaussian noise of std `noise` m (its own seed); no heads."""
+    """The true offset plus optional isotropic Gaussian noise of std `noise` m; no heads.
+
+    The noise of a row is drawn from a stream keyed by `seed` and the row's true offset (its bytes), so the
+    oracle, like a network, answers a trial's observation the same whichever trials share its call, in whatever
+    order and on whichever worker: batching and workers change no trial, and a replayed stopping rule
+    (`research.evaluate.stopping`) equals a run of it. A trial's true offset never repeats bit for bit, so its
+    estimates' noise is independent from one estimate to the next."""
 
     uses_images = False
 
@@ -91,13 +97,15 @@ class OracleEstimator:
         if noise < 0:
             raise ValueError(f"oracle noise must be >= 0, got {noise}")
         self.noise = noise
-        self.rng = np.random.default_rng(seed)
+        self.seed = seed
 
     def __call__(self, head, torso, head_angles, true_offset) -> Estimate:
         true_offset = np.asarray(true_offset, dtype=float)
         if self.noise == 0:
             return Estimate(true_offset.copy())
-        return Estimate(true_offset + self.rng.normal(0.0, self.noise, true_offset.shape))
+        noise = [np.random.default_rng([self.seed, *np.frombuffer(row.tobytes(), np.uint32)]).normal(0.0, self.noise, 3)
+                 for row in true_offset.reshape(-1, 3)]
+        return Estimate(true_offset + np.reshape(noise, true_offset.shape))
 
 
 class NetworkEstimator:
@@ -120,8 +128,8 @@ class NetworkEstimator:
 
 
 def make_oracle(noise: float, seed: int, worker: int) -> OracleEstimator:
-    """An oracle factory (partial over noise and seed): each worker draws its own noise stream."""
-    return OracleEstimator(noise, seed + worker)
+    """An oracle factory (partial over noise and seed): every worker's oracle is the same function."""
+    return OracleEstimator(noise, seed)
 
 
 def make_network(run_dir: str, worker: int) -> NetworkEstimator:

@@ -52,19 +52,23 @@ class Pending:
 
 
 Trace = Callable[[int, int, Estimate, np.ndarray], None]
+Delivery = Callable[[int, int], None]
 Views = Callable[[Sequence[Plant]], list[tuple[np.ndarray, np.ndarray]]]
 
 
 def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Estimator, cfg: ControlConfig,
                  on_frame: Callable[[int, int, np.ndarray, np.ndarray], None] | None = None,
-                 on_estimate: Trace | None = None, views: Views | None = None) -> list[float]:
+                 on_estimate: Trace | None = None, views: Views | None = None,
+                 on_delivery: Delivery | None = None) -> list[float]:
     """Step all trials until each has converged or stopped; returns each trial's elapsed time (s).
 
     `views(plants)` renders the running plants' (head, torso) pairs at once (default: each plant's own
     `render()`; `research.evaluate.views`). `on_frame(index, tick, head, torso)` is called with every rendered
     pair (for the GIF);
     `on_estimate(index, tick, estimate, true_offset)` with every estimate (one trial's `Estimate`: the offset
-    and, for a network with heads, every head's confidence and offset) and the true offset (m), for trajectories.
+    and, for a network with heads, every head's confidence and offset) and the true offset (m), for trajectories;
+    `on_delivery(index, tick)` each time an estimate reaches a running servo, right after the servo took it and
+    before the plant moves on (trial `index`'s estimates arrive in the order `on_estimate` saw them).
     """
     per_estimate = round(cfg.control_hz / cfg.estimator_hz)
     latency_ticks = math.ceil(cfg.inference_latency * cfg.control_hz - 1e-9)
@@ -83,7 +87,10 @@ def run_lockstep(plants: Sequence[Plant], servos: Sequence[Servo], estimator: Es
                     on_estimate(item.index, tick, item.estimate, plants[item.index].true_offset())
             pending += new
         for item in [p for p in pending if p.due == tick]:
-            servos[item.index].on_estimate(item.estimate.offset, item.reference)
+            if servos[item.index].active:
+                servos[item.index].on_estimate(item.estimate.offset, item.reference)
+                if on_delivery:
+                    on_delivery(item.index, tick)
         pending = [p for p in pending if p.due > tick]
         for i in running:
             if servos[i].active:  # may have converged or stopped on this tick's estimate

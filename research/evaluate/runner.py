@@ -37,7 +37,7 @@ from research.evaluate.estimators import Estimate, EstimatorFactory, head_column
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
 from research.evaluate.plant import setup_trial, trial_world
-from research.evaluate.trial import TrialSpec, bit_for, judge, trial_specs
+from research.evaluate.trial import STOP_FIELDS, TrialSpec, bit_for, judge, trial_specs
 from research.evaluate.views import plant_views
 from research.provenance import provenance
 from research.seeding import stream
@@ -106,7 +106,8 @@ def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Seq
                ) -> tuple[list[dict], list[dict]]:
     """All trial rows, in `specs` order, and the 10 Hz trajectory rows of every trial (screw, seed, time,
     estimated and true offset in mm, torso frame, then `estimators.head_columns`: the chosen head, every head's
-    confidence and offset; empty for the oracle); over `eval.workers` processes when more than one. With `partial`,
+    confidence and offset, empty for the oracle; then `stop_<field>` for `trial.STOP_FIELDS`: the trial row's
+    fields had the servo stopped on this estimate's arrival, empty for an estimate still in flight at the end); over `eval.workers` processes when more than one. With `partial`,
     each worker keeps `partial/trials_worker<w>.csv` up to date after every lockstep batch, so that a run
     stopped early leaves the trials it finished (`experiments/eval_table.py` reads them). `transform` (an
     evaluation condition's, `research.evaluate.conditions`) changes every trial's world."""
@@ -144,16 +145,27 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
     for first in range(0, len(specs), config.eval.batch):
         batch = specs[first:first + config.eval.batch]
         trials = [setup_trial(scene, config, spec, kin, transform) for spec in batch]
+        undelivered: list[list[dict]] = [[] for _ in batch]  # each trial's trace rows whose estimate is in flight
 
-        def trace(index: int, tick: int, estimate: Estimate, truth: np.ndarray, batch=batch) -> None:
+        def trace(index: int, tick: int, estimate: Estimate, truth: np.ndarray, batch=batch,
+                  undelivered=undelivered) -> None:
             spec = batch[index]
-            traces.append({"model": label, "screw": spec.screw, "seed": spec.seed, "time_s": round(tick * period, 4),
-                           **{f"est_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", estimate.offset)},
-                           **{f"true_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", truth)},
-                           **head_columns(estimate)})
+            row = {"model": label, "screw": spec.screw, "seed": spec.seed, "time_s": round(tick * period, 4),
+                   **{f"est_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", estimate.offset)},
+                   **{f"true_{a}_mm": float(v) * 1e3 for a, v in zip("xyz", truth)},
+                   **head_columns(estimate), **{f"stop_{k}": "" for k in STOP_FIELDS}}
+            traces.append(row)
+            undelivered[index].append(row)
+
+        def delivered(index: int, tick: int, batch=batch, trials=trials, undelivered=undelivered) -> None:
+            spec, trial = batch[index], trials[index]
+            offset, ce = trial.plant.outcome()
+            now = judge(label, spec, offset, ce, trial.start_distance, trial.servo.log, tick * period,
+                        bit_for(spec.screw, config.eval), config.eval.max_tilt).row()
+            undelivered[index].pop(0).update({f"stop_{k}": now[k] for k in STOP_FIELDS})
 
         elapsed = run_lockstep([t.plant for t in trials], [t.servo for t in trials], estimator, config.control,
-                               on_estimate=trace, views=views)
+                               on_estimate=trace, views=views, on_delivery=delivered)
         for spec, trial, seconds in zip(batch, trials, elapsed):
             offset, ce = trial.plant.outcome()
             rows.append(judge(label, spec, offset, ce, trial.start_distance, trial.servo.log, seconds,

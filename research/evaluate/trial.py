@@ -67,6 +67,13 @@ class TrialResult:
         return asdict(self)
 
 
+STOP_FIELDS = ("time_s", "steps", "estimates", "ce_mm", "along_mm", "perpendicular_mm", "radial_mm", "height_mm",
+               "tilt_deg", "ik_failures", "ik_worst_um")
+"""The fields of a trial row that depend on when the servo stops. Each trajectory row records them as
+`stop_<field>`: the row's values had the servo stopped on that estimate's arrival (`research.evaluate.stopping`
+replays other stopping rules from them)."""
+
+
 def succeeded(reason: str, engaged: bool) -> bool:
     """The protocol's rule: the servo converged and the blade then engages (a timeout or a safety stop fails)."""
     return reason == CONVERGED and engaged
@@ -87,6 +94,15 @@ def judge(model: str, spec: TrialSpec, offset: LateralOffset, ce: float, start: 
         reason=reason, ik_failures=log.ik_failures, ik_worst_um=log.worst_ik_error * 1e6)
 
 
+def engagement(row: dict, cfg: EvalConfig) -> tuple[bool, bool]:
+    """Whether the blade engages (tolerant, strict) at a row's recorded geometry (along, perpendicular, height in
+    mm, tilt in degrees) with the bit and tilt limit of `cfg`."""
+    offset = LateralOffset(float(row["along_mm"]) * 1e-3, float(row["perpendicular_mm"]) * 1e-3,
+                           float(row["height_mm"]) * 1e-3, float(np.radians(float(row["tilt_deg"]))))
+    bit = bit_for(int(row["screw"]), cfg)
+    return engages(offset, bit, cfg.max_tilt), engages(offset, bit, cfg.max_tilt, strict=True)
+
+
 def rejudge(rows: Sequence[dict], cfg: EvalConfig) -> list[dict]:
     """Trial rows (as written, or read back by `stats.read_rows`) with success and success_strict judged again
     by `succeeded` from each row's recorded geometry (along, perpendicular, height, tilt) and reason, with the
@@ -97,11 +113,7 @@ def rejudge(rows: Sequence[dict], cfg: EvalConfig) -> list[dict]:
     ValueError names the row."""
     out = []
     for row in rows:
-        offset = LateralOffset(float(row["along_mm"]) * 1e-3, float(row["perpendicular_mm"]) * 1e-3,
-                               float(row["height_mm"]) * 1e-3, float(np.radians(float(row["tilt_deg"]))))
-        bit = bit_for(int(row["screw"]), cfg)
-        engaged = engages(offset, bit, cfg.max_tilt)
-        engaged_strict = engages(offset, bit, cfg.max_tilt, strict=True)
+        engaged, engaged_strict = engagement(row, cfg)
         if row["reason"] == CONVERGED and (bool(row["success"]), bool(row["success_strict"])) != \
                 (engaged, engaged_strict):
             raise ValueError(f"trial {row['model']} M{row['screw']} seed {row['seed']}: recorded success "

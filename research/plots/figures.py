@@ -6,6 +6,7 @@
 - `open_vs_closed_loop` that error beside the error of the estimates the servo acted on, per distance bin.
 - `ablation`         SR and CE vs an ablated variable (a sweep's summary rows).
 - `error_vs_samples` close-range validation error against training samples seen, per run (online against file).
+- `stop_rules`       SR against the stopping rule (threshold, estimates in a row), replayed per model.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import pathlib
 from typing import Sequence
 
 import numpy as np
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import MaxNLocator, NullLocator
 
 from research.model.config import ModelConfig
 from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, save
@@ -264,4 +265,37 @@ def open_vs_closed_loop(tables: dict, path: pathlib.Path, source: str) -> pathli
         ax.set_xticks(range(len(labels)), labels, rotation=20, ha="right")
         ax.set(xlabel="true distance |d| (mm)", ylabel="median estimation error (mm)", yscale="log", title=title)
         ax.legend(fontsize="x-small", ncols=2)
+    return save(fig, path, source)
+
+
+def stop_rules(rows: Sequence[dict], path: pathlib.Path, source: str) -> pathlib.Path:
+    """SR (trials of all screws pooled, 95% Wilson interval) against the stopping rule's threshold, one line per
+    `ticks`, one panel per model; from `research.evaluate.stopping.sweep`'s rows."""
+    from research.evaluate.stats import wilson_interval
+
+    models = list(dict.fromkeys(r["model"] for r in rows))
+    ticks = sorted({int(r["ticks"]) for r in rows})
+    fig, axes = figure(2.3, ncols=len(models), width=min(7.16, 2.4 * len(models)))
+    for ax, model in zip(np.atleast_1d(axes), models):
+        for k, tick in enumerate(ticks):
+            cells: dict[float, list[int]] = {}
+            for r in rows:
+                if r["model"] == model and int(r["ticks"]) == tick:
+                    wins, n = cells.setdefault(float(r["threshold_mm"]), [0, 0])
+                    cells[float(r["threshold_mm"])] = [wins + int(r["successes"]), n + int(r["trials"])]
+            if not cells:
+                continue
+            x = sorted(cells)
+            sr = np.array([cells[t][0] / cells[t][1] for t in x])
+            lo, hi = np.array([wilson_interval(*cells[t]) for t in x]).T
+            ax.errorbar(np.array(x) * (1 + 0.03 * (k - (len(ticks) - 1) / 2)), sr * 100,
+                        yerr=[(sr - lo) * 100, (hi - sr) * 100], marker="o", ms=3, capsize=2,
+                        color=HEAD_COLOURS[k % len(HEAD_COLOURS)], label=f"{tick} estimates")
+        ax.set(xscale="log", xlabel="stop threshold on |estimate| (mm)", ylim=(0, 105),
+               title=MODEL_LABELS.get(model, model))
+        ax.set_xticks(sorted({float(r["threshold_mm"]) for r in rows}))
+        ax.xaxis.set_major_formatter("{x:g}")
+        ax.xaxis.set_minor_locator(NullLocator())
+    np.atleast_1d(axes)[0].set_ylabel("success rate, all screws (%)")
+    np.atleast_1d(axes)[0].legend(title="in a row", fontsize="x-small")
     return save(fig, path, source)

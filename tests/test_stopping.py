@@ -1,0 +1,69 @@
+"""Replayed stopping rules: the rows replayed from a run that never converges equal the rows of running the rule."""
+
+import csv
+import io
+
+import pytest
+
+from research.config import load_config
+from research.evaluate import stats
+from research.evaluate.runner import estimator_factory, run_trials
+from research.evaluate.stopping import StopRule, Undetermined, replay
+from research.evaluate.trial import trial_specs
+
+NOISE = 0.001  # m per axis: a 2 mm x3 rule stops most trials within seconds, a 0.5 mm x5 rule none
+SCREWS = [6, 8]
+
+
+def _run(threshold: float, ticks: int = 3) -> tuple[list[dict], list[dict]]:
+    """Two oracle trials per screw (batch 2: trials share estimator calls), 5 s each at most, rows as read back."""
+    config = load_config(overrides=["eval.trials=2", "eval.workers=1", "eval.batch=2", "eval.gif_trials=0",
+                                    "eval.estimator=oracle", f"eval.oracle_noise={NOISE}", "control.time_limit=5",
+                                    f"control.converge_threshold={threshold}", f"control.converge_ticks={ticks}"])
+    rows, traces = run_trials(config, estimator_factory(config, None), "oracle", trial_specs(config.eval, SCREWS))
+    return _read_back(rows), _read_back(traces)
+
+
+def _read_back(rows: list[dict]) -> list[dict]:
+    """Rows as the files give them back: CSV text, then (trial rows) `stats.read_rows`'s types."""
+    read = list(csv.DictReader(io.StringIO(stats.to_csv(rows))))
+    if "success" in read[0]:
+        for row in read:
+            row["success"], row["success_strict"] = row["success"] == "True", row["success_strict"] == "True"
+            row["screw"] = int(row["screw"])
+    return read
+
+
+@pytest.fixture(scope="module")
+def recording():
+    return _run(threshold=0.0)  # never converges: every trial runs to the time limit
+
+
+@pytest.mark.parametrize("threshold, ticks", [(0.002, 3), (0.0005, 5)])
+def test_a_replayed_rule_equals_running_it(recording, threshold, ticks):
+    ran_rows, ran_traces = _run(threshold, ticks)
+    cfg = load_config().eval
+    rows, traces = replay(*recording, StopRule(threshold, ticks), cfg)
+    assert rows == ran_rows
+    assert traces == ran_traces
+    reasons = {r["reason"] for r in rows}
+    assert reasons == ({"converged"} if threshold == 0.002 else {"timeout"}), reasons  # both endings are covered
+    if threshold == 0.002:
+        assert all(int(r["estimates"]) < int(rec["estimates"]) for r, rec in zip(rows, recording[0]))
+
+
+def test_a_trial_that_converged_earlier_under_its_own_rule_cannot_be_replayed(recording):
+    ran = _run(0.002, 3)
+    cfg = load_config().eval
+    with pytest.raises(Undetermined, match="converged under their run's own stopping rule"):
+        replay(*ran, StopRule(0.0005, 5), cfg)
+    looser = replay(*ran, StopRule(0.004, 1), cfg)[0]  # fires no later than the run's own rule: answerable
+    assert looser == replay(*recording, StopRule(0.004, 1), cfg)[0]
+
+
+def test_trajectories_without_the_stop_columns_are_refused(recording):
+    old = [{k: v for k, v in r.items() if not k.startswith("stop_")} for r in recording[1]]
+    with pytest.raises(ValueError, match="no stop_\\* columns"):
+        replay(recording[0], old, StopRule(0.002, 3), load_config().eval)
+    with pytest.raises(ValueError, match="threshold must be > 0"):
+        StopRule(0.0, 3)
