@@ -22,5 +22,5 @@ for seeds in selection:2000000 test:1000000; do
       eval.oracle_noise=0.00$noise --out "$out/noise${noise}mm"
   done
   .venv/bin/python experiments/stop_rules.py configs/cpu_default.yaml --evals "$out/det_mph" "$out/noise1mm" \
-    "$out/noise2mm" --labels det_mph oracle_noise1mm oracle_noise2mm --out "results/stop_rules/cpu_$split"
+    "$out/noise2mm" --labels det_mph oracle_noise1mm oracle_noise2mm --on every median --out "results/stop_rules/cpu_$split"
 done

@@ -252,9 +252,9 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_
 
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
-    ("configs/cpu_default.yaml", "det_mph", "9254eec8735f", "c4a2a45913d3"),
-    ("configs/paper.yaml", "det_mph", "ffdf53a9aef1", "83885f315437"),
-    ("configs/ablation_heads.yaml", "heads4", "9254eec8735f", "d56eda6d8013"),  # the CPU default's dataset
+    ("configs/cpu_default.yaml", "det_mph", "9254eec8735f", "72fd76410cf9"),
+    ("configs/paper.yaml", "det_mph", "ffdf53a9aef1", "8058b5c494f2"),
+    ("configs/ablation_heads.yaml", "heads4", "9254eec8735f", "a9472a8fcf24"),  # the CPU default's dataset
 ])
 def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
     """The keys of the committed configs change only on purpose (a changed config, or `pipeline.KEY_VERSION`

@@ -15,11 +15,12 @@ NOISE = 0.001  # m per axis: a 2 mm x3 rule stops most trials within seconds, a 
 SCREWS = [6, 8]
 
 
-def _run(threshold: float, ticks: int = 3) -> tuple[list[dict], list[dict]]:
+def _run(threshold: float, ticks: int = 3, on: str = "every") -> tuple[list[dict], list[dict]]:
     """Two oracle trials per screw (batch 2: trials share estimator calls), 5 s each at most, rows as read back."""
     config = load_config(overrides=["eval.trials=2", "eval.workers=1", "eval.batch=2", "eval.gif_trials=0",
                                     "eval.estimator=oracle", f"eval.oracle_noise={NOISE}", "control.time_limit=5",
-                                    f"control.converge_threshold={threshold}", f"control.converge_ticks={ticks}"])
+                                    f"control.converge_threshold={threshold}", f"control.converge_ticks={ticks}",
+                                    f"control.converge_on={on}"])
     rows, traces = run_trials(config, estimator_factory(config, None), "oracle", trial_specs(config.eval, SCREWS))
     return _read_back(rows), _read_back(traces)
 
@@ -39,16 +40,17 @@ def recording():
     return _run(threshold=0.0)  # never converges: every trial runs to the time limit
 
 
-@pytest.mark.parametrize("threshold, ticks", [(0.002, 3), (0.0005, 5)])
-def test_a_replayed_rule_equals_running_it(recording, threshold, ticks):
-    ran_rows, ran_traces = _run(threshold, ticks)
+@pytest.mark.parametrize("threshold, ticks, on, ending", [(0.002, 3, "every", "converged"),
+                                                          (0.0005, 5, "every", "timeout"),
+                                                          (0.0015, 5, "median", "converged")])
+def test_a_replayed_rule_equals_running_it(recording, threshold, ticks, on, ending):
+    ran_rows, ran_traces = _run(threshold, ticks, on)
     cfg = load_config().eval
-    rows, traces = replay(*recording, StopRule(threshold, ticks), cfg)
+    rows, traces = replay(*recording, StopRule(threshold, ticks, on), cfg)
     assert rows == ran_rows
     assert traces == ran_traces
-    reasons = {r["reason"] for r in rows}
-    assert reasons == ({"converged"} if threshold == 0.002 else {"timeout"}), reasons  # both endings are covered
-    if threshold == 0.002:
+    assert {r["reason"] for r in rows} == {ending}  # both endings are covered
+    if ending == "converged":
         assert all(int(r["estimates"]) < int(rec["estimates"]) for r, rec in zip(rows, recording[0]))
 
 
@@ -67,3 +69,17 @@ def test_trajectories_without_the_stop_columns_are_refused(recording):
         replay(recording[0], old, StopRule(0.002, 3), load_config().eval)
     with pytest.raises(ValueError, match="threshold must be > 0"):
         StopRule(0.0, 3)
+
+
+def test_an_evaluation_that_records_whole_trials_writes_the_rule_s_rows_and_the_recording(tmp_path):
+    from research.evaluate.runner import evaluate
+
+    overrides = ["eval.trials=2", "eval.workers=1", "eval.gif_trials=0", "eval.estimator=oracle", "scene.screws=[6]",
+                 f"eval.oracle_noise={NOISE}", "control.time_limit=5", "control.converge_threshold=0.002",
+                 "control.converge_ticks=3"]
+    evaluate(load_config(overrides=overrides), None, tmp_path / "ran")
+    evaluate(load_config(overrides=overrides + ["eval.record_whole_trials=true"]), None, tmp_path / "recorded")
+    for name in ("trials.csv", "trajectories.csv", "table.md"):
+        assert (tmp_path / "recorded" / name).read_text() == (tmp_path / "ran" / name).read_text(), name
+    whole = stats.read_rows([tmp_path / "recorded" / "recording" / "trials.csv"])
+    assert {r["reason"] for r in whole} == {"timeout"} and all(float(r["time_s"]) == 5.0 for r in whole)

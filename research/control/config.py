@@ -30,6 +30,7 @@ class ControlConfig:
     converge_threshold: float = 0.0005  # |estimated offset| below this, m ... (0: never converges, every trial
     #                                     runs to time_limit: a recording run for research.evaluate.stopping)
     converge_ticks: int = 5  # ... for this many consecutive estimates: converged (the only success there is)
+    converge_on: str = "every"  # below the threshold: 'every' one of those estimates, or their 'median'
     time_limit: float = 15.0  # a trial still running after this long stops as a 'timeout' (a failure), s
 
     def __post_init__(self) -> None:
@@ -60,6 +61,8 @@ class ControlConfig:
         require(self.max_estimate > 0, "control.max_estimate", "must be > 0")
         require(0 <= self.converge_threshold < self.max_estimate, "control.converge_threshold",
                 f"must be in [0, max_estimate = {self.max_estimate}) m, got {self.converge_threshold}")
+        require(self.converge_on in ("every", "median"), "control.converge_on",
+                f"must be 'every' or 'median', got {self.converge_on!r}")
         require(self.converge_ticks >= 1, "control.converge_ticks", f"must be >= 1, got {self.converge_ticks}")
         require(self.time_limit > 0, "control.time_limit", "must be > 0")
         require(self.converge_ticks / self.estimator_hz < self.time_limit, "control.converge_ticks",

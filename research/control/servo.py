@@ -14,14 +14,18 @@ each target is taken from where the last one led).
 inside the workspace box; IK (orientation held at the start) gives q, whose change per tick is
 clipped to `max_joint_speed` dt and to the joint limits; q is the joint command.
 
-Stopping rule: converged once |d| is below `converge_threshold` for `converge_ticks` consecutive estimates
-(a threshold of 0 never converges); still running at `time_limit`: stopped with reason 'timeout'. (An evaluation judges only a converged trial
+Stopping rule (`converged`): converged once |d| is below `converge_threshold` for `converge_ticks` consecutive
+estimates (`converge_on` 'every') or once the per-axis median of the last `converge_ticks` estimates is
+('median': one wild estimate among them, such as a jump of the tool, moves it little); a
+threshold of 0 never converges. Still running at `time_limit`: stopped with reason 'timeout'. (An evaluation judges only a converged trial
 a success, so these three settings are the protocol's, the same for every model of a table.)
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -34,6 +38,22 @@ TIMEOUT = "timeout"  # the reason of a stop at control.time_limit
 PINNED = "pinned_at_workspace_edge"  # the stop's reason when the estimates hold the tool at the box's edge
 EDGE_ESTIMATES = 10  # estimates in a row (1 s at 10 Hz) asking beyond the box while the command is on its edge
 EDGE_TOLERANCE = 0.001  # how close to the box's face the command counts as on it, m
+
+
+CONVERGE_ON = ("every", "median")  # what must be below the threshold: each recent estimate, or their median
+
+
+def converged(recent: Sequence[np.ndarray], threshold: float, ticks: int, on: str) -> bool:
+    """The stopping rule on the last estimates (offsets (3,), m, oldest first): `ticks` of them, and each
+    (`on` 'every') or their per-axis median (`on` 'median') shorter than `threshold` m."""
+    if len(recent) < ticks:
+        return False
+    last = np.asarray(list(recent)[-ticks:], dtype=float)
+    if on == "every":
+        return bool(np.all(np.linalg.norm(last, axis=1) < threshold))
+    if on == "median":
+        return bool(np.linalg.norm(np.median(last, axis=0)) < threshold)
+    raise ValueError(f"unknown stopping rule {on!r}: one of {CONVERGE_ON}")
 
 
 @dataclass
@@ -58,7 +78,7 @@ class Servo:
         self.command, self.rotation = ik.kin.pose(self.q_command)  # intermediate target y, held orientation
         self.target = self.command.copy()
         self.box_center = np.asarray(workspace_center, dtype=float)
-        self.below = 0
+        self.recent: deque[np.ndarray] = deque(maxlen=cfg.converge_ticks)  # the last estimates, m
         self.pinned = 0  # estimates in a row asking beyond the box's side or top with the command on that face
         self.log = ServoLog()
 
@@ -90,8 +110,8 @@ class Servo:
         if self.pinned >= EDGE_ESTIMATES:
             self._stop(PINNED)
             return
-        self.below = self.below + 1 if np.linalg.norm(offset) < self.cfg.converge_threshold else 0
-        if self.below >= self.cfg.converge_ticks:
+        self.recent.append(np.asarray(offset, dtype=float))
+        if converged(self.recent, self.cfg.converge_threshold, self.cfg.converge_ticks, self.cfg.converge_on):
             self.log.status = CONVERGED
 
     def step(self) -> np.ndarray:

@@ -30,6 +30,10 @@ class EvalConfig:
     renderer: str = ""
     estimator: str = "model"  # 'model' (the run's trained network) or 'oracle' (the true offset)
     oracle_noise: float = 0.0  # std of Gaussian noise added to the oracle's estimate per axis, m
+    # Run every trial to control.time_limit and keep the whole runs in recording/ (trials.csv, trajectories.csv),
+    # from which experiments/stop_rules.py replays any stopping rule; trials.csv is still the configured rule's
+    # (replayed, research/evaluate/stopping.py). Costs the time of trials that would have stopped early.
+    record_whole_trials: bool = False
 
     def __post_init__(self) -> None:
         require(self.trials >= 1, "eval.trials", f"must be >= 1, got {self.trials}")

@@ -10,12 +10,14 @@ Trials are split round-robin over `eval.workers` processes; each worker builds i
 steps its trials in lockstep batches of `eval.batch`, calling the estimator once per 10 Hz tick on
 the stacked observations. Outputs in `out_dir`: trials.csv (one row per trial), trajectories.csv (one row
 per 10 Hz estimate: estimated and true offset, and for a network every head's confidence and offset),
-summary.csv and table.md (Table II layout), trials.gif, summary.json, config.yaml, provenance.json. Figures
+summary.csv and table.md (Table II layout), trials.gif, summary.json, config.yaml, provenance.json; with
+`eval.record_whole_trials`, recording/trials.csv and trajectories.csv too (every trial run to the time limit). Figures
 are drawn from these files by the jobs (`experiments/evaluate.py`, `research.reproduce`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import multiprocessing
@@ -31,7 +33,7 @@ from typing import Sequence
 from research.config import Config, ConfigError, to_yaml
 from research.control.kinematics import Kinematics
 from research.env import configure
-from research.evaluate import stats
+from research.evaluate import stats, stopping
 from research.evaluate.conditions import WorldTransform
 from research.evaluate.estimators import Estimate, EstimatorFactory, head_columns, make_network, make_oracle
 from research.evaluate.lockstep import run_lockstep
@@ -55,7 +57,10 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     specs = trial_specs(config.eval, list(config.scene.screws))
     start = time.perf_counter()
     partial = out_dir / "partial"  # rows of finished lockstep batches, per worker, until the whole run is done
-    rows, traces = run_trials(config, factory, label, specs, partial)
+    if config.eval.record_whole_trials:
+        rows, traces = recorded_trials(config, factory, label, specs, partial, out_dir / "recording")
+    else:
+        rows, traces = run_trials(config, factory, label, specs, partial)
     wall = time.perf_counter() - start
     (out_dir / "trajectories.csv").write_text(stats.to_csv(traces))
     summary = stats.summarize(rows)
@@ -91,6 +96,21 @@ def estimator_factory(config: Config, source: str | pathlib.Path | EstimatorFact
                           f"images, but the network of {source} was trained on {trained[0]}x{trained[1]}: evaluate "
                           f"it at its own scale (scene.image_scale={trained[1] / cameras.CROP[0]:g})")
     return functools.partial(make_network, str(source))
+
+
+def recorded_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
+                    partial: pathlib.Path, recording: pathlib.Path) -> tuple[list[dict], list[dict]]:
+    """`run_trials` with a stopping rule that never fires (every trial runs to control.time_limit), the whole runs
+    written to `recording`/trials.csv and trajectories.csv; returns the rows of the configured rule, replayed from
+    them (`research.evaluate.stopping`: equal to running that rule)."""
+    never = dataclasses.replace(config, control=dataclasses.replace(config.control, converge_threshold=0.0))
+    rows, traces = run_trials(never, factory, label, specs, partial)
+    recording.mkdir(parents=True, exist_ok=True)
+    (recording / "trials.csv").write_text(stats.to_csv(rows))
+    (recording / "trajectories.csv").write_text(stats.to_csv(traces))
+    c = config.control
+    return stopping.replay(rows, traces, stopping.StopRule(c.converge_threshold, c.converge_ticks, c.converge_on),
+                           config.eval)
 
 
 def model_label(config: Config) -> str:

@@ -4,8 +4,9 @@ The servo's stopping rule (`control.converge_threshold`, `control.converge_ticks
 ends: until the stop, the trial under one rule is the trial under another. So the rows an evaluation would have
 written under rule R follow from its trajectories: each trajectory row records the trial's outcome had the servo
 stopped on that estimate's arrival (`stop_<field>` for `trial.STOP_FIELDS`, written by `research.evaluate.runner`).
-`replay` walks each trial's estimates in order of arrival, counts the consecutive ones with |estimate| below R's
-threshold and, where the count reaches R's ticks, takes the recorded outcome as the converged row; a trial where R
+`replay` walks each trial's estimates in order of arrival, applies R (the servo's own test,
+`research.control.servo.converged`) to the ones so far and, where it first holds, takes the recorded outcome as the
+converged row; a trial where R
 never fires keeps its own ending (timeout or safety stop). Success is judged by `trial.engagement`, the one rule.
 
 Which runs can be replayed: a run whose own rule never fires (`control.converge_threshold=0`: every trial runs to
@@ -26,7 +27,7 @@ from typing import Sequence
 
 import numpy as np
 
-from research.control.servo import CONVERGED, TIMEOUT
+from research.control.servo import CONVERGE_ON, CONVERGED, TIMEOUT, converged
 from research.evaluate import stats
 from research.evaluate.config import EvalConfig
 from research.evaluate.trial import STOP_FIELDS, engagement, succeeded
@@ -34,20 +35,24 @@ from research.evaluate.trial import STOP_FIELDS, engagement, succeeded
 
 @dataclass(frozen=True)
 class StopRule:
-    """Converged once |estimate| < `threshold` (m) for `ticks` consecutive estimates."""
+    """Converged once |estimate| < `threshold` (m) for `ticks` consecutive estimates (`on` 'every'), or once the
+    per-axis median of the last `ticks` estimates is (`on` 'median'): the servo's rule (`research.control.servo.converged`)."""
 
     threshold: float
     ticks: int
+    on: str = "every"
 
     def __post_init__(self) -> None:
         if not self.threshold > 0:
             raise ValueError(f"a stopping rule's threshold must be > 0 m, got {self.threshold}")
         if self.ticks < 1:
             raise ValueError(f"a stopping rule's ticks must be >= 1, got {self.ticks}")
+        if self.on not in CONVERGE_ON:
+            raise ValueError(f"a stopping rule is on one of {CONVERGE_ON}, got {self.on!r}")
 
     @property
     def label(self) -> str:
-        return f"{self.threshold * 1e3:g}mm x{self.ticks}"
+        return f"{self.threshold * 1e3:g}mm " + (f"x{self.ticks}" if self.on == "every" else f"median{self.ticks}")
 
 
 class Undetermined(ValueError):
@@ -105,20 +110,19 @@ def _first_stop(estimates: Sequence[dict], trial: dict, rule: StopRule) -> int |
     arrived = [i for i, r in enumerate(estimates) if r["stop_steps"] != ""]
     if trial["reason"] not in (CONVERGED, TIMEOUT):
         arrived = arrived[:-1]
-    below = 0
+    recent = []
     for i in arrived:
-        offset = np.array([float(estimates[i][f"est_{a}_mm"]) for a in "xyz"]) * 1e-3
-        below = below + 1 if np.linalg.norm(offset) < rule.threshold else 0
-        if below >= rule.ticks:
+        recent.append(np.array([float(estimates[i][f"est_{a}_mm"]) for a in "xyz"]) * 1e-3)
+        if converged(recent, rule.threshold, rule.ticks, rule.on):
             return i
     return None
 
 
 def sweep(trials: Sequence[dict], trajectories: Sequence[dict], rules: Sequence[StopRule], cfg: EvalConfig
           ) -> list[dict]:
-    """`stats.summarize`'s rows (per model and screw) of every rule replayed on one or more models' rows, each with
-    the rule's `rule` label, `threshold_mm` and `ticks`; a rule some trial cannot answer (`Undetermined`) is left
-    out. Trials and trajectories are matched by model, screw and seed."""
+    """`stats.summarize`'s rows (per model and screw) of every rule replayed on one or more models' rows, each
+    with the rule's `rule` label, `threshold_mm`, `ticks` and `on`; a rule some trial cannot answer
+    (`Undetermined`) is left out. Trials and trajectories are matched by model, screw and seed."""
     out = []
     for model in dict.fromkeys(r["model"] for r in trials):
         mine = [r for r in trials if r["model"] == model]
@@ -128,6 +132,6 @@ def sweep(trials: Sequence[dict], trajectories: Sequence[dict], rules: Sequence[
                 rows, _ = replay(mine, traces, rule, cfg)
             except Undetermined:
                 continue
-            out += [{"rule": rule.label, "threshold_mm": rule.threshold * 1e3, "ticks": rule.ticks, **s}
+            out += [{"rule": rule.label, "threshold_mm": rule.threshold * 1e3, "ticks": rule.ticks, "on": rule.on, **s}
                     for s in stats.summarize(rows)]
     return out

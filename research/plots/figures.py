@@ -270,32 +270,35 @@ def open_vs_closed_loop(tables: dict, path: pathlib.Path, source: str) -> pathli
 
 def stop_rules(rows: Sequence[dict], path: pathlib.Path, source: str) -> pathlib.Path:
     """SR (trials of all screws pooled, 95% Wilson interval) against the stopping rule's threshold, one line per
-    `ticks`, one panel per model; from `research.evaluate.stopping.sweep`'s rows."""
+    rule kind and count (each of the last N estimates below it: solid; their median: dashed), one panel per model;
+    from `research.evaluate.stopping.sweep`'s rows."""
     from research.evaluate.stats import wilson_interval
 
     models = list(dict.fromkeys(r["model"] for r in rows))
+    kinds = sorted({(r["on"], int(r["ticks"])) for r in rows}, key=lambda k: (k[0] != "every", k[1]))
     ticks = sorted({int(r["ticks"]) for r in rows})
     fig, axes = figure(2.3, ncols=len(models), width=min(7.16, 2.4 * len(models)))
     for ax, model in zip(np.atleast_1d(axes), models):
-        for k, tick in enumerate(ticks):
+        for k, (on, tick) in enumerate(kinds):
             cells: dict[float, list[int]] = {}
             for r in rows:
-                if r["model"] == model and int(r["ticks"]) == tick:
-                    wins, n = cells.setdefault(float(r["threshold_mm"]), [0, 0])
+                if r["model"] == model and (r["on"], int(r["ticks"])) == (on, tick):
+                    wins, n = cells.get(float(r["threshold_mm"]), [0, 0])
                     cells[float(r["threshold_mm"])] = [wins + int(r["successes"]), n + int(r["trials"])]
             if not cells:
                 continue
             x = sorted(cells)
             sr = np.array([cells[t][0] / cells[t][1] for t in x])
             lo, hi = np.array([wilson_interval(*cells[t]) for t in x]).T
-            ax.errorbar(np.array(x) * (1 + 0.03 * (k - (len(ticks) - 1) / 2)), sr * 100,
+            ax.errorbar(np.array(x) * (1 + 0.02 * (k - (len(kinds) - 1) / 2)), sr * 100,
                         yerr=[(sr - lo) * 100, (hi - sr) * 100], marker="o", ms=3, capsize=2,
-                        color=HEAD_COLOURS[k % len(HEAD_COLOURS)], label=f"{tick} estimates")
-        ax.set(xscale="log", xlabel="stop threshold on |estimate| (mm)", ylim=(0, 105),
-               title=MODEL_LABELS.get(model, model))
+                        ls="-" if on == "every" else "--", color=HEAD_COLOURS[ticks.index(tick) % len(HEAD_COLOURS)],
+                        label=f"{tick} in a row" if on == "every" else f"median of {tick}")
+        ax.set(xscale="log", xlabel="stop threshold (mm)", ylim=(0, 105),
+               title=MODEL_LABELS.get(model, model.replace("oracle_noise", "oracle, noise ")))
         ax.set_xticks(sorted({float(r["threshold_mm"]) for r in rows}))
         ax.xaxis.set_major_formatter("{x:g}")
         ax.xaxis.set_minor_locator(NullLocator())
     np.atleast_1d(axes)[0].set_ylabel("success rate, all screws (%)")
-    np.atleast_1d(axes)[0].legend(title="in a row", fontsize="x-small")
+    np.atleast_1d(axes)[0].legend(fontsize="xx-small", ncols=2 if len(kinds) > 4 else 1)
     return save(fig, path, source)
