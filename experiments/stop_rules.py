@@ -3,8 +3,9 @@
     python experiments/stop_rules.py [CONFIG.yaml] [key=value ...] --evals DIR [DIR ...] [--labels A B ...]
         [--thresholds 0.5 1 2 ...] [--ticks 1 3 5 ...] [--on every median] --out results/stop_rules/NAME
 
-Each DIR is an evaluation's output folder (trials.csv, trajectories.csv); best one made with
-`control.converge_threshold=0`, whose trials never converge and so answer every rule (`research.evaluate.stopping`);
+Each DIR is an evaluation's output folder (trials.csv, trajectories.csv; or, for a run stopped early, the finished
+batches in DIR/partial/), best one made with `control.converge_threshold=0` (or its recording/ folder, made with
+`eval.record_whole_trials`), whose trials never converge and so answer every rule (`research.evaluate.stopping`);
 a rule that some trial of a DIR cannot answer is left out for that model. Rules: every threshold (mm) with every
 count of estimates, applied to each of those estimates ('every') or to their per-axis median ('median';
 `control.converge_on`). Writes OUT.csv (per rule, model and screw: SR with its Wilson interval, how the trials
@@ -25,10 +26,19 @@ from research.plots.figures import stop_rules as plot_stop_rules
 
 
 def read_eval(folder: pathlib.Path, label: str | None) -> tuple[list[dict], list[dict]]:
-    """One evaluation's trial rows and trajectory rows, relabelled to `label` if given."""
-    trials = stats.read_rows([folder / "trials.csv"])
-    with open(folder / "trajectories.csv", newline="") as f:
-        traces = list(csv.DictReader(f))
+    """One evaluation's trial rows and trajectory rows (of a run stopped early: its finished lockstep batches in
+    `folder`/partial/), relabelled to `label` if given."""
+    if not (folder / "trials.csv").exists() and list((folder / "partial").glob("trials_worker*.csv")):
+        print(f"note: {folder} has no trials.csv: the finished batches in {folder / 'partial'}", file=sys.stderr)
+        trials = stats.read_rows(sorted((folder / "partial").glob("trials_worker*.csv")))
+        traces = []
+        for path in sorted((folder / "partial").glob("trajectories_worker*.csv")):
+            with open(path, newline="") as f:
+                traces += list(csv.DictReader(f))
+    else:
+        trials = stats.read_rows([folder / "trials.csv"])
+        with open(folder / "trajectories.csv", newline="") as f:
+            traces = list(csv.DictReader(f))
     if label is not None:
         trials = [{**r, "model": label} for r in trials]
         traces = [{**r, "model": label} for r in traces]

@@ -272,14 +272,17 @@ def test_evaluate_writes_rows_trajectories_and_table_but_no_figure(tmp_path):
 
 
 def test_finished_lockstep_batches_leave_their_rows_behind(tmp_path):
-    """A run stopped early keeps the trials its workers finished: partial/trials_worker<w>.csv, rewritten
-    after every lockstep batch (here 2 batches of 1 trial), with the rows the run returns."""
+    """A run stopped early keeps the trials its workers finished: partial/trials_worker<w>.csv and
+    trajectories_worker<w>.csv, rewritten after every lockstep batch (here 2 batches of 1 trial), with the rows
+    the run returns."""
     config = oracle_config(trials=2, **{"scene.screws": "[8]", "eval.batch": 1})
-    rows, _ = run_trials(config, estimator_factory(config, None), "oracle", trial_specs(config.eval, [8]),
-                         tmp_path / "partial")
+    rows, traces = run_trials(config, estimator_factory(config, None), "oracle", trial_specs(config.eval, [8]),
+                              tmp_path / "partial")
     partial = stats.read_rows([tmp_path / "partial" / "trials_worker0.csv"])
     assert [(r["screw"], int(r["seed"]), float(r["ce_mm"])) for r in partial] == \
         [(r["screw"], r["seed"], pytest.approx(r["ce_mm"])) for r in rows]
+    with open(tmp_path / "partial" / "trajectories_worker0.csv", newline="") as f:
+        assert [float(t["est_x_mm"]) for t in csv.DictReader(f)] == [pytest.approx(t["est_x_mm"]) for t in traces]
     assert not list((tmp_path / "partial").glob("*.tmp"))
 
 

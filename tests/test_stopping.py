@@ -83,3 +83,35 @@ def test_an_evaluation_that_records_whole_trials_writes_the_rule_s_rows_and_the_
         assert (tmp_path / "recorded" / name).read_text() == (tmp_path / "ran" / name).read_text(), name
     whole = stats.read_rows([tmp_path / "recorded" / "recording" / "trials.csv"])
     assert {r["reason"] for r in whole} == {"timeout"} and all(float(r["time_s"]) == 5.0 for r in whole)
+
+
+def test_the_stop_rules_job_writes_its_table_and_figure_from_a_whole_or_a_cut_short_recording(recording, tmp_path):
+    import pathlib
+    import shutil
+    import subprocess
+    import sys
+
+    root = pathlib.Path(__file__).resolve().parent.parent
+    whole, cut = tmp_path / "whole", tmp_path / "cut" / "partial"
+    for folder, names in ((whole, ("trials.csv", "trajectories.csv")),
+                          (cut, ("trials_worker0.csv", "trajectories_worker0.csv"))):
+        folder.mkdir(parents=True)
+        for name, rows in zip(names, recording):
+            (folder / name).write_text(stats.to_csv(rows))
+    (cut.parent / "partial" / "trials_worker0.csv").write_text(stats.to_csv(recording[0][:2]))  # one batch done
+
+    def job(folder, out):
+        return subprocess.run([sys.executable, str(root / "experiments" / "stop_rules.py"), "--evals", str(folder),
+                               "--thresholds", "0.5", "2", "--ticks", "3", "5", "--on", "every", "median",
+                               "--out", str(out)], cwd=root, capture_output=True, text=True, timeout=300)
+
+    done = job(whole, tmp_path / "table")
+    assert done.returncode == 0, done.stderr
+    assert "| 2mm x3 |" in (tmp_path / "table.md").read_text() and (tmp_path / "table.png").exists()
+    assert len(list(csv.DictReader(open(tmp_path / "table.csv")))) == 8 * len(SCREWS)  # 2 x 2 x 2 rules, per screw
+    done = job(cut.parent, tmp_path / "cut_table")
+    assert done.returncode == 0 and "finished batches" in done.stderr, done.stderr
+    cut_rows = list(csv.DictReader(open(tmp_path / "cut_table.csv")))
+    assert {(r["screw"], r["trials"]) for r in cut_rows} == {("M6", "2")}  # the batch that finished
+    shutil.rmtree(whole)
+    assert job(whole, tmp_path / "none").stderr.startswith("error: no file")

@@ -25,7 +25,7 @@ from research.sweep import sweep_configs  # noqa: E402
 KEEP = ("config.yaml", "*_provenance.json", "*.log", "metrics.jsonl", "train_done.json", "eval_done.json",
         "eval/trials.csv", "eval/summary.json", "eval/summary.csv", "eval/table.md", "eval/predictions.csv",
         "eval/config.yaml", "eval/provenance.json", "eval/trajectories.csv",
-        "eval/partial/*.csv", "eval/recording/*.csv")
+        "eval/partial/*.csv", "eval/recording/*.csv", "eval/recording/partial/*.csv")
 
 
 def main() -> None:

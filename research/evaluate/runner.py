@@ -58,7 +58,7 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     start = time.perf_counter()
     partial = out_dir / "partial"  # rows of finished lockstep batches, per worker, until the whole run is done
     if config.eval.record_whole_trials:
-        rows, traces = recorded_trials(config, factory, label, specs, partial, out_dir / "recording")
+        rows, traces = recorded_trials(config, factory, label, specs, out_dir / "recording")
     else:
         rows, traces = run_trials(config, factory, label, specs, partial)
     wall = time.perf_counter() - start
@@ -99,15 +99,16 @@ def estimator_factory(config: Config, source: str | pathlib.Path | EstimatorFact
 
 
 def recorded_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
-                    partial: pathlib.Path, recording: pathlib.Path) -> tuple[list[dict], list[dict]]:
+                    recording: pathlib.Path) -> tuple[list[dict], list[dict]]:
     """`run_trials` with a stopping rule that never fires (every trial runs to control.time_limit), the whole runs
-    written to `recording`/trials.csv and trajectories.csv; returns the rows of the configured rule, replayed from
+    written to `recording`/trials.csv and trajectories.csv (while running: `recording`/partial/); returns the rows of the configured rule, replayed from
     them (`research.evaluate.stopping`: equal to running that rule)."""
     never = dataclasses.replace(config, control=dataclasses.replace(config.control, converge_threshold=0.0))
-    rows, traces = run_trials(never, factory, label, specs, partial)
+    rows, traces = run_trials(never, factory, label, specs, recording / "partial")
     recording.mkdir(parents=True, exist_ok=True)
     (recording / "trials.csv").write_text(stats.to_csv(rows))
     (recording / "trajectories.csv").write_text(stats.to_csv(traces))
+    shutil.rmtree(recording / "partial", ignore_errors=True)
     c = config.control
     return stopping.replay(rows, traces, stopping.StopRule(c.converge_threshold, c.converge_ticks, c.converge_on),
                            config.eval)
@@ -127,9 +128,10 @@ def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Seq
     """All trial rows, in `specs` order, and the 10 Hz trajectory rows of every trial (screw, seed, time,
     estimated and true offset in mm, torso frame, then `estimators.head_columns`: the chosen head, every head's
     confidence and offset, empty for the oracle; then `stop_<field>` for `trial.STOP_FIELDS`: the trial row's
-    fields had the servo stopped on this estimate's arrival, empty for an estimate still in flight at the end); over `eval.workers` processes when more than one. With `partial`,
-    each worker keeps `partial/trials_worker<w>.csv` up to date after every lockstep batch, so that a run
-    stopped early leaves the trials it finished (`experiments/eval_table.py` reads them). `transform` (an
+    fields had the servo stopped on this estimate's arrival, empty for an estimate still in flight at the end);
+    over `eval.workers` processes when more than one. With `partial`, each worker keeps
+    `partial/trials_worker<w>.csv` and `trajectories_worker<w>.csv` up to date after every lockstep batch, so that
+    a run stopped early leaves the trials it finished (`experiments/eval_table.py` and `stop_rules.py` read them). `transform` (an
     evaluation condition's, `research.evaluate.conditions`) changes every trial's world."""
     workers = min(config.eval.workers, len(specs))
     shares = [list(specs[w::workers]) for w in range(workers)]
@@ -155,7 +157,7 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
               worker: int, partial: pathlib.Path | None = None, transform: WorldTransform | None = None
               ) -> tuple[list[dict], list[dict]]:
     """One worker: build the estimator and the world (with `transform`'s objects) once, run `specs` in lockstep
-    batches (rows so far to `partial/trials_worker<worker>.csv` after each, if given)."""
+    batches (rows so far to `partial/{trials,trajectories}_worker<worker>.csv` after each, if given)."""
     estimator = factory(worker)
     scene = trial_world(config, transform)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
@@ -193,7 +195,8 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
             trial.plant.close()
         if partial is not None:
             partial.mkdir(parents=True, exist_ok=True)
-            path = partial / f"trials_worker{worker}.csv"
-            path.with_suffix(".tmp").write_text(stats.to_csv(rows))
-            path.with_suffix(".tmp").replace(path)  # never a half-written file
+            for name, done in (("trials", rows), ("trajectories", traces)):
+                path = partial / f"{name}_worker{worker}.csv"
+                path.with_suffix(".tmp").write_text(stats.to_csv(done))
+                path.with_suffix(".tmp").replace(path)  # never a half-written file
     return rows, traces
