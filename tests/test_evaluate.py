@@ -8,7 +8,7 @@ import types
 import numpy as np
 import pytest
 
-from research.config import load_config
+from research.config import load_config, to_yaml
 from research.control.servo import CONVERGED, STOPPED, TIMEOUT, ServoLog
 from research.evaluate import stats
 from research.evaluate.engagement import Bit, LateralOffset, engages, lateral_offset
@@ -336,3 +336,28 @@ def test_paired_comparison_counts_discordant_seeds():
     assert cmp["pairs"] == 10 and cmp["only_a"] == 8 and cmp["only_b"] == 0 and cmp["sr_diff"] == 0.8
     assert cmp["p_mcnemar"] == pytest.approx(2 / 2**8)
     assert stats.mcnemar_exact(3, 3) == 1.0
+
+
+def test_a_stopped_evaluation_goes_on_from_its_finished_batches(tmp_path):
+    """An evaluation into a folder whose partial/ holds finished batches of the same config takes those trials
+    from the files (here one of two batches, its CE marked) and runs only the rest; the rows then equal an
+    uninterrupted run's. Batches of another config are discarded."""
+    config = oracle_config(noise=0.001, trials=2, **{"scene.screws": "[8]", "eval.batch": 1, "control.time_limit": 4})
+    evaluate(config, None, tmp_path / "whole")
+    out = tmp_path / "stopped"
+    specs = trial_specs(config.eval, [8])
+    run_trials(config, estimator_factory(config, None), "oracle_noise1mm", specs[:1], out / "partial")
+    ce = stats.read_rows([out / "partial" / "trials_worker0.csv"])[0]["ce_mm"]
+    marked = (out / "partial" / "trials_worker0.csv").read_text().replace(ce, "123.0")
+    (out / "partial" / "trials_worker0.csv").write_text(marked)
+    (out / "config.yaml").write_text(to_yaml(config))
+    evaluate(config, None, out)
+    resumed, whole = (stats.read_rows([d / "trials.csv"]) for d in (out, tmp_path / "whole"))
+    assert resumed[0]["ce_mm"] == "123.0" and resumed[1] == whole[1]  # the first taken from its file, not re-run
+    assert (out / "trajectories.csv").read_text() == (tmp_path / "whole" / "trajectories.csv").read_text()
+    assert not (out / "partial").exists()
+    run_trials(config, estimator_factory(config, None), "oracle_noise1mm", specs[:1], out / "partial")
+    (out / "partial" / "trials_worker0.csv").write_text(marked)
+    other = oracle_config(noise=0.001, trials=2, **{"scene.screws": "[8]", "eval.batch": 1, "control.time_limit": 5})
+    evaluate(other, None, out)  # another config: the marked batch is not taken
+    assert "123.0" not in (out / "trials.csv").read_text()

@@ -30,8 +30,10 @@
 #   run(command="bash .device/stage5/stage.sh && BUDGET_S=540 bash experiments/gpu/paper_run.sh all det_mph",
 #       carry=[".device/stage5", ".gl"], timeout_s=600)
 #
-# An evaluation does not resume: it must finish inside one call (a call cut short returns its finished trials
-# in partial-<point>.tar.gz, for experiments/eval_table.py). Never wait on a background paper_run.sh with
+# An evaluation cut short goes on from its finished lockstep batches when the next call on the same warm machine
+# runs it again (a fresh machine starts it over); the call returns those trials in partial-<point>.tar.gz, for
+# experiments/eval_table.py, or, with eval.record_whole_trials (paper.yaml), eval/recording/partial/ for
+# experiments/stop_rules.py. Recording whole trials makes an evaluation up to twice as long. Never wait on a background paper_run.sh with
 # `pgrep -f "paper_run.sh ..."`: the call's own command line matches it (session 5 lost 6 minutes so).
 # Each call returns gpu.txt, logs-MODE.tar.gz and per point paper-<point>.tar.gz (the stage finished) or
 # partial-<point>.tar.gz (metrics, logs and finished trials, eval/partial/, so far). Back here: `python experiments/gpu/collect.py

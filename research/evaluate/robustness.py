@@ -13,7 +13,8 @@ the nominal ones, so a level's trial k and the nominal trial k share their world
 
 Each level's rows are kept in `<work_dir>/<level key>-<hash>/trials.csv`, the hash over the level's config, its
 transform and the estimator (the network's best checkpoint files): a suite that was stopped goes on from the first
-level it had not finished, and a retrained network or another config never reuses old rows.
+level it had not finished (from that level's finished lockstep batches, in partial/), and a retrained network or
+another config never reuses old rows.
 """
 
 from __future__ import annotations

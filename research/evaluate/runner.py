@@ -17,6 +17,7 @@ are drawn from these files by the jobs (`experiments/evaluate.py`, `research.rep
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import functools
 import json
@@ -51,6 +52,7 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     factory = estimator_factory(config, source)  # checks the run directory before anything is written
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    keep_finished_batches(out_dir, to_yaml(config))
     (out_dir / "config.yaml").write_text(to_yaml(config))
     (out_dir / "provenance.json").write_text(json.dumps(provenance(), indent=2))
     label = model_label(config)
@@ -96,6 +98,23 @@ def estimator_factory(config: Config, source: str | pathlib.Path | EstimatorFact
                           f"images, but the network of {source} was trained on {trained[0]}x{trained[1]}: evaluate "
                           f"it at its own scale (scene.image_scale={trained[1] / cameras.CROP[0]:g})")
     return functools.partial(make_network, str(source))
+
+
+def keep_finished_batches(out_dir: pathlib.Path, config_text: str) -> None:
+    """Keep the finished lockstep batches of an earlier, stopped evaluation into `out_dir` (partial/, and
+    recording/partial/) if it ran this very config, so that this one goes on from them; otherwise delete them."""
+    folders = [out_dir / "partial", out_dir / "recording" / "partial"]
+    finished = [path for folder in folders for path in folder.glob("trials_worker*.csv")]
+    if not finished:
+        return
+    earlier = out_dir / "config.yaml"
+    if earlier.exists() and earlier.read_text() == config_text:
+        count = sum(len(stats.read_rows([path])) for path in finished)
+        print(f"[eval] going on from the {count} trials an earlier run finished ({finished[0].parent})", flush=True)
+        return
+    print(f"[eval] discarding the finished batches in {out_dir}: they were run with another config", flush=True)
+    for folder in folders:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def recorded_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
@@ -157,12 +176,16 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
               worker: int, partial: pathlib.Path | None = None, transform: WorldTransform | None = None
               ) -> tuple[list[dict], list[dict]]:
     """One worker: build the estimator and the world (with `transform`'s objects) once, run `specs` in lockstep
-    batches (rows so far to `partial/{trials,trajectories}_worker<worker>.csv` after each, if given)."""
+    batches (rows so far to `partial/{trials,trajectories}_worker<worker>.csv` after each, if given). Trials
+    already in those files (an earlier run of the same share, stopped) are taken from them, not run again: they
+    are the share's first batches, so the rest fall into the same batches as before."""
+    rows, traces = _finished_batches(partial, worker) if partial is not None else ([], [])
+    done = {(r["screw"], r["seed"]) for r in rows}
+    specs = [s for s in specs if (s.screw, s.seed) not in done]
     estimator = factory(worker)
     scene = trial_world(config, transform)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
-    views = plant_views(config, scene.model, config.eval.batch) if estimator.uses_images else None
-    rows, traces = [], []
+    views = plant_views(config, scene.model, config.eval.batch) if estimator.uses_images and specs else None
     period = 1.0 / config.control.control_hz
     for first in range(0, len(specs), config.eval.batch):
         batch = specs[first:first + config.eval.batch]
@@ -199,4 +222,16 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
                 path = partial / f"{name}_worker{worker}.csv"
                 path.with_suffix(".tmp").write_text(stats.to_csv(done))
                 path.with_suffix(".tmp").replace(path)  # never a half-written file
+    return rows, traces
+
+
+def _finished_batches(partial: pathlib.Path, worker: int) -> tuple[list[dict], list[dict]]:
+    """The trial and trajectory rows a worker saved after its finished batches (`run_share`), screw and seed as
+    ints, success as bools, other values as the CSV text (which writes back unchanged); none if there are none."""
+    trials_path, traces_path = partial / f"trials_worker{worker}.csv", partial / f"trajectories_worker{worker}.csv"
+    if not trials_path.exists():
+        return [], []
+    rows = [{**r, "seed": int(r["seed"])} for r in stats.read_rows([trials_path])]
+    with open(traces_path, newline="") as f:
+        traces = [{**r, "screw": int(r["screw"]), "seed": int(r["seed"])} for r in csv.DictReader(f)]
     return rows, traces
