@@ -33,8 +33,8 @@
 # An evaluation cut short goes on from its finished lockstep batches when the next call on the same warm machine
 # runs it again (a fresh machine starts it over); the call returns those trials in partial-<point>.tar.gz, for
 # experiments/eval_table.py, or, with eval.record_whole_trials (paper.yaml), eval/recording/partial/ for
-# experiments/stop_rules.py. Recording whole trials makes an evaluation up to twice as long. Never wait on a background paper_run.sh with
-# `pgrep -f "paper_run.sh ..."`: the call's own command line matches it (session 5 lost 6 minutes so).
+# experiments/stop_rules.py. Recording whole trials makes an evaluation up to twice as long. Never wait on a
+# background paper_run.sh with `pgrep -f "paper_run.sh ..."`: the call's own command line matches it.
 # Each call returns gpu.txt, logs-MODE.tar.gz and per point paper-<point>.tar.gz (the stage finished) or
 # partial-<point>.tar.gz (metrics, logs and finished trials, eval/partial/, so far). Back here: `python experiments/gpu/collect.py
 # /work/.device/<call>/*.tar.gz` then `python experiments/reproduce.py configs/paper.yaml`.
