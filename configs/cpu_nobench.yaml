@@ -3,7 +3,7 @@
 #   python experiments/reproduce.py configs/cpu_learning_curve.yaml; python experiments/reproduce.py configs/cpu_nobench.yaml
 # Machine: 2 CPU cores. Time: ~50 min after the learning-curve run (10 epochs, 90 trials to the time limit).
 # Compare: experiments/eval_table.py --trials runs/cpu_learning_curve-det_mph/eval/trials.csv
-#   runs/cpu_nobench-det_mph/eval/trials.csv --labels weight1 weight0 (and stop_rules.py on both recordings).
+#   runs/cpu_nobench-main/eval/trials.csv --labels weight1 weight0 (and stop_rules.py on both recordings).
 base: cpu_learning_curve.yaml
 name: cpu_nobench
 train:
