@@ -16,6 +16,7 @@ table2, sr_tolerance and engagement, naming its command in README.md.
 
 from __future__ import annotations
 
+import csv
 import json
 import pathlib
 import shlex
@@ -26,6 +27,7 @@ from typing import Sequence
 
 from research import paper
 from research.config import Config, ConfigError, load_config, read_sweep
+from research.control.config import STOPPING_RULE
 from research.evaluate import estimation_error, stats
 from research.evaluate.trial import bit_for, rejudge
 from research.pipeline import point_dir, run_point, stage_done
@@ -37,7 +39,6 @@ from research.sweep import sweep_configs
 
 REFERENCE = "det_mph"  # the paper's model: each baseline's SR is tested against it
 TABLES = "Table II (table2.md, table2.csv), sr_tolerance and engagement"  # README.md's line on who made them
-STOPPING_RULE = ("control.converge_threshold", "control.converge_ticks", "control.estimator_hz", "control.time_limit")
 
 
 def results_dir(config: Config) -> pathlib.Path:
@@ -76,6 +77,7 @@ def remake_tables(path: str | pathlib.Path, overrides: Sequence[str] = ()) -> pa
         raise FileNotFoundError(f"{trials} not found: run `python experiments/reproduce.py {path}` first")
     command = "python experiments/reproduce.py " + " ".join(shlex.quote(a) for a in [str(path), *overrides,
                                                                                       "--tables-only"])
+    check_same_rule(out / "table2.csv", stopping_rule(points))
     write_tables(stats.read_rows([trials]), base, points, out, command)
     readme = out / "README.md"
     lines = readme.read_text().splitlines() if readme.exists() else [f"# {base.name}: how these files were made", ""]
@@ -88,13 +90,37 @@ def stopping_rule(points: list[tuple[str, Config]]) -> dict:
     """The stopping rule every point shares: threshold (mm), consecutive estimates, estimator rate (Hz), time
     limit (s). ConfigError naming the key if the points differ: Table II compares models under one rule."""
     for key in STOPPING_RULE:
-        values = {name: getattr(config.control, key.split(".")[1]) for name, config in points}
+        values = {name: getattr(config.control, key) for name, config in points}
         if len(set(values.values())) > 1:
-            raise ConfigError(f"config key '{key}' differs between the sweep points ({values}): Table II compares "
-                              "the models under one stopping rule")
+            raise ConfigError(f"config key 'control.{key}' differs between the sweep points ({values}): Table II "
+                              "compares the models under one stopping rule")
     control = points[0][1].control
     return {"converge_threshold_mm": control.converge_threshold * 1e3, "converge_ticks": control.converge_ticks,
-            "estimator_hz": control.estimator_hz, "time_limit_s": control.time_limit}
+            "converge_on": control.converge_on, "estimator_hz": control.estimator_hz, "time_limit_s": control.time_limit,
+            "text": control.stopping_rule_text()}
+
+
+def check_same_rule(table: pathlib.Path, rule: dict) -> None:
+    """ConfigError if the earlier table2.csv beside the trials states another stopping rule than `rule`: the
+    trials ended under the rule they were run with, and a table under another would misstate it. (A table
+    without `converge_on` was made before that key existed, under 'every'.)"""
+    if not table.is_file():
+        return
+    with open(table, newline="") as f:
+        earlier = next(csv.DictReader(f), None)
+    if earlier is None:
+        return
+    ran = {"converge_threshold_mm": float(earlier["converge_threshold_mm"]),
+           "converge_ticks": int(earlier["converge_ticks"]), "converge_on": earlier.get("converge_on", "every"),
+           "time_limit_s": float(earlier["time_limit_s"])}
+    now = {k: rule[k] for k in ran}
+    if ran != now:
+        fix = " ".join(f"control.converge_threshold={v / 1e3:g}" if k == "converge_threshold_mm" else
+                       f"control.time_limit={v:g}" if k == "time_limit_s" else f"control.{k}={v}"
+                       for k, v in ran.items() if v != now[k])
+        raise ConfigError(f"the trials of {table.parent} were run under another stopping rule ({ran}) than the "
+                          f"config's ({now}): their table would misstate it; remake it with {fix}, or run the "
+                          "trials again")
 
 
 def write_tables(rows: list[dict], base: Config, points: list[tuple[str, Config]], out: pathlib.Path,
@@ -110,7 +136,8 @@ def write_tables(rows: list[dict], base: Config, points: list[tuple[str, Config]
     (out / "trials.csv").write_text(stats.to_csv(rows))
     summary = stats.against(stats.summarize(rows), rows, REFERENCE)
     (out / "table2.md").write_text(table2_markdown(summary, command, rule))
-    (out / "table2.csv").write_text(stats.to_csv([{**s, **rule} for s in with_paper(summary)]))
+    columns = {k: v for k, v in rule.items() if k != "text"}
+    (out / "table2.csv").write_text(stats.to_csv([{**s, **columns} for s in with_paper(summary)]))
     bits = {size: bit_for(size, base.eval) for size in base.scene.screws}
     sr_vs_tolerance(rows, bits, out / "sr_tolerance", command)
     plot_engagement(rows, bits, out / "engagement", source=command)
@@ -186,10 +213,7 @@ def table2_markdown(summary: list[dict], command: str, rule: dict) -> str:
     """Table II: ours (simulation) and the paper's (real robot), per model and screw, under the stopping rule."""
     lines = ["# Table II: SR and CE per model and screw", "",
              f"Made by `{command}` from trials.csv. Ours: simulated trials; paper: 100 real-robot trials.", "",
-             f"Protocol, the same for every model: the servo has converged once |estimate| < "
-             f"{rule['converge_threshold_mm']:g} mm for {rule['converge_ticks']} consecutive "
-             f"{rule['estimator_hz']:g} Hz estimates (`control.converge_threshold`, `control.converge_ticks`); a trial "
-             f"still running after {rule['time_limit_s']:g} s (`control.time_limit`) is a timeout. A trial succeeds "
+             f"Protocol, the same for every model: the servo has converged once {rule['text']}. A trial succeeds "
              "only if the servo converged and the blade then engages the slot (the capture region, "
              "`research/evaluate/engagement.py`); a timeout or a safety stop is a failure.", "",
              "SR: 95% Wilson interval. converged / timeout / safety stop: how the trials ended (counts). Strict SR: "

@@ -92,6 +92,10 @@ def test_tables_are_remade_from_trials_alone_under_the_current_rule(tiny_sweep, 
     readme = (results / "README.md").read_text()
     assert readme.count(TABLES) == 1 and "--tables-only` from trials.csv" in readme
     assert readme.startswith("# tiny: how these files were made")  # the rest of the manifest stays
+    before = (results / "table2.md").read_text()
+    with pytest.raises(ConfigError, match="another stopping rule.*control.converge_on=every"):
+        remake_tables(config, [*overrides, f"results_dir={results}", "control.converge_on=median"])
+    assert (results / "table2.md").read_text() == before  # nothing rewritten
 
 
 def test_points_with_different_stopping_rules_fail_before_any_work(tmp_path):

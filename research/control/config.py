@@ -7,6 +7,10 @@ from dataclasses import dataclass
 from research._validate import require
 
 
+# The protocol's stopping rule: these keys of `control` are the same for every model a table compares.
+STOPPING_RULE = ("converge_threshold", "converge_ticks", "converge_on", "estimator_hz", "time_limit")
+
+
 @dataclass
 class ControlConfig:
     """Rates in Hz, gains in 1/s, lengths in metres."""
@@ -32,6 +36,15 @@ class ControlConfig:
     converge_ticks: int = 5  # ... for this many consecutive estimates: converged (the only success there is)
     converge_on: str = "every"  # below the threshold: 'every' one of those estimates, or their 'median'
     time_limit: float = 15.0  # a trial still running after this long stops as a 'timeout' (a failure), s
+
+    def stopping_rule_text(self) -> str:
+        """When the servo has converged, in words (the keys of `STOPPING_RULE`)."""
+        what = (f"|estimate| < {self.converge_threshold * 1e3:g} mm for {self.converge_ticks} consecutive "
+                f"{self.estimator_hz:g} Hz estimates" if self.converge_on == "every" else
+                f"the per-axis median of the last {self.converge_ticks} {self.estimator_hz:g} Hz estimates is "
+                f"shorter than {self.converge_threshold * 1e3:g} mm")
+        return (f"{what} (`control.converge_threshold`, `converge_ticks`, `converge_on`); a trial still running "
+                f"after {self.time_limit:g} s (`control.time_limit`) is a timeout")
 
     def __post_init__(self) -> None:
         require(self.estimator_hz > 0, "control.estimator_hz", "must be > 0")

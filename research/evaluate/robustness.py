@@ -28,6 +28,7 @@ from typing import Sequence
 from omegaconf import DictConfig, OmegaConf
 
 from research.config import Config, ConfigError, replace, to_yaml
+from research.control.config import STOPPING_RULE
 from research.evaluate import stats
 from research.evaluate.conditions import CONDITIONS, NOMINAL, Level
 from research.evaluate.runner import estimator_factory, model_label, run_trials
@@ -166,9 +167,6 @@ def summarize(rows: Sequence[dict]) -> list[dict]:
     return out
 
 
-STOPPING_RULE = ("converge_threshold", "converge_ticks", "estimator_hz", "time_limit")  # keys of `control`
-
-
 def stopping_rule(models: Sequence[Model]) -> str:
     """The success rule the models' trials share, in words; `ConfigError` naming the key if they differ (the
     suite compares the models under one rule)."""
@@ -177,10 +175,8 @@ def stopping_rule(models: Sequence[Model]) -> str:
         if len(set(values.values())) > 1:
             raise ConfigError(f"config key 'control.{key}' differs between the models ({values}): the suite compares "
                               "them under one stopping rule")
-    c = models[0].config.control
-    return (f"the servo converged (|estimate| < {c.converge_threshold * 1e3:g} mm for {c.converge_ticks} consecutive "
-            f"{c.estimator_hz:g} Hz estimates) and the blade then engages the slot; a trial still running after "
-            f"{c.time_limit:g} s (a timeout) or stopped for safety fails")
+    return (f"the servo converged ({models[0].config.control.stopping_rule_text()}) and the blade then engages the "
+            "slot; a timeout or a safety stop fails")
 
 
 def _sr(s: dict) -> str:
