@@ -175,8 +175,8 @@ def stopping_rule(models: Sequence[Model]) -> str:
         if len(set(values.values())) > 1:
             raise ConfigError(f"config key 'control.{key}' differs between the models ({values}): the suite compares "
                               "them under one stopping rule")
-    return (f"the servo converged ({models[0].config.control.stopping_rule_text()}) and the blade then engages the "
-            "slot; a timeout or a safety stop fails")
+    return (f"the servo converged and the blade then engages the slot; a timeout or a safety stop fails. Converged: "
+            f"{models[0].config.control.stopping_rule_text()}")
 
 
 def _sr(s: dict) -> str:

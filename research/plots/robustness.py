@@ -57,6 +57,8 @@ def plot_suite(summary: Sequence[dict], path: str | pathlib.Path, source: str) -
             ax.set_xticks(x)
             ax.set_xticklabels(labels, rotation=25, ha="right")
             ax.set_xlim(-0.5, len(labels) - 0.5)
-    axes[0, 0].legend(loc="lower left", fontsize=6)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if handles:  # beside the panels, so that it covers no point
+        fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=7)
     fig.suptitle("Closed-loop SR (95% Wilson) and CE (mean ± std) per condition; nominal first", fontsize=8)
     return style.save(fig, path, source)
