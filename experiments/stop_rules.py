@@ -14,13 +14,13 @@ Choose a rule on evaluations whose seeds the reported table does not use (e.g. e
 state it beside that table. --labels names the model of each DIR (default: its rows' own `model`).
 """
 
-import csv
 import pathlib
 import shlex
 import sys
 
 from research import cli
 from research.evaluate import stats
+from research.evaluate.runner import finished_batches
 from research.evaluate.stopping import StopRule, sweep
 from research.plots.figures import stop_rules as plot_stop_rules
 
@@ -30,15 +30,9 @@ def read_eval(folder: pathlib.Path, label: str | None) -> tuple[list[dict], list
     `folder`/partial/), relabelled to `label` if given."""
     if not (folder / "trials.csv").exists() and list((folder / "partial").glob("trials_worker*.csv")):
         print(f"note: {folder} has no trials.csv: the finished batches in {folder / 'partial'}", file=sys.stderr)
-        trials = stats.read_rows(sorted((folder / "partial").glob("trials_worker*.csv")))
-        traces = []
-        for path in sorted((folder / "partial").glob("trajectories_worker*.csv")):
-            with open(path, newline="") as f:
-                traces += list(csv.DictReader(f))
+        trials, traces = finished_batches(folder / "partial")
     else:
-        trials = stats.read_rows([folder / "trials.csv"])
-        with open(folder / "trajectories.csv", newline="") as f:
-            traces = list(csv.DictReader(f))
+        trials, traces = stats.read_rows([folder / "trials.csv"]), stats.read_csv(folder / "trajectories.csv")
     if label is not None:
         trials = [{**r, "model": label} for r in trials]
         traces = [{**r, "model": label} for r in traces]
@@ -52,8 +46,8 @@ def markdown(rows: list[dict], command: str) -> str:
     rules = list(dict.fromkeys(r["rule"] for r in rows))
     by_key = {(r["rule"], r["model"], r["screw"]): r for r in rows}
     lines = [f"Made by `{command}`.", "",
-             "Per rule (|estimate| below the threshold for that many estimates in a row, xN, or the per-axis median of the "
-             "last N estimates below it, medianN), model and screw: SR, "
+             "Per rule (|estimate| below the threshold for that many estimates in a row, xN, or the per-axis median "
+             "of the last N estimates below it, medianN), model and screw: SR, "
              "then (timeouts) and the CE mean in mm. Replayed from trials that never stopped on their own "
              "(`research.evaluate.stopping`).", "",
              "| rule | " + " | ".join(f"{m} {s}" for m, s in columns) + " |",

@@ -16,7 +16,6 @@ table2, sr_tolerance and engagement, naming its command in README.md.
 
 from __future__ import annotations
 
-import csv
 import json
 import pathlib
 import shlex
@@ -96,8 +95,8 @@ def stopping_rule(points: list[tuple[str, Config]]) -> dict:
                               "compares the models under one stopping rule")
     control = points[0][1].control
     return {"converge_threshold_mm": control.converge_threshold * 1e3, "converge_ticks": control.converge_ticks,
-            "converge_on": control.converge_on, "estimator_hz": control.estimator_hz, "time_limit_s": control.time_limit,
-            "text": control.stopping_rule_text()}
+            "converge_on": control.converge_on, "estimator_hz": control.estimator_hz,
+            "time_limit_s": control.time_limit, "text": control.stopping_rule_text()}
 
 
 def check_same_rule(table: pathlib.Path, rule: dict) -> None:
@@ -106,8 +105,7 @@ def check_same_rule(table: pathlib.Path, rule: dict) -> None:
     without `converge_on` was made before that key existed, under 'every'.)"""
     if not table.is_file():
         return
-    with open(table, newline="") as f:
-        earlier = next(csv.DictReader(f), None)
+    earlier = next(iter(stats.read_csv(table)), None)
     if earlier is None:
         return
     ran = {"converge_threshold_mm": float(earlier["converge_threshold_mm"]),
@@ -115,9 +113,11 @@ def check_same_rule(table: pathlib.Path, rule: dict) -> None:
            "time_limit_s": float(earlier["time_limit_s"])}
     now = {k: rule[k] for k in ran}
     if ran != now:
-        fix = " ".join(f"control.converge_threshold={v / 1e3:g}" if k == "converge_threshold_mm" else
-                       f"control.time_limit={v:g}" if k == "time_limit_s" else f"control.{k}={v}"
-                       for k, v in ran.items() if v != now[k])
+        overrides = {"converge_threshold_mm": lambda v: f"control.converge_threshold={v / 1e3:g}",
+                     "converge_ticks": lambda v: f"control.converge_ticks={v}",
+                     "converge_on": lambda v: f"control.converge_on={v}",
+                     "time_limit_s": lambda v: f"control.time_limit={v:g}"}
+        fix = " ".join(overrides[k](v) for k, v in ran.items() if v != now[k])
         raise ConfigError(f"the trials of {table.parent} were run under another stopping rule ({ran}) than the "
                           f"config's ({now}): their table would misstate it; remake it with {fix}, or run the "
                           "trials again")
@@ -185,7 +185,7 @@ def point_errors(config: Config) -> estimation_error.ModelErrors:
     """`estimation_error.model_errors` of one evaluated point, from its eval directory's CSV files."""
     eval_dir = point_dir(config) / "eval"
     return estimation_error.model_errors(
-        *(figures.read_csv(eval_dir / f"{name}.csv") for name in ("predictions", "trajectories", "trials")))
+        *(stats.read_csv(eval_dir / f"{name}.csv") for name in ("predictions", "trajectories", "trials")))
 
 
 def _paper(s: dict) -> tuple[int, float, float] | None:

@@ -9,6 +9,7 @@ from research._validate import require
 
 # The protocol's stopping rule: these keys of `control` are the same for every model a table compares.
 STOPPING_RULE = ("converge_threshold", "converge_ticks", "converge_on", "estimator_hz", "time_limit")
+CONVERGE_ON = ("every", "median")  # what must be below the threshold: each recent estimate, or their median
 
 
 @dataclass
@@ -74,8 +75,8 @@ class ControlConfig:
         require(self.max_estimate > 0, "control.max_estimate", "must be > 0")
         require(0 <= self.converge_threshold < self.max_estimate, "control.converge_threshold",
                 f"must be in [0, max_estimate = {self.max_estimate}) m, got {self.converge_threshold}")
-        require(self.converge_on in ("every", "median"), "control.converge_on",
-                f"must be 'every' or 'median', got {self.converge_on!r}")
+        require(self.converge_on in CONVERGE_ON, "control.converge_on",
+                f"must be one of {CONVERGE_ON}, got {self.converge_on!r}")
         require(self.converge_ticks >= 1, "control.converge_ticks", f"must be >= 1, got {self.converge_ticks}")
         require(self.time_limit > 0, "control.time_limit", "must be > 0")
         require(self.converge_ticks / self.estimator_hz < self.time_limit, "control.converge_ticks",

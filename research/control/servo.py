@@ -16,9 +16,10 @@ clipped to `max_joint_speed` dt and to the joint limits; q is the joint command.
 
 Stopping rule (`converged`): converged once |d| is below `converge_threshold` for `converge_ticks` consecutive
 estimates (`converge_on` 'every') or once the per-axis median of the last `converge_ticks` estimates is
-('median': one wild estimate among them, such as a jump of the tool, moves it little); a
-threshold of 0 never converges. Still running at `time_limit`: stopped with reason 'timeout'. (An evaluation judges only a converged trial
-a success, so these three settings are the protocol's, the same for every model of a table.)
+('median': one wild estimate among them, such as a jump of the tool, moves it little); a threshold of 0 never
+converges. Still running at `time_limit`: stopped with reason 'timeout'. (An evaluation judges only a converged
+trial a success, so these settings, `config.STOPPING_RULE`, are the protocol's, the same for every model of a
+table.)
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from typing import Sequence
 import numpy as np
 
 from research.control import safety
-from research.control.config import ControlConfig
+from research.control.config import CONVERGE_ON, ControlConfig
 from research.control.ik import IKSolver
 
 RUNNING, CONVERGED, STOPPED = "running", "converged", "stopped"
@@ -38,9 +39,6 @@ TIMEOUT = "timeout"  # the reason of a stop at control.time_limit
 PINNED = "pinned_at_workspace_edge"  # the stop's reason when the estimates hold the tool at the box's edge
 EDGE_ESTIMATES = 10  # estimates in a row (1 s at 10 Hz) asking beyond the box while the command is on its edge
 EDGE_TOLERANCE = 0.001  # how close to the box's face the command counts as on it, m
-
-
-CONVERGE_ON = ("every", "median")  # what must be below the threshold: each recent estimate, or their median
 
 
 def converged(recent: Sequence[np.ndarray], threshold: float, ticks: int, on: str) -> bool:

@@ -17,7 +17,6 @@ are drawn from these files by the jobs (`experiments/evaluate.py`, `research.rep
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import functools
 import json
@@ -120,8 +119,8 @@ def keep_finished_batches(out_dir: pathlib.Path, config_text: str) -> None:
 def recorded_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
                     recording: pathlib.Path) -> tuple[list[dict], list[dict]]:
     """`run_trials` with a stopping rule that never fires (every trial runs to control.time_limit), the whole runs
-    written to `recording`/trials.csv and trajectories.csv (while running: `recording`/partial/); returns the rows of the configured rule, replayed from
-    them (`research.evaluate.stopping`: equal to running that rule)."""
+    written to `recording`/trials.csv and trajectories.csv (while running: `recording`/partial/); returns the rows
+    of the configured rule, replayed from them (`research.evaluate.stopping`: equal to running that rule)."""
     never = dataclasses.replace(config, control=dataclasses.replace(config.control, converge_threshold=0.0))
     rows, traces = run_trials(never, factory, label, specs, recording / "partial")
     recording.mkdir(parents=True, exist_ok=True)
@@ -150,8 +149,8 @@ def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Seq
     fields had the servo stopped on this estimate's arrival, empty for an estimate still in flight at the end);
     over `eval.workers` processes when more than one. With `partial`, each worker keeps
     `partial/trials_worker<w>.csv` and `trajectories_worker<w>.csv` up to date after every lockstep batch, so that
-    a run stopped early leaves the trials it finished (`experiments/eval_table.py` and `stop_rules.py` read them). `transform` (an
-    evaluation condition's, `research.evaluate.conditions`) changes every trial's world."""
+    a run stopped early leaves the trials it finished (`experiments/eval_table.py` and `stop_rules.py` read them).
+    `transform` (an evaluation condition's, `research.evaluate.conditions`) changes every trial's world."""
     workers = min(config.eval.workers, len(specs))
     shares = [list(specs[w::workers]) for w in range(workers)]
     if workers == 1:
@@ -179,7 +178,7 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
     batches (rows so far to `partial/{trials,trajectories}_worker<worker>.csv` after each, if given). Trials
     already in those files (an earlier run of the same share, stopped) are taken from them, not run again: they
     are the share's first batches, so the rest fall into the same batches as before."""
-    rows, traces = _finished_batches(partial, worker) if partial is not None else ([], [])
+    rows, traces = finished_batches(partial, worker) if partial is not None else ([], [])
     done = {(r["screw"], r["seed"]) for r in rows}
     specs = [s for s in specs if (s.screw, s.seed) not in done]
     estimator = factory(worker)
@@ -225,13 +224,12 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
     return rows, traces
 
 
-def _finished_batches(partial: pathlib.Path, worker: int) -> tuple[list[dict], list[dict]]:
-    """The trial and trajectory rows a worker saved after its finished batches (`run_share`), screw and seed as
-    ints, success as bools, other values as the CSV text (which writes back unchanged); none if there are none."""
-    trials_path, traces_path = partial / f"trials_worker{worker}.csv", partial / f"trajectories_worker{worker}.csv"
-    if not trials_path.exists():
-        return [], []
-    rows = [{**r, "seed": int(r["seed"])} for r in stats.read_rows([trials_path])]
-    with open(traces_path, newline="") as f:
-        traces = [{**r, "screw": int(r["screw"]), "seed": int(r["seed"])} for r in csv.DictReader(f)]
+def finished_batches(partial: pathlib.Path, worker: int | str = "*") -> tuple[list[dict], list[dict]]:
+    """The trial and trajectory rows that one worker (or, with "*", every worker) saved after its finished batches
+    (`run_share`): screw and seed as ints, success as bools, other values as the CSV text (which writes back
+    unchanged); none if there are none."""
+    rows = [{**r, "seed": int(r["seed"])}
+            for r in stats.read_rows(sorted(partial.glob(f"trials_worker{worker}.csv")))]
+    traces = [{**r, "screw": int(r["screw"]), "seed": int(r["seed"])}
+              for path in sorted(partial.glob(f"trajectories_worker{worker}.csv")) for r in stats.read_csv(path)]
     return rows, traces

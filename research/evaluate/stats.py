@@ -130,6 +130,12 @@ def read_rows(paths: Iterable[str | pathlib.Path]) -> list[dict]:
     return rows
 
 
+def read_csv(path: str | pathlib.Path) -> list[dict]:
+    """The rows of a CSV file (a trajectories.csv, a summary), values as text."""
+    with pathlib.Path(path).open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
 def to_csv(rows: Sequence[dict]) -> str:
     """Rows of dicts (same keys) as CSV text."""
     buf = io.StringIO()

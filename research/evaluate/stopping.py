@@ -6,28 +6,28 @@ written under rule R follow from its trajectories: each trajectory row records t
 stopped on that estimate's arrival (`stop_<field>` for `trial.STOP_FIELDS`, written by `research.evaluate.runner`).
 `replay` walks each trial's estimates in order of arrival, applies R (the servo's own test,
 `research.control.servo.converged`) to the ones so far and, where it first holds, takes the recorded outcome as the
-converged row; a trial where R
-never fires keeps its own ending (timeout or safety stop). Success is judged by `trial.engagement`, the one rule.
+converged row; a trial where R never fires keeps its own ending (timeout or safety stop). Success is judged by
+`trial.engagement`, the one rule.
 
 Which runs can be replayed: a run whose own rule never fires (`control.converge_threshold=0`: every trial runs to
 `control.time_limit`) answers every rule. On a run with a rule of its own, a trial that converged before R would
 have fired has no record of what came after; `replay` refuses it (`Undetermined`).
 
 The replayed rows equal a run of R when a trial's estimates do not depend on which other trials share its
-estimator call: true for a network (a batch padded to a fixed size, each trial's own camera noise) and for any
-estimator at `eval.batch=1`; the noisy oracle draws one stream per worker, so with larger batches its replay is
-another draw of the same noise.
+estimator call: true for a network (a batch padded to a fixed size, each trial's own camera noise), for the oracle
+(its noise is keyed by each row's true offset) and for any estimator at `eval.batch=1`.
 """
 
 from __future__ import annotations
 
-from collections import defaultdict
+from collections import defaultdict, deque
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
-from research.control.servo import CONVERGE_ON, CONVERGED, TIMEOUT, converged
+from research.control.config import CONVERGE_ON
+from research.control.servo import CONVERGED, TIMEOUT, converged
 from research.evaluate import stats
 from research.evaluate.config import EvalConfig
 from research.evaluate.trial import STOP_FIELDS, engagement, succeeded
@@ -36,7 +36,8 @@ from research.evaluate.trial import STOP_FIELDS, engagement, succeeded
 @dataclass(frozen=True)
 class StopRule:
     """Converged once |estimate| < `threshold` (m) for `ticks` consecutive estimates (`on` 'every'), or once the
-    per-axis median of the last `ticks` estimates is (`on` 'median'): the servo's rule (`research.control.servo.converged`)."""
+    per-axis median of the last `ticks` estimates is (`on` 'median'): the servo's rule
+    (`research.control.servo.converged`)."""
 
     threshold: float
     ticks: int
@@ -110,7 +111,7 @@ def _first_stop(estimates: Sequence[dict], trial: dict, rule: StopRule) -> int |
     arrived = [i for i, r in enumerate(estimates) if r["stop_steps"] != ""]
     if trial["reason"] not in (CONVERGED, TIMEOUT):
         arrived = arrived[:-1]
-    recent = []
+    recent: deque[np.ndarray] = deque(maxlen=rule.ticks)  # the servo's window
     for i in arrived:
         recent.append(np.array([float(estimates[i][f"est_{a}_mm"]) for a in "xyz"]) * 1e-3)
         if converged(recent, rule.threshold, rule.ticks, rule.on):

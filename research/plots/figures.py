@@ -11,7 +11,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import pathlib
 from typing import Sequence
@@ -19,6 +18,7 @@ from typing import Sequence
 import numpy as np
 from matplotlib.ticker import MaxNLocator, NullLocator
 
+from research.evaluate.stats import read_csv, wilson_interval
 from research.model.config import ModelConfig
 from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, save
 
@@ -26,11 +26,6 @@ from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, sa
 def read_jsonl(path: pathlib.Path) -> list[dict]:
     """Records of a JSON-lines file (one dict per line)."""
     return [json.loads(line) for line in pathlib.Path(path).read_text().splitlines() if line.strip()]
-
-
-def read_csv(path: pathlib.Path) -> list[dict]:
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def gcw_weights(model: ModelConfig, path: pathlib.Path, source: str) -> pathlib.Path:
@@ -272,8 +267,6 @@ def stop_rules(rows: Sequence[dict], path: pathlib.Path, source: str) -> pathlib
     """SR (trials of all screws pooled, 95% Wilson interval) against the stopping rule's threshold, one line per
     rule kind and count (each of the last N estimates below it: solid; their median: dashed), one panel per model;
     from `research.evaluate.stopping.sweep`'s rows."""
-    from research.evaluate.stats import wilson_interval
-
     models = list(dict.fromkeys(r["model"] for r in rows))
     kinds = sorted({(r["on"], int(r["ticks"])) for r in rows}, key=lambda k: (k[0] != "every", k[1]))
     ticks = sorted({int(r["ticks"]) for r in rows})
