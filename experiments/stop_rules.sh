@@ -24,3 +24,5 @@ for seeds in selection:2000000 test:1000000; do
   .venv/bin/python experiments/stop_rules.py configs/cpu_default.yaml --evals "$out/det_mph" "$out/noise1mm" \
     "$out/noise2mm" --labels det_mph oracle_noise1mm oracle_noise2mm --on every median --out "results/stop_rules/cpu_$split"
 done
+# A replay equals running the rule: the test split's recording against the learning curve's own evaluation.
+.venv/bin/python experiments/check_replay.py runs/stop_rules/test/det_mph "$run/eval"

@@ -115,3 +115,25 @@ def test_the_stop_rules_job_writes_its_table_and_figure_from_a_whole_or_a_cut_sh
     assert {(r["screw"], r["trials"]) for r in cut_rows} == {("M6", "2")}  # the batch that finished
     shutil.rmtree(whole)
     assert job(whole, tmp_path / "none").stderr.startswith("error: no file")
+
+
+def test_check_replay_counts_the_rows_a_replay_reproduces(recording, tmp_path):
+    import pathlib
+    import subprocess
+    import sys
+
+    from research.config import to_yaml
+
+    root = pathlib.Path(__file__).resolve().parent.parent
+    for name, (rows, traces) in (("whole", recording), ("ran", _run(0.002, 3))):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "trials.csv").write_text(stats.to_csv(rows))
+        (tmp_path / name / "trajectories.csv").write_text(stats.to_csv(traces))
+    ran_config = load_config(overrides=["control.converge_threshold=0.002", "control.converge_ticks=3"])
+    (tmp_path / "ran" / "config.yaml").write_text(to_yaml(ran_config))
+    done = subprocess.run([sys.executable, str(root / "experiments" / "check_replay.py"), str(tmp_path / "whole"),
+                           str(tmp_path / "ran")], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and f"identical trial rows: {2 * len(SCREWS)} of {2 * len(SCREWS)}" in done.stdout
+    (tmp_path / "ran" / "config.yaml").write_text(to_yaml(load_config(overrides=["control.converge_ticks=4"])))
+    assert subprocess.run([sys.executable, str(root / "experiments" / "check_replay.py"), str(tmp_path / "whole"),
+                           str(tmp_path / "ran")], capture_output=True, text=True, timeout=300).returncode == 1
