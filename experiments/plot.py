@@ -7,7 +7,9 @@
                                                          metrics (finished or not) -> results/<name>/
     python experiments/plot.py samples CONFIG            close-range validation error against training samples
                                                          seen, per point -> results/<name>/error_vs_samples
-                                                         (.png, .pdf and .md)
+                                                         (.png, .pdf and .md); --points P ... draws only these
+                                                         (e.g. runs validated on the same file), --out STEM
+                                                         writes STEM.{png,pdf,md} instead
 
 (`reproduce.py` draws Table II, Fig. 6 and the error-vs-distance figure of its experiment itself.)
 """
@@ -36,6 +38,8 @@ def main() -> None:
     p.add_argument("figure", choices=["fig5", "ablation", "dataset", "training", "samples"])
     p.add_argument("config", nargs="?", default=None)
     p.add_argument("overrides", nargs="*")
+    p.add_argument("--points", nargs="+", default=None, help="samples: only these points, in this order")
+    p.add_argument("--out", default=None, help="samples: write OUT.{png,pdf,md} (default results/<name>/error_vs_samples)")
     cli.add_traceback_flag(p)
     args = p.parse_args()
     cli.one_line_refusals(args)
@@ -80,15 +84,23 @@ def main() -> None:
         print(out / "training_summary.md")
     elif args.figure == "samples":
         base = load_config(args.config, args.overrides)
-        runs = {name: pathlib.Path(c.run_root) / c.name / "metrics.jsonl" for name, c in
-                sweep_configs(args.config, args.overrides)}
+        points = dict(sweep_configs(args.config, args.overrides))
+        unknown = [name for name in args.points or [] if name not in points]
+        if unknown:
+            sys.exit(f"error: {args.config} has no point {', '.join(unknown)} (its points: {', '.join(points)})")
+        runs = {name: pathlib.Path(points[name].run_root) / points[name].name / "metrics.jsonl"
+                for name in args.points or points}
+        missing = [name for name in args.points or [] if not runs[name].exists()]
+        if missing:
+            sys.exit(f"error: point {', '.join(missing)} has no metrics.jsonl under {base.run_root}/: train it first")
         runs = {name: path for name, path in runs.items() if path.exists()}
         if not runs:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
-        out = pathlib.Path(base.results_dir or f"results/{base.name}")
-        print(figures.error_vs_samples(runs, out / "error_vs_samples", source))
-        (out / "error_vs_samples.md").write_text(figures.samples_summary(runs, source))
-        print(out / "error_vs_samples.md")
+        stem = pathlib.Path(args.out) if args.out else pathlib.Path(base.results_dir or f"results/{base.name}") / "error_vs_samples"
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        print(figures.error_vs_samples(runs, stem, source))
+        stem.with_suffix(".md").write_text(figures.samples_summary(runs, source))
+        print(stem.with_suffix(".md"))
     else:
         from research.plots.dataset import dataset_overview
         from research.pipeline import dataset_path

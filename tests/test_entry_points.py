@@ -108,3 +108,31 @@ def test_eval_table_compares_two_trainings_of_one_model_under_their_labels(tmp_p
                                 for line in paired), paired
     refused = run("eval_table.py", "--trials", a, b, "--labels", "first")
     assert refused.returncode == 1 and refused.stderr.strip() == "error: --labels names 1 models for 2 trials files"
+
+
+def _write_metrics(run_dir: pathlib.Path, errors_mm: list[float]) -> None:
+    """A metrics.jsonl with one record an epoch, as the trainer writes them (the fields the samples figure reads)."""
+    import json
+    run_dir.mkdir(parents=True)
+    lines = [{"epoch": i + 1, "train/samples_seen": 1000 * (i + 1), "train/groups_seen": 60 * (i + 1),
+              "val/err_mm_close": e, "val/err_mm": 3 * e, "train/err_mm_close": e, "val/zero_err_mm_close": 6.5,
+              "samples_per_s": 100.0} for i, e in enumerate(errors_mm)]
+    (run_dir / "metrics.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+
+
+def test_the_samples_figure_draws_the_named_points_only_and_refuses_unknown_ones(tmp_path):
+    _write_metrics(tmp_path / "paper_online-file_40", [2.0, 1.8])
+    _write_metrics(tmp_path / "paper_online-online_40", [1.9, 1.5])
+    _write_metrics(tmp_path / "paper_online-online_40_dense4", [1.0, 0.9])   # another val file: left out
+    out = tmp_path / "fig" / "online_vs_file"
+    done = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}",
+               "--points", "online_40", "file_40", "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert out.with_suffix(".png").exists() and out.with_suffix(".pdf").exists()
+    rows = [line.split("|")[1].strip() for line in out.with_suffix(".md").read_text().splitlines()
+            if line.startswith("| ") and not line.startswith("| run")]
+    assert rows == ["online_40", "file_40"]
+    refused = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "onlin_40")
+    assert refused.returncode == 1 and "has no point onlin_40" in refused.stderr
+    unfinished = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_long")
+    assert unfinished.returncode == 1 and "online_long has no metrics.jsonl" in unfinished.stderr
