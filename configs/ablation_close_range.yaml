@@ -4,6 +4,9 @@
 # compare the estimation-error table per distance bin and the closed loop, not the |d| < 16 mm mean.
 #   python experiments/sweep.py configs/ablation_close_range.yaml && python experiments/plot.py ablation configs/ablation_close_range.yaml
 # Machine: 2 CPU cores. Time: ~2 x 12 min (bands adopts the CPU default's DET-MPH).
+# Last result (results/ablations/ablation_close_range*): open-loop median error at 0-2 mm 1.52 / 1.22 / 1.33 mm,
+# 2-4 mm 2.58 / 2.20 / 2.18 (bands / dense4 / dense2), worse beyond 32 mm; closed loop unchanged (SR 0-2 of 90:
+# the servo stops 5-7 mm off, a bias the denser close range does not remove at this scale).
 base: cpu_ablation.yaml
 name: ablation_close_range
 sweep:
