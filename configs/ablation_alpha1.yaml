@@ -4,7 +4,7 @@
 #
 # Machine: 2 CPU cores. Expected time: ~3 x 7 min (alpha 1.6 adopts the CPU default's DET-MPH training).
 # Last result: results/ablations/ablation_alpha1.png. Open-loop test error for |d| < 16 mm
-# 5.0 / 4.9 / 5.3 mm for alpha1 1.0 / 1.6 / 2.5; SR 10-27 / 17-30 / 17-20%: differences within noise.
+# 5.0 / 5.1 / 5.3 mm for alpha1 1.0 / 1.6 / 2.5; SR 3 / 2 / 2 of 90 (most time out): differences within noise.
 base: cpu_ablation.yaml
 name: ablation_alpha1
 sweep:
