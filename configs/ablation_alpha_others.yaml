@@ -4,8 +4,8 @@
 #
 # Machine: 2 CPU cores. Expected time: ~2 x 7 min (alpha 1 adopts the CPU default's DET-MPH training).
 # Last result: results/ablations/ablation_alpha_others.png. Open-loop test error for
-# |d| < 16 mm 4.8 / 4.9 / 5.7 mm for alpha 0.5 / 1 / 2; SR 13-23 / 17-30 / 13-20%: alpha 2 (narrower
-# weights) is worst at close range, 0.5 and 1 are within noise.
+# |d| < 16 mm 5.0 / 5.1 / 5.5 mm for alpha 0.5 / 1 / 2; SR 4 / 2 / 1 of 90 (most time out): alpha 2
+# (narrower weights) is worst at close range, 0.5 and 1 are within noise.
 base: cpu_ablation.yaml
 name: ablation_alpha_others
 sweep:
