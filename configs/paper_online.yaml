@@ -1,13 +1,11 @@
 # DET-MPH (320x240) trained online on fresh groups against the 300-group file; data, training and closed loop
-# rendered by MuJoCo Warp; every point validates on the file's val split. GPU, after staging, one warm machine:
-#   CONFIG=configs/paper_online.yaml BUDGET_S=570 bash experiments/gpu/paper_run.sh train file online, then eval;
-#   online_40: `... BUDGET_S=420 paper_run.sh train online_40`, then `BUDGET_S=480 ... eval online_40`;
-#   online_long(_nobench, _beside), 120 epochs: the train call twice (it resumes), then eval. Here:
-#   python experiments/reproduce.py configs/paper_online.yaml; python experiments/plot.py samples configs/paper_online.yaml
-# Expected time on one H100: data ~2 min, file + online side by side ~4 min, the long ones ~12 min, 30 trials/screw
-# ~4 min (up to ~8 with paper.yaml's eval.record_whole_trials; a cut-short evaluation goes on in the next call).
-# Expected result (results/paper_online/): val error |d| < 16 mm online 1.58 mm, file 1.77 (zero 6.49) at 20
-# epochs; the long points and the closed loop not yet run.
+# rendered by MuJoCo Warp; points validate on the file's val split (online_40_dense4 on its own, denser file).
+# GPU, after staging: CONFIG=configs/paper_online.yaml BUDGET_S=560 bash experiments/gpu/paper_run.sh train POINT ...
+#   (again on the same warm machine until trained: it resumes), then `... eval POINT ...`; collect with --run-root
+#   results/paper_online/runs. Here: python experiments/plot.py samples configs/paper_online.yaml run_root=results/paper_online/runs
+# Expected time on one H100: data ~2 min; file + online side by side ~4 min at 20 epochs, ~2x at 40, ~6x at 120;
+#   30 trials/screw ~4 min (up to ~8 with paper.yaml's eval.record_whole_trials).
+# Expected result (results/paper_online/): val error |d| < 16 mm online 1.58 mm, file 1.77 (zero 6.49) at 20 epochs.
 base: paper.yaml
 name: paper_online
 data:
