@@ -2,8 +2,9 @@
 # against one shared gain of 20 1/m for every head.
 #   python experiments/sweep.py configs/ablation_gain.yaml && python experiments/plot.py ablation configs/ablation_gain.yaml
 # Machine: 2 CPU cores. Time: ~37 min (sph_gain20 and mph_inverse_mu adopt the CPU default's trainings).
-# Last result (results/ablations/ablation_gain.*): per-head gains 1/mu beat one shared gain for DET-MPH (4.9
-# against 5.9 mm at close range); DET-SPH does not beat predicting zero at any gain at this scale.
+# Last result (results/ablations/ablation_gain.*): per-head gains 1/mu beat one shared gain for DET-MPH (5.1
+# against 5.8 mm test close-range error); DET-SPH (7.1 / 6.4 / 6.6 mm at gain 10 / 20 / 40) does not beat
+# predicting zero (6.4) at any gain at this scale; SR 0-5 of 90 everywhere (most trials time out).
 base: cpu_ablation.yaml
 name: ablation_gain
 sweep:
