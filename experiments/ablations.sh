@@ -7,7 +7,7 @@
 # Machine: 2 CPU cores. Expected time: ~6 min a trained point (6 epochs + 30 trials), ~24 distinct points.
 set -euo pipefail
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(heads close_range alpha1 alpha_others gain loss_k realism resolution)
+[ ${#names[@]} -gt 0 ] || names=(heads close_range alpha1 alpha_others gain loss_k realism resolution coverage)
 for name in "${names[@]}"; do
   config=configs/ablation_$name.yaml
   [ -f "$config" ] || { echo "ablations.sh: no $config" >&2; exit 2; }
