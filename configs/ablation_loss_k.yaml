@@ -4,8 +4,8 @@
 #
 # Machine: 2 CPU cores. Expected time: ~3 x 7 min (k = 1 adopts the CPU default's DET-MPH training).
 # Last result: results/ablations/ablation_loss_k.png. Open-loop test error for |d| < 16 mm
-# 5.7 / 4.9 / 5.0 mm and over all distances 20.4 / 16.2 / 14.3 mm for k = 0.3 / 1 / 3; SR 10-27 / 17-30 /
-# 23-33% (30 trials per screw): a larger distance weight helps the far range; k = 0.3 is worst.
+# 5.7 / 5.1 / 4.4 mm and over all distances 20.8 / 16.4 / 14.0 mm for k = 0.3 / 1 / 3; converged 6 / 12 / 55
+# and SR 1 / 2 / 7 of 90: k = 3 is best at every range and the only point whose trials mostly converge.
 base: cpu_ablation.yaml
 name: ablation_loss_k
 sweep:

@@ -27,6 +27,7 @@ sweep:
   online_40: [model.name=det_mph, train.source=online, train.epochs=40]     # paper.yaml's 40 epochs, online (2x `online`)
   online_40_dense4: [model.name=det_mph, train.source=online, train.epochs=40,  # ~10% of the points within 2 mm
                      "data.band_edges=[0.0,0.004,0.016,0.032,0.064,0.128]"]  # against 3% (its own val file)
+  online_40_k3: [model.name=det_mph, train.source=online, train.epochs=40, train.loss_k=3.0]  # the CPU's best k
   online_long: [model.name=det_mph, train.source=online, train.epochs=120]   # 6x the samples: 7200 fresh groups
   online_long_nobench: [model.name=det_mph, train.source=online, train.epochs=120, train.benchmark_weight=0]  # do the
                                     # benchmark samples (label 0, ~5%, more than the data within 2 mm) teach a snap to 0?
