@@ -84,6 +84,7 @@ def test_training_groups_are_never_validation_or_test_groups(source, val_file):
 
 
 def test_each_batch_samples_the_buffer_without_replacement_within_a_round(source):
+    source.start_round(0)  # the module's source is shared: this test must not rely on another having filled it
     rows = source.rows(0)
     assert rows.shape == (3, 8) and len(np.unique(rows)) == rows.size  # 24 draws of >= 24 buffered samples
     valid = {s * source.capacity + i for s, n in enumerate(source.sizes) for i in range(n)}

@@ -132,6 +132,8 @@ class OnlineSource:
         """Buffer rows of round `round_index`'s steps, (steps_per_round, batch_size): successive permutations of
         every sample in the buffer, from seed stream "shuffle" (ONLINE, round)."""
         valid = np.concatenate([slot * self.capacity + np.arange(n) for slot, n in enumerate(self.sizes)])
+        if not len(valid):
+            raise RuntimeError("OnlineSource.rows: the buffer holds no samples (call start_round first)")
         rng = stream(self.config.seed, "shuffle", ONLINE, round_index)
         need = self.plan.steps_per_round * self.plan.batch_size
         order = np.concatenate([rng.permutation(valid) for _ in range(-(-need // len(valid)))])
