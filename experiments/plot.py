@@ -85,15 +85,16 @@ def main() -> None:
     elif args.figure == "samples":
         base = load_config(args.config, args.overrides)
         points = dict(sweep_configs(args.config, args.overrides))
-        unknown = [name for name in args.points or [] if name not in points]
+        named = args.points or []
+        unknown = [name for name in named if name not in points]
         if unknown:
             sys.exit(f"error: {args.config} has no point {', '.join(unknown)} (its points: {', '.join(points)})")
         runs = {name: pathlib.Path(points[name].run_root) / points[name].name / "metrics.jsonl"
-                for name in args.points or points}
-        missing = [name for name in args.points or [] if not runs[name].exists()]
+                for name in named or points}
+        missing = [name for name in named if not runs[name].exists()]
         if missing:
             sys.exit(f"error: point {', '.join(missing)} has no metrics.jsonl under {base.run_root}/: train it first")
-        runs = {name: path for name, path in runs.items() if path.exists()}
+        runs = {name: path for name, path in runs.items() if path.exists()}  # all points: the trained ones
         if not runs:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
         stem = pathlib.Path(args.out) if args.out else pathlib.Path(base.results_dir or f"results/{base.name}") / "error_vs_samples"

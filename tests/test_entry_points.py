@@ -1,6 +1,7 @@
 """The entry points as a user meets them: a refusal is one line 'error: ...' with exit status 1 (the
 traceback on request), and `generate.py` neither mixes nor silently discards an interrupted dataset."""
 
+import json
 import pathlib
 import subprocess
 import sys
@@ -112,7 +113,6 @@ def test_eval_table_compares_two_trainings_of_one_model_under_their_labels(tmp_p
 
 def _write_metrics(run_dir: pathlib.Path, errors_mm: list[float]) -> None:
     """A metrics.jsonl with one record an epoch, as the trainer writes them (the fields the samples figure reads)."""
-    import json
     run_dir.mkdir(parents=True)
     lines = [{"epoch": i + 1, "train/samples_seen": 1000 * (i + 1), "train/groups_seen": 60 * (i + 1),
               "val/err_mm_close": e, "val/err_mm": 3 * e, "train/err_mm_close": e, "val/zero_err_mm_close": 6.5,
