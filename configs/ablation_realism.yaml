@@ -2,8 +2,8 @@
 # and encoder resolution (12, 14 default, 18 bits). Each point has its own dataset; trials use the same seeds.
 #   python experiments/sweep.py configs/ablation_realism.yaml && python experiments/plot.py ablation configs/ablation_realism.yaml
 # Machine: 2 CPU cores. Time: ~40 min (calib3mrad adopts the CPU default's DET-MPH).
-# Last result (results/ablations/ablation_realism.*): no knob moves the close-range error (4.85-5.10 mm); the
-# labels' own errors (label_error.md: 0.02-0.4 mm at close range) are an order below the network's.
+# Last result (results/ablations/ablation_realism.*): no knob moves the close-range error (5.03-5.23 mm, zero 6.4);
+# the labels' own errors (label_error.md: 0.02-0.4 mm at close range) are an order below the network's.
 base: cpu_ablation.yaml
 name: ablation_realism
 sweep:
