@@ -108,6 +108,22 @@ def test_learning_rate_schedule():
     assert float(learning_rate(load_config().train, 100)(50)) == 1e-5  # the paper's constant 1e-5
 
 
+def test_learning_rate_scales_with_the_batch():
+    """sqrt: 4x the base batch doubles the peak; linear: 8x multiplies it by 8; none leaves it; the warm-up ends
+    at the scaled peak; a scaled peak outside (0, 1) is refused naming the key."""
+    def peak(*overrides):
+        cfg = load_config(None, ["train.lr=1e-4", "train.warmup_steps=10", "train.lr_base_batch=32", *overrides]).train
+        return float(learning_rate(cfg, 100)(10))
+    assert np.isclose(peak("train.batch_size=32", "train.lr_scaling=sqrt"), 1e-4)
+    assert np.isclose(peak("train.batch_size=128", "train.lr_scaling=sqrt"), 2e-4)
+    assert np.isclose(peak("train.batch_size=256", "train.lr_scaling=linear"), 8e-4)
+    assert np.isclose(peak("train.batch_size=256"), 1e-4)
+    with pytest.raises(ConfigError, match="train.lr"):
+        load_config(None, ["train.lr=0.5", "train.batch_size=256", "train.lr_scaling=linear"])
+    with pytest.raises(ConfigError, match="train.lr_scaling"):
+        load_config(None, ["train.lr_scaling=cubic"])
+
+
 def test_epoch_metrics_by_hand():
     """Two heads (mu 5 and 20 mm), three samples and a padding row; every summary value checked by hand."""
     spec = head_spec(load_config(None, ["model.name=det_mph", "model.head_mu=[0.005,0.02]",
@@ -125,6 +141,7 @@ def test_epoch_metrics_by_hand():
     assert out["val/samples"] == 3 and np.isclose(out["val/err_mm"], (1 + 3 + 10) / 3, atol=1e-4)
     assert np.isclose(out["val/err_mm_close"], (1 + 3) / 2, atol=1e-4)     # |d| < 16 mm: the first two
     assert np.isclose(out["val/zero_err_mm_close"], (3 + 12) / 2, atol=1e-4)  # predicting zero: mean |d|
+    assert np.isnan(out["val/err_mm_near"])  # 0 < |d| < 2 mm: only the 1 mm padding row, which does not count
     assert np.isclose(out["val/err_mm_head1"], 1, atol=1e-4) and np.isclose(out["val/err_mm_head2"], 6.5, atol=1e-4)
     assert out["val/conf_acc"] == 1.0
 

@@ -21,6 +21,7 @@ from matplotlib.ticker import MaxNLocator, NullLocator
 from research.evaluate.stats import read_csv, wilson_interval
 from research.model.config import ModelConfig
 from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, save
+from research.train.plateau import plateau
 
 
 def read_jsonl(path: pathlib.Path) -> list[dict]:
@@ -93,30 +94,36 @@ def error_vs_samples(runs: dict[str, pathlib.Path], path: pathlib.Path, source: 
     ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
     for i, level in enumerate(sorted(zero_levels)):
         ax.axhline(level, color="0.4", lw=1.0, ls="--", label="predict zero" if i == 0 else None)
-    ax.set(xlabel="training samples seen (thousands)", ylabel="val error, |d| < 16 mm (mm)", yscale="log",
+    ax.set(xlabel="training samples seen (thousands)", ylabel="val error, |d| < 16 mm (mm)", xscale="log", yscale="log",
            title="close-range validation error against samples seen")
     ax.legend()
     return save(fig, path, source)
 
 
 def samples_summary(runs: dict[str, pathlib.Path], source: str) -> str:
-    """Markdown: per run, the close-range validation error (mm) at its last epoch and at its best, the samples
-    and distinct groups it had seen by then, beside predicting zero's error on the same samples."""
+    """Markdown: per run, the close-range validation error (mm) at its last epoch and at its best, the error at
+    0 < |d| < 2 mm, the samples and distinct groups it had seen by then, beside predicting zero's error on the same
+    samples, and the plateau rule's reading (research.train.plateau)."""
     lines = ["# Close-range validation error against training samples seen (|d| < 16 mm)", "",
              f"Made by `{source}` from each run's metrics.jsonl.", "",
              "| run | epochs | samples seen | distinct groups seen | val err_mm_close, last (best, epoch) | "
-             "val err_mm, last | train err_mm_close, last | val: predicting zero | samples/s |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "val err_mm_near (0-2 mm), last | val err_mm, last | train err_mm_close, last | val: predicting zero | "
+             "last quarter: drop (plateau < 5%) | samples/s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, metrics in runs.items():
         r = [x for x in read_jsonl(metrics) if "val/err_mm_close" in x and "train/samples_seen" in x]
         if not r:
             continue
         last, best = r[-1], min(r, key=lambda x: x["val/err_mm_close"])
         rate = np.median([x["samples_per_s"] for x in r[1:]] or [r[0]["samples_per_s"]])
+        near = f"{last['val/err_mm_near']:.2f}" if "val/err_mm_near" in last else "not logged"
+        reading = (plateau([x["train/samples_seen"] for x in r], [x["val/err_mm_close"] for x in r])
+                   if len(r) > 1 else None)
+        verdict = "-" if reading is None else f"{reading.drop:.0%} ({'plateaued' if reading.plateaued else 'falling'})"
         lines.append(f"| {name} | {last['epoch']} | {last['train/samples_seen']} | {last['train/groups_seen']} | "
-                     f"{last['val/err_mm_close']:.2f} ({best['val/err_mm_close']:.2f}, {best['epoch']}) | "
+                     f"{last['val/err_mm_close']:.2f} ({best['val/err_mm_close']:.2f}, {best['epoch']}) | {near} | "
                      f"{last['val/err_mm']:.2f} | {last['train/err_mm_close']:.2f} | {last['val/zero_err_mm_close']:.2f} | "
-                     f"{rate:.0f} |")
+                     f"{verdict} | {rate:.0f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -8,6 +8,7 @@ from research._validate import require
 from research.data.config import OnlineConfig
 
 SOURCES = ("file", "online")
+LR_SCALINGS = {"none": 0.0, "sqrt": 0.5, "linear": 1.0}  # exponent of batch_size / lr_base_batch
 
 
 @dataclass
@@ -16,7 +17,11 @@ class TrainConfig:
 
     epochs: int = 125
     batch_size: int = 32
-    lr: float = 1e-5
+    lr: float = 1e-5  # peak learning rate at batch `lr_base_batch` (see `lr_scaling`)
+    # How the peak learning rate follows train.batch_size: 'none' (lr as given), 'sqrt' (lr x sqrt(batch /
+    # lr_base_batch), the square-root rule for Adam) or 'linear' (lr x batch / lr_base_batch).
+    lr_scaling: str = "none"
+    lr_base_batch: int = 32
     weight_decay: float = 1e-4
     warmup_steps: int = 0
     schedule: str = "constant"  # 'constant' (paper) or 'cosine'
@@ -41,6 +46,11 @@ class TrainConfig:
         require(self.epochs >= 1, "train.epochs", f"must be >= 1, got {self.epochs}")
         require(self.batch_size >= 1, "train.batch_size", f"must be >= 1, got {self.batch_size}")
         require(0 < self.lr < 1, "train.lr", f"must be in (0, 1), got {self.lr}")
+        require(self.lr_scaling in LR_SCALINGS, "train.lr_scaling",
+                f"must be one of {LR_SCALINGS}, got {self.lr_scaling!r}")
+        require(self.lr_base_batch >= 1, "train.lr_base_batch", f"must be >= 1, got {self.lr_base_batch}")
+        require(0 < self.peak_lr < 1, "train.lr", f"scaled to batch {self.batch_size} ({self.lr_scaling}) gives "
+                f"{self.peak_lr:g}, outside (0, 1)")
         require(self.weight_decay >= 0, "train.weight_decay", "must be >= 0")
         require(self.warmup_steps >= 0, "train.warmup_steps", "must be >= 0")
         require(self.schedule in ("constant", "cosine"), "train.schedule",
@@ -56,3 +66,8 @@ class TrainConfig:
         require(self.source in SOURCES, "train.source", f"must be one of {SOURCES}, got {self.source!r}")
         require(self.source == "file" or not self.distributed, "train.source",
                 "online training runs in one process: set train.distributed=false or train.source=file")
+
+    @property
+    def peak_lr(self) -> float:
+        """The learning rate after warm-up: `lr` x (batch_size / lr_base_batch) ** {none: 0, sqrt: 0.5, linear: 1}."""
+        return self.lr * (self.batch_size / self.lr_base_batch) ** LR_SCALINGS[self.lr_scaling]

@@ -8,6 +8,7 @@ Keys of a summary (prefixed 'train/' or 'val/' in metrics.jsonl):
     err_mm      mean |decoded - label| in mm
     err_mm_head{h}  the same over samples whose |label| lies in head h's band (h = 1..n_h)
     err_mm_close    the same over samples with |label| < 16 mm (paper Fig. 6b)
+    err_mm_near     the same over samples with 0 < |label| < 2 mm (the last millimetres; benchmarks excluded)
     zero_err_mm_close  the error of always predicting zero over those samples (mean |label| in mm): the
                     level err_mm_close must fall below for the network to have learnt the close range
     samples     number of samples
@@ -23,6 +24,7 @@ import numpy as np
 from research.loss import HeadSpec, band, decode
 
 CLOSE_RANGE_M = 0.016
+NEAR_RANGE_M = 0.002
 
 
 def batch_sums(out: dict[str, jax.Array], terms: dict[str, jax.Array], label: jax.Array, weight: jax.Array,
@@ -33,6 +35,7 @@ def batch_sums(out: dict[str, jax.Array], terms: dict[str, jax.Array], label: ja
     err_mm = 1000.0 * jnp.linalg.norm(decode(out, spec) - label, axis=-1)
     in_band = jax.nn.one_hot(truth, spec.n) * weight[:, None]
     close = (distance < CLOSE_RANGE_M) * weight
+    near = ((distance > 0) & (distance < NEAR_RANGE_M)) * weight
     return {
         "samples": jnp.sum(weight),
         "loss": jnp.sum(weight * (terms["ce"] + k * terms["dist"])),
@@ -45,6 +48,8 @@ def batch_sums(out: dict[str, jax.Array], terms: dict[str, jax.Array], label: ja
         "close_err_mm": jnp.sum(close * err_mm),
         "close_samples": jnp.sum(close),
         "close_zero_err_mm": jnp.sum(close * 1000.0 * distance),
+        "near_err_mm": jnp.sum(near * err_mm),
+        "near_samples": jnp.sum(near),
     }
 
 
@@ -67,6 +72,7 @@ def summarise(total: dict | None, prefix: str) -> dict[str, float]:
     for h, (err, count) in enumerate(zip(s["band_err_mm"], s["band_samples"]), start=1):
         out[f"err_mm_head{h}"] = _mean(err, count)
     out["err_mm_close"] = _mean(s["close_err_mm"], s["close_samples"])
+    out["err_mm_near"] = _mean(s["near_err_mm"], s["near_samples"])
     out["zero_err_mm_close"] = _mean(s["close_zero_err_mm"], s["close_samples"])
     out["samples"] = int(n)
     return {f"{prefix}/{key}": value for key, value in out.items()}

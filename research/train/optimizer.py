@@ -9,15 +9,16 @@ from research.train.config import TrainConfig
 
 
 def learning_rate(cfg: TrainConfig, total_steps: int) -> optax.Schedule:
-    """Linear warm-up from 0 over `warmup_steps`, then constant or cosine decay to 0 at `total_steps`."""
+    """Linear warm-up from 0 over `warmup_steps`, then `cfg.peak_lr` (lr scaled with the batch, `lr_scaling`)
+    constant or decaying on a cosine to 0 at `total_steps`."""
     warmup = min(cfg.warmup_steps, max(total_steps - 1, 0))
     if cfg.schedule == "cosine":
-        after = optax.cosine_decay_schedule(cfg.lr, max(total_steps - warmup, 1))
+        after = optax.cosine_decay_schedule(cfg.peak_lr, max(total_steps - warmup, 1))
     else:
-        after = optax.constant_schedule(cfg.lr)
+        after = optax.constant_schedule(cfg.peak_lr)
     if warmup == 0:
         return after
-    return optax.join_schedules([optax.linear_schedule(0.0, cfg.lr, warmup), after], [warmup])
+    return optax.join_schedules([optax.linear_schedule(0.0, cfg.peak_lr, warmup), after], [warmup])
 
 
 def make_optimizer(cfg: TrainConfig, total_steps: int) -> optax.GradientTransformation:
