@@ -9,7 +9,8 @@
                                                          seen, per point -> results/<name>/error_vs_samples
                                                          (.png, .pdf and .md); --points P ... draws only these
                                                          (e.g. runs validated on the same file), --out STEM
-                                                         writes STEM.{png,pdf,md} instead
+                                                         writes STEM.{png,pdf,md} instead; --bench ONLINE.json
+                                                         (bench_online.py's) adds a panel against GPU minutes
 
 (`reproduce.py` draws Table II, Fig. 6 and the error-vs-distance figure of its experiment itself.)
 """
@@ -40,6 +41,9 @@ def main() -> None:
     p.add_argument("overrides", nargs="*")
     p.add_argument("--points", nargs="+", default=None, help="samples: only these points, in this order")
     p.add_argument("--out", default=None, help="samples: write OUT.{png,pdf,md} (default results/<name>/error_vs_samples)")
+    p.add_argument("--bench", default=None, metavar="ONLINE.json",
+                   help="samples: bench_online.py's rows, for a panel against GPU minutes (each run at the online "
+                        "rate of the row with its batch, reuse and groups per batch)")
     cli.add_traceback_flag(p)
     args = p.parse_args()
     cli.one_line_refusals(args)
@@ -99,8 +103,9 @@ def main() -> None:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
         stem = pathlib.Path(args.out) if args.out else pathlib.Path(base.results_dir or f"results/{base.name}") / "error_vs_samples"
         stem.parent.mkdir(parents=True, exist_ok=True)
-        print(figures.error_vs_samples(runs, stem, source))
-        stem.with_suffix(".md").write_text(figures.samples_summary(runs, source))
+        rates = online_rates(args.bench, {name: points[name] for name in runs}) if args.bench else None
+        print(figures.error_vs_samples(runs, stem, source, rates))
+        stem.with_suffix(".md").write_text(figures.samples_summary(runs, source, rates))
         print(stem.with_suffix(".md"))
     else:
         from research.plots.dataset import dataset_overview
@@ -108,6 +113,27 @@ def main() -> None:
 
         config = load_config(args.config, args.overrides)
         print(dataset_overview(dataset_path(config), pathlib.Path("results/figures/dataset_overview"), source))
+
+
+def online_rates(bench: str, configs: dict) -> dict[str, float]:
+    """Online samples/s alone on the card of each online run, from the bench_online.py row of its recipe
+    (resolution, batch, reuse, groups per batch); a run without such a row is refused by name."""
+    from research.data.online import online_plan
+
+    rows = json.loads(pathlib.Path(bench).read_text())["rows"]
+    rates = {}
+    for name, config in configs.items():
+        if config.train.source != "online":
+            sys.exit(f"error: --bench: point {name} does not train online")
+        plan = online_plan(config)
+        want = (f"{plan.image_shape[0]}x{plan.image_shape[1]}", config.train.batch_size, config.train.online.reuse,
+                plan.batch_groups)
+        match = [r for r in rows if (r["resolution"], r["batch"], r["reuse"], r["batch_groups"]) == want]
+        if not match:
+            sys.exit(f"error: --bench {bench} has no row for point {name} (resolution, batch, reuse, groups per "
+                     f"batch = {want})")
+        rates[name] = match[0]["online_samples_s"]
+    return rates
 
 
 if __name__ == "__main__":

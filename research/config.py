@@ -52,10 +52,12 @@ class Config:
             require(self.data.pipeline == "device", "data.pipeline",
                     "train.source=online draws its groups from the device executor: set data.pipeline=device "
                     "(and data.renderer=warp)")
+            stream = self.train.online.batch_groups or self.data.batch_groups
             for key in ("buffer_groups", "epoch_groups"):
                 value = getattr(self.train.online, key)
-                require(value % self.data.batch_groups == 0, f"train.online.{key}",
-                        f"must be a whole number of data.batch_groups ({self.data.batch_groups}), got {value}")
+                require(value % stream == 0, f"train.online.{key}",
+                        f"must be a whole number of the stream's batch_groups ({stream}: train.online.batch_groups, "
+                        f"or data.batch_groups where that is 0), got {value}")
         _require_finite(self)
 
 

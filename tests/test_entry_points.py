@@ -136,3 +136,26 @@ def test_the_samples_figure_draws_the_named_points_only_and_refuses_unknown_ones
     assert refused.returncode == 1 and "has no point onlin_40" in refused.stderr
     unfinished = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_long")
     assert unfinished.returncode == 1 and "online_long has no metrics.jsonl" in unfinished.stderr
+
+
+def test_the_samples_figure_puts_online_runs_against_gpu_minutes_from_the_benchmark(tmp_path):
+    """--bench: each online run at its own recipe's row (online_40: batch 32, reuse 4, 60 groups a batch, 240x320),
+    2000 samples at 100 samples/s alone = 0.3 min; a run with no row, or trained from the file, is refused."""
+    _write_metrics(tmp_path / "paper_online-online_40", [1.9, 1.5])
+    _write_metrics(tmp_path / "paper_online-file_40", [2.0, 1.8])
+    row = {"resolution": "240x320", "batch": 32, "reuse": 4.0, "batch_groups": 60, "online_samples_s": 100.0}
+    bench = tmp_path / "online_train.json"
+    bench.write_text(json.dumps({"card": "test", "command": "-", "rows": [row]}))
+    out = tmp_path / "fig" / "minutes"
+    done = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_40",
+               "--bench", bench, "--out", out)
+    assert done.returncode == 0, done.stderr
+    line = next(x for x in out.with_suffix(".md").read_text().splitlines() if x.startswith("| online_40 "))
+    assert line.rstrip().endswith("| 100 | 0.3 |")
+    refused = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "file_40",
+                  "--bench", bench, "--out", out)
+    assert refused.returncode == 1 and "file_40 does not train online" in refused.stderr
+    bench.write_text(json.dumps({"card": "test", "command": "-", "rows": [{**row, "batch": 256}]}))
+    missing = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_40",
+                  "--bench", bench, "--out", out)
+    assert missing.returncode == 1 and "no row for point online_40" in missing.stderr

@@ -58,6 +58,23 @@ def test_plan_counts_the_stream():
     assert [p.groups_seen(r) for r in (0, 1, 2)] == [0, 6, 9]
 
 
+def test_the_stream_has_its_own_batch_size_and_leaves_the_files_key_alone():
+    """train.online.batch_groups=6 over the file's data.batch_groups=3: one slot of 6 groups, twice the steps a
+    round, a batch capacity for 6 groups; the dataset key is the file's; buffer and epoch must be multiples of 6."""
+    from research.data.device import batch_capacity
+    from research.data.online import stream_data
+    from research.pipeline import dataset_key
+
+    base = load_config(overrides=ONLINE)
+    config = load_config(overrides=[*ONLINE, "train.online.batch_groups=6", "train.online.epoch_groups=6"])
+    p = online_plan(config)
+    assert (p.batch_groups, p.slots, p.rounds_per_epoch, p.steps_per_round) == (6, 1, 1, 7)  # round(2*6*4.5/8)
+    assert p.groups_of(0) == (6, 12) and p.capacity == batch_capacity(stream_data(config)) > online_plan(base).capacity
+    assert dataset_key(config) == dataset_key(base)
+    with pytest.raises(ConfigError, match="train.online.epoch_groups.*batch_groups \\(6"):
+        load_config(overrides=[*ONLINE, "train.online.batch_groups=6"])  # epoch_groups=3
+
+
 @pytest.fixture(scope="module")
 def source():
     return OnlineSource(load_config(overrides=ONLINE), split_sharding())

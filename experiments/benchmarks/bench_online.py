@@ -3,9 +3,11 @@ same step fed by the online source (`train.source: online`), and the device gene
 
     python experiments/benchmarks/bench_online.py [CONFIG.yaml] [dotted.key=value ...]
         [--rows SCALE:BATCH:REUSE:GROUPS ...] [--rounds 3] [--out results/bench/online_train]
+    python experiments/benchmarks/bench_online.py --table-from results/bench/online_train.json   (the table again)
 
 Each row: `scene.image_scale` SCALE (0.5: 320x240, 1.0: 640x480), `train.batch_size` BATCH,
-`train.online.reuse` REUSE, `data.batch_groups` GROUPS (the generated batch; the buffer holds two of them).
+`train.online.reuse` REUSE, `train.online.batch_groups` GROUPS (the generated batch; the buffer holds two of
+them).
 Columns, each timed after a first compiling pass:
 - train only: `--steps` train steps on one random batch already on the device, dispatched back to back;
 - online: the trainer's loop over `--rounds` rounds of the online source (each generates one fresh batch into
@@ -46,7 +48,7 @@ DEVICE = ["data.pipeline=device", "data.renderer=warp", "train.source=online"]
 
 def row_config(base, scale: float, batch: int, reuse: float, groups: int):
     return replace(base, [*DEVICE, f"scene.image_scale={scale}", f"train.batch_size={batch}",
-                          f"train.online.reuse={reuse}", f"data.batch_groups={groups}",
+                          f"train.online.reuse={reuse}", f"train.online.batch_groups={groups}",
                           f"train.online.buffer_groups={2 * groups}", f"train.online.epoch_groups={groups}"])
 
 
@@ -98,26 +100,42 @@ def measure(config, rounds: int, steps_only: int) -> dict:
     for b in range(2):
         first = source.plan.groups_of(2 + rounds + source.plan.slots + b)[0]
         start = time.perf_counter()
-        samples = source.device.samples(first, first + config.data.batch_groups).block_until_ready()
+        samples = source.device.samples(first, first + source.plan.batch_groups).block_until_ready()
         rates.append(int(np.sum(samples.group_sizes)) / (time.perf_counter() - start))
     generator = rates[-1]
     phase("generator (2 batches)")
     source.release()
     h, w = source_shape
     return {"resolution": f"{h}x{w}", "batch": config.train.batch_size, "reuse": config.train.online.reuse,
-            "batch_groups": config.data.batch_groups, "steps_per_round": source.plan.steps_per_round,
+            "batch_groups": source.plan.batch_groups, "steps_per_round": source.plan.steps_per_round,
             "rounds": rounds, "train_only_samples_s": train_only, "online_samples_s": online,
             "generator_samples_s": generator, "online_over_train_only": online / train_only}
 
 
+def serial_rate(row: dict) -> float:
+    """Train-step samples/s if each round's generation and its steps ran one after the other: a round trains
+    `reuse` samples per generated one, so 1 / (1 / train_only + 1 / (reuse * generator))."""
+    return 1.0 / (1.0 / row["train_only_samples_s"] + 1.0 / (row["reuse"] * row["generator_samples_s"]))
+
+
+def bound(row: dict) -> str:
+    """What holds the online rate down: the generator where its time is over a third of the serial round."""
+    generator_share = serial_rate(row) / (row["reuse"] * row["generator_samples_s"])
+    return f"generator ({generator_share:.0%} of a round)" if generator_share > 1 / 3 else "train step"
+
+
 def markdown(card: str, rows: list[dict], command: str) -> str:
     lines = [f"# Online training throughput ({card})", "", f"Command: `{command}`", "",
-             "| resolution | batch | reuse | groups per batch | steps per round | train only (samples/s) | "
-             "online (samples/s) | online / train only | generator (samples/s) |", "|---|---|---|---|---|---|---|---|---|"]
+             "Serial estimate: the online rate if each round's generation and train steps ran one after the other, "
+             "1 / (1 / train only + 1 / (reuse x generator)); online above it means generation overlapped the steps.",
+             "", "| resolution | batch | reuse | groups per batch | steps per round | train only (samples/s) | "
+             "online (samples/s) | online / train only | generator (samples/s) | serial estimate | bound by |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['resolution']} | {r['batch']} | {r['reuse']:g} | {r['batch_groups']} | "
                      f"{r['steps_per_round']} | {r['train_only_samples_s']:.0f} | {r['online_samples_s']:.0f} | "
-                     f"{r['online_over_train_only']:.2f} | {r['generator_samples_s']:.0f} |")
+                     f"{r['online_over_train_only']:.2f} | {r['generator_samples_s']:.0f} | {serial_rate(r):.0f} | "
+                     f"{bound(r)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -129,7 +147,15 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3, help="timed rounds of the online source per row")
     parser.add_argument("--steps", type=int, default=40, help="timed train-only steps per row")
     parser.add_argument("--out", default="results/bench/online_train", help="OUT.json and OUT.md are written")
+    parser.add_argument("--table-from", default=None, metavar="OUT.json",
+                        help="measure nothing: write OUT.md beside this file from its rows")
     args, base = cli.parse(parser)
+    if args.table_from:
+        path = pathlib.Path(args.table_from)
+        record = json.loads(path.read_text())
+        path.with_suffix(".md").write_text(markdown(record["card"], record["rows"], record["command"]))
+        print(path.with_suffix(".md").read_text())
+        return
     card = jax.devices()[0].device_kind
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
     out = pathlib.Path(args.out)

@@ -19,11 +19,17 @@ class OnlineConfig:
     """Online training (`train.source: online`): fresh measurement groups from the device executor, held in
     a ring buffer on the device and drawn from by the train step (research/data/online.py)."""
 
-    buffer_groups: int = 256  # groups held on the device at once (a whole number of data.batch_groups)
+    # Groups per generated batch of the stream (0: data.batch_groups, the file's). A batch costs the device
+    # executor about a second however few groups it holds, so the stream wants more groups per batch than the
+    # file; it changes which groups share the buffer, not what a group is (the file's key is untouched).
+    batch_groups: int = 0
+    buffer_groups: int = 256  # groups held on the device at once (a whole number of the stream's batch_groups)
     reuse: float = 4.0  # mean number of times each sample is drawn before it leaves the buffer
-    epoch_groups: int = 1024  # fresh groups per epoch (a whole number of data.batch_groups)
+    epoch_groups: int = 1024  # fresh groups per epoch (a whole number of the stream's batch_groups)
 
     def __post_init__(self) -> None:
+        require(self.batch_groups >= 0, "train.online.batch_groups",
+                f"must be >= 0 (0: data.batch_groups), got {self.batch_groups}")
         require(self.buffer_groups >= 1, "train.online.buffer_groups", f"must be >= 1, got {self.buffer_groups}")
         require(self.reuse > 0 and self.reuse < float("inf"), "train.online.reuse",
                 f"must be a finite number > 0, got {self.reuse}")

@@ -1,7 +1,9 @@
 """Online training data: fresh measurement groups from the device executor, fed to the train step on the device.
 
-The source holds a ring buffer of `K = train.online.buffer_groups / data.batch_groups` generated batches in
-device memory. Batch b is made of the groups `first + b * batch_groups ...` (group index `first` is
+The source holds a ring buffer of `K = train.online.buffer_groups / batch_groups` generated batches in device
+memory, `batch_groups` being the stream's (`train.online.batch_groups`, or `data.batch_groups` where that is 0;
+the device executor of the stream is the file's with that batch size). Batch b is made of the groups
+`first + b * batch_groups ...` (group index `first` is
 `data.groups`, one past the dataset file's last group, so no training group is ever a validation or test group
 of the file: a group's draws are a pure function of the seed and its index). Training runs in rounds: round t
 trains on batches t .. t+K-1; before round t >= 1 batch t+K-1 replaces batch t-1 in its ring slot. A round is
@@ -21,6 +23,7 @@ placed on the trainer's data mesh (`jax.device_put` with the batch sharding).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -79,9 +82,14 @@ class OnlinePlan:
         return 0 if rounds == 0 else (rounds + self.slots - 1) * self.batch_groups
 
 
+def stream_data(config):
+    """The `data` section the stream's device executor runs: the file's, with the stream's batch_groups."""
+    return dataclasses.replace(config.data, batch_groups=config.train.online.batch_groups or config.data.batch_groups)
+
+
 def online_plan(config) -> OnlinePlan:
     """The online stream of a `research.config.Config` with `train.source: online` (no model or device needed)."""
-    data, online, batch_size = config.data, config.train.online, config.train.batch_size
+    data, online, batch_size = stream_data(config), config.train.online, config.train.batch_size
     nominal = 1 + 0.5 * (data.points_min + data.points_max)  # benchmark + mean data points per group
     steps = max(1, round(online.reuse * data.batch_groups * nominal / batch_size))
     width, height = crop_size(config.scene.image_scale)
@@ -100,7 +108,7 @@ class OnlineSource:
         sharding (None: batches stay on the generating device)."""
         self.config, self.plan, self.sharding = config, online_plan(config), split_sharding
         check_fits(self.plan, _free_device_bytes())  # before anything is built or allocated
-        self.device = shared_executor(config.scene, config.data, config.seed) if executor is None else executor
+        self.device = shared_executor(config.scene, stream_data(config), config.seed) if executor is None else executor
         self.capacity = self.plan.capacity
         self.buffer: dict[str, jax.Array] | None = None  # name -> (K * capacity, ...) on the generating device
         self.sizes = np.zeros(self.plan.slots, int)  # samples in each slot

@@ -77,39 +77,52 @@ def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: s
     return save(fig, path, source)
 
 
-def error_vs_samples(runs: dict[str, pathlib.Path], path: pathlib.Path, source: str) -> pathlib.Path:
+def error_vs_samples(runs: dict[str, pathlib.Path], path: pathlib.Path, source: str,
+                     rates: dict[str, float] | None = None) -> pathlib.Path:
     """Close-range (|d| < 16 mm) validation error (mm) against training samples seen, one line per run (its
-    metrics.jsonl), each marked with the distinct groups it had seen by its last epoch; predicting zero dashed."""
-    fig, ax = figure(2.4)
+    metrics.jsonl), each marked with the distinct groups it had seen by its last epoch; predicting zero dashed.
+    Given `rates` (run -> online samples/s of its recipe alone on the card), a second panel puts each run against
+    the GPU minutes its samples take at that rate."""
+    panels = 2 if rates else 1
+    fig, axes = figure(2.4, width=3.4 * panels, ncols=panels)
+    axes = np.atleast_1d(axes)
     zero_levels = set()
     for i, (name, metrics) in enumerate(runs.items()):
         records = [r for r in read_jsonl(metrics) if "val/err_mm_close" in r and "train/samples_seen" in r]
         if not records:
             continue
         zero_levels |= {round(r["val/zero_err_mm_close"], 2) for r in records}
-        seen = [r["train/samples_seen"] / 1e3 for r in records]
-        label = f"{MODEL_LABELS.get(name, name)} ({records[-1]['train/groups_seen']} groups)"
-        ax.plot(seen, [r["val/err_mm_close"] for r in records], color=HEAD_COLOURS[i % len(HEAD_COLOURS)],
-                label=label)
-    ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
-    for i, level in enumerate(sorted(zero_levels)):
-        ax.axhline(level, color="0.4", lw=1.0, ls="--", label="predict zero" if i == 0 else None)
-    ax.set(xlabel="training samples seen (thousands)", ylabel="val error, |d| < 16 mm (mm)", xscale="log", yscale="log",
-           title="close-range validation error against samples seen")
-    ax.legend()
+        seen = np.array([r["train/samples_seen"] for r in records], float)
+        errors = [r["val/err_mm_close"] for r in records]
+        style = dict(color=HEAD_COLOURS[i % len(HEAD_COLOURS)],
+                     label=f"{MODEL_LABELS.get(name, name)} ({records[-1]['train/groups_seen']} groups)")
+        axes[0].plot(seen / 1e3, errors, **style)
+        if rates and name in rates:
+            axes[1].plot(seen / rates[name] / 60, errors, **style)
+    labels = ["training samples seen (thousands)", "GPU minutes at the recipe's online rate alone"]
+    for ax, xlabel in zip(axes, labels):
+        ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
+        for i, level in enumerate(sorted(zero_levels)):
+            ax.axhline(level, color="0.4", lw=1.0, ls="--", label="predict zero" if i == 0 else None)
+        ax.set(xlabel=xlabel, ylabel="val error, |d| < 16 mm (mm)", xscale="log", yscale="log")
+    axes[0].set_title("close-range validation error against samples seen")
+    if rates:
+        axes[1].set_title("... against GPU time")
+    axes[0].legend(loc="lower left")
     return save(fig, path, source)
 
 
-def samples_summary(runs: dict[str, pathlib.Path], source: str) -> str:
+def samples_summary(runs: dict[str, pathlib.Path], source: str, rates: dict[str, float] | None = None) -> str:
     """Markdown: per run, the close-range validation error (mm) at its last epoch and at its best, the error at
     0 < |d| < 2 mm, the samples and distinct groups it had seen by then, beside predicting zero's error on the same
-    samples, and the plateau rule's reading (research.train.plateau)."""
+    samples, the plateau rule's reading (research.train.plateau), and given `rates` (online samples/s alone) the
+    GPU minutes those samples take."""
     lines = ["# Close-range validation error against training samples seen (|d| < 16 mm)", "",
              f"Made by `{source}` from each run's metrics.jsonl.", "",
              "| run | epochs | samples seen | distinct groups seen | val err_mm_close, last (best, epoch) | "
              "val err_mm_near (0-2 mm), last | val err_mm, last | train err_mm_close, last | val: predicting zero | "
-             "last quarter: drop (plateau < 5%) | samples/s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "last quarter: drop (plateau < 5%) | samples/s in training | online samples/s alone | GPU minutes |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, metrics in runs.items():
         r = [x for x in read_jsonl(metrics) if "val/err_mm_close" in x and "train/samples_seen" in x]
         if not r:
@@ -120,10 +133,12 @@ def samples_summary(runs: dict[str, pathlib.Path], source: str) -> str:
         reading = (plateau([x["train/samples_seen"] for x in r], [x["val/err_mm_close"] for x in r])
                    if len(r) > 1 else None)
         verdict = "-" if reading is None else f"{reading.drop:.0%} ({'plateaued' if reading.plateaued else 'falling'})"
+        alone = (f"{rates[name]:.0f} | {last['train/samples_seen'] / rates[name] / 60:.1f}" if rates and name in rates
+                 else "- | -")
         lines.append(f"| {name} | {last['epoch']} | {last['train/samples_seen']} | {last['train/groups_seen']} | "
                      f"{last['val/err_mm_close']:.2f} ({best['val/err_mm_close']:.2f}, {best['epoch']}) | {near} | "
                      f"{last['val/err_mm']:.2f} | {last['train/err_mm_close']:.2f} | {last['val/zero_err_mm_close']:.2f} | "
-                     f"{verdict} | {rate:.0f} |")
+                     f"{verdict} | {rate:.0f} | {alone} |")
     return "\n".join(lines) + "\n"
 
 
