@@ -10,8 +10,16 @@ scene:
   image_scale: 1.0           # 640x480, the paper's network input
 model:
   stem: space_to_depth       # the same stem convolution, computed 6% faster on an H100 (results/bench/gpu_profile_train.md)
-train:
+train:                       # the batch-32 recipe from the file (paper.yaml's online batch-256 recipe is untried here)
+  source: file
+  batch_size: 32
+  lr_scaling: none
+  loss_k: 1.0
+  epochs: 40
+  checkpoint_every: 2
   shift_pixels: 16           # the same 4% of the width as paper.yaml's 8 px at 320x240
+eval:
+  record_whole_trials: true
 sweep:
   det_mph: [model.name=det_mph]
   det_sph: [model.name=det_sph]

@@ -12,14 +12,21 @@ data:
   pipeline: device              # the validation and test file, and the online stream, from the device executor
   renderer: warp
   render_batch: 1024
-train:
-  epochs: 20                    # half of paper.yaml's: one call of ~10 minutes trains both points side by side
-  online:                       # used by the 'online' point: 60 fresh groups an epoch (~158 steps of 32, as the
-    buffer_groups: 120          # file's ~5000 training samples give), each sample drawn 4 times on average
+train:                          # the batch-32 recipe of the paper, from the file or online (paper.yaml's is batch 256)
+  source: file
+  batch_size: 32
+  lr_scaling: none
+  loss_k: 1.0
+  checkpoint_every: 2
+  epochs: 20                    # one call of ~10 minutes trains both points side by side
+  online:                       # used by the 'online' points: 60 fresh groups an epoch (~158 steps of 32, as the
+    batch_groups: 0             # file's ~5000 training samples give), each sample drawn 4 times on average, in
+    buffer_groups: 120          # generated batches of data.batch_groups (60)
     reuse: 4
     epoch_groups: 60
 eval:
   trials: 30                    # per screw; the 100-trial run follows if this lever helps
+  record_whole_trials: true     # every trial to the time limit, for results/stop_rules/
 sweep:
   file: [model.name=det_mph]
   online: [model.name=det_mph, train.source=online]

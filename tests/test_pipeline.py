@@ -256,9 +256,9 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_
 
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
-    ("configs/cpu_default.yaml", "det_mph", "9254eec8735f", "72fd76410cf9"),
-    ("configs/paper.yaml", "det_mph", "ffdf53a9aef1", "8058b5c494f2"),
-    ("configs/ablation_heads.yaml", "heads4", "9254eec8735f", "a9472a8fcf24"),  # the CPU default's dataset
+    ("configs/cpu_default.yaml", "det_mph", "9254eec8735f", "057c7aaba26b"),
+    ("configs/paper.yaml", "det_mph", "547905076020", "9d7880c24377"),
+    ("configs/ablation_heads.yaml", "heads4", "9254eec8735f", "a60f9e3df09f"),  # the CPU default's dataset
 ])
 def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
     """The keys of the committed configs change only on purpose (a changed config, or `pipeline.KEY_VERSION`
@@ -279,11 +279,12 @@ def test_each_entry_changes_only_the_keys_of_the_stages_it_affects():
     assert dataset_key(s2d) == dataset_key(base) and stage_key(s2d, "train") != stage_key(base, "train")
     assert dataset_key(ik) != dataset_key(base) and stage_key(ik, "train") != stage_key(base, "train")
     assert dataset_key(workers) == dataset_key(base) and stage_key(workers, "eval") == stage_key(base, "eval")
-    # The online stream's settings matter to an online training only.
-    (_, reuse), = sweep_configs("configs/paper.yaml", overrides=["train.online.reuse=2"], only=["det_mph"])
-    assert stage_key(reuse, "train") == stage_key(base, "train")
+    # The online stream's settings matter to an online training only, and its batch size not to the file.
     (_, online), = sweep_configs("configs/paper_online.yaml", only=["online"])
     (_, online2), = sweep_configs("configs/paper_online.yaml", overrides=["train.online.reuse=2"], only=["online"])
     (_, file), = sweep_configs("configs/paper_online.yaml", only=["file"])
+    (_, file2), = sweep_configs("configs/paper_online.yaml", overrides=["train.online.reuse=2"], only=["file"])
     assert dataset_key(online) == dataset_key(file) and stage_key(online, "train") != stage_key(file, "train")
-    assert stage_key(online2, "train") != stage_key(online, "train")
+    assert stage_key(online2, "train") != stage_key(online, "train") and stage_key(file2, "train") == stage_key(file, "train")
+    (_, stream), = sweep_configs("configs/paper.yaml", overrides=["train.online.batch_groups=480"], only=["det_mph"])
+    assert dataset_key(stream) == dataset_key(base) and stage_key(stream, "train") != stage_key(base, "train")

@@ -15,8 +15,8 @@
 # calls. Stage the packages first (../shared/device/README.md): `bash ../shared/device/pack.sh
 # omegaconf==2.4.0` here, then device calls `bash .device/stageN/stage.sh` for N = 1..4 (carry
 # .device/stageN), each within 30 s of the last (a fresh machine needs all five stages again); then two
-# calls, each within 30 s of the last (session 7, one H100, 40 epochs: 9.7 min, then 1.5 min of training
-# and 5.4 min of evaluation):
+# calls, each within 30 s of the last (the config's header gives the times; `campaign.sh` runs the same stages
+# as one background job that several calls watch, which loses no time between calls):
 #
 #   run(command="bash .device/stage5/stage.sh && BUDGET_S=570 bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp",
 #       carry=[".device/stage5", ".gl"], timeout_s=600)
