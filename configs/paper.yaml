@@ -26,7 +26,7 @@ model:                       # ResNet18 per camera, d_model 256, 4 + 4 Transform
 train:
   source: online             # fresh groups (research/data/online.py); validation on the file's val split
   online:
-    batch_groups: 240        # a generated batch costs ~1 s however small: 240 groups make ~5k samples of it
+    batch_groups: 240        # a generated batch of 60 groups costs ~1.2 s (H200); expected: 240 cost about as much
     buffer_groups: 480
     epoch_groups: 480        # 40k samples seen an epoch (each drawn 4 times)
     reuse: 4

@@ -23,7 +23,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from research._validate import ConfigError, require
 from research.control.config import ControlConfig
-from research.data.config import DataConfig
+from research.data.config import DataConfig, stream_batch_groups
 from research.evaluate.config import EvalConfig
 from research.model.config import ModelConfig
 from research.sim.config import SceneConfig
@@ -52,7 +52,7 @@ class Config:
             require(self.data.pipeline == "device", "data.pipeline",
                     "train.source=online draws its groups from the device executor: set data.pipeline=device "
                     "(and data.renderer=warp)")
-            stream = self.train.online.batch_groups or self.data.batch_groups
+            stream = stream_batch_groups(self.data, self.train.online)
             for key in ("buffer_groups", "epoch_groups"):
                 value = getattr(self.train.online, key)
                 require(value % stream == 0, f"train.online.{key}",

@@ -36,6 +36,11 @@ class OnlineConfig:
         require(self.epoch_groups >= 1, "train.online.epoch_groups", f"must be >= 1, got {self.epoch_groups}")
 
 
+def stream_batch_groups(data: "DataConfig", online: OnlineConfig) -> int:
+    """Groups per generated batch of the online stream: `train.online.batch_groups`, or the file's where that is 0."""
+    return online.batch_groups or data.batch_groups
+
+
 @dataclass
 class DataConfig:
     """Measurement-group collection (paper Sec. II-D). Distances in metres."""

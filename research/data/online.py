@@ -33,6 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from research._validate import ConfigError
+from research.data.config import stream_batch_groups
 from research.data.device import batch_capacity, shared_executor
 from research.seeding import stream
 from research.sim.cameras import crop_size
@@ -84,7 +85,7 @@ class OnlinePlan:
 
 def stream_data(config):
     """The `data` section the stream's device executor runs: the file's, with the stream's batch_groups."""
-    return dataclasses.replace(config.data, batch_groups=config.train.online.batch_groups or config.data.batch_groups)
+    return dataclasses.replace(config.data, batch_groups=stream_batch_groups(config.data, config.train.online))
 
 
 def online_plan(config) -> OnlinePlan:

@@ -1,8 +1,8 @@
 """When has a training stopped improving? The plateau rule read from a run's validation curve.
 
 A curve is the validation close-range error (mm, |d| < 16 mm) against training samples seen, one point per
-validated epoch (metrics.jsonl). It has plateaued when the error at its end is less than `min_drop` (5%) lower
-than where the last `last_share` (a quarter) of its samples began:
+validated epoch (metrics.jsonl). It has plateaued when the error at its end is less than `MIN_DROP` (5%) lower
+than where the last `LAST_SHARE` (a quarter) of its samples began:
 
     (err(0.75 S) - err(S)) / err(0.75 S) < 0.05,   S = samples seen at the end,
 
