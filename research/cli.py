@@ -57,6 +57,10 @@ def refusal_in_one_line(kind: type[BaseException], err: BaseException, tb: Trace
     """`sys.excepthook`: 'error: <message>' on stderr for a refusal, the usual traceback for anything else."""
     if isinstance(err, Refusal):
         print(f"error: {err}", file=sys.stderr)
+        if err.exit_at_once:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(1)
     else:
         sys.__excepthook__(kind, err, tb)
 

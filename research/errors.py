@@ -9,3 +9,7 @@ from __future__ import annotations
 
 class Refusal(Exception):
     """Bad input or state that the user can fix; the message alone tells them how."""
+
+    # The entry point ends the process right after the message, without the interpreter's clean-up, where that
+    # clean-up would crash (HDF5 closing a file whose writes failed).
+    exit_at_once: bool = False

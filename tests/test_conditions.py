@@ -348,3 +348,14 @@ def test_starts_beyond_125_mm_are_placed_out_of_view_where_no_start_in_view_exis
     far = replace(config, list(level("start_distance_unseen", [125, 150]).overrides))
     seen = [start_in_view(*place_start(scene, far, TrialSpec(6, seed))[:2], 6, far) for seed in range(1_000_000, 1_000_006)]
     assert not all(seen)
+
+
+def test_a_start_the_arm_cannot_reach_is_named_with_its_config_keys(nominal, monkeypatch):
+    from research.evaluate import plant
+
+    monkeypatch.setattr(plant, "PLACEMENT_TRIES", 3)
+    config, scene, _ = nominal
+    far = replace(config, ["eval.start_min=2.0", "eval.start_max=2.5"])
+    with pytest.raises(plant.UnreachableStart, match=r"trial 1000000 \(M6\): no start the arm can reach in both "
+                                                     r"views in 3 draws of eval.start_min..start_max = 2.0..2.5 m"):
+        place_start(scene, far, SPEC)

@@ -4,7 +4,8 @@ import h5py
 import numpy as np
 import pytest
 
-from research.data.dataset import Dataset, DatasetError, DatasetWriter, filter_ids, partial_path, read_rows
+from research.data.dataset import (Dataset, DatasetError, DatasetWriteError, DatasetWriter, filter_ids, partial_path,
+                                   read_rows)
 from synthetic import write_synthetic
 
 
@@ -189,3 +190,98 @@ def test_fingerprint_follows_the_arrays_not_the_file(tmp_path):
     same = Dataset.open(write_synthetic(tmp_path / "same.h5", seed=0))
     other = Dataset.open(write_synthetic(tmp_path / "other.h5", seed=1))
     assert a.fingerprint() == same.fingerprint() != other.fingerprint()
+
+
+def _group(g: int, points: int = 3) -> dict[str, np.ndarray]:
+    """One group of a 4x5-pixel file, all arrays keyed as in the schema."""
+    rng = np.random.default_rng(g)
+    return {"images/head": rng.integers(0, 255, (points, 4, 5, 3)), "images/torso": np.zeros((points, 4, 5, 3)),
+            "head_angles": np.zeros((points, 2)), "q_arm": rng.normal(size=(points, 7)),
+            "q_arm_bench": np.zeros((points, 7)), "label": rng.normal(size=(points, 3)),
+            "true_offset": np.zeros((points, 3)), "screw": np.full(points, 4), "split": np.zeros(points),
+            "group": np.full(points, g)}
+
+
+ATTRS = {"config_yaml": "", "seed": 0, "provenance_json": "{}", "nominal_mjcf": "", "ee_frame": "ee",
+         "preprocessing": "", "groups_total": 3}
+
+
+def test_a_failed_write_stops_the_writer_in_one_line_and_the_groups_before_resume(tmp_path, monkeypatch):
+    path = tmp_path / "w.h5"
+    writer = DatasetWriter(path, 4, 5, ATTRS)
+    writer.append_group(_group(0))
+    write_rows = DatasetWriter._append_rows
+
+    def disk_full(self, *args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(DatasetWriter, "_append_rows", disk_full)
+    with pytest.raises(DatasetWriteError, match=r"\[Errno 28\] No space left on device.*1 groups were counted"):
+        writer.append_group(_group(1))
+    assert writer.failed and not path.exists()
+    writer.file.close()  # the process's end (nothing failed on the disk here)
+    monkeypatch.setattr(DatasetWriter, "_append_rows", write_rows)
+    writer = DatasetWriter(path, 4, 5, ATTRS, resume=True)
+    assert writer.groups_done == 1
+    writer.append_group(_group(1))
+    writer.append_group(_group(2))
+    ds = Dataset.open(writer.finish())
+    assert np.array_equal(ds.array("group"), np.repeat([0, 1, 2], 3))
+
+
+def test_a_disk_too_full_for_the_next_group_stops_before_writing_it(tmp_path, monkeypatch):
+    import collections
+    import research.data.dataset as dataset
+
+    path = tmp_path / "f.h5"
+    writer = DatasetWriter(path, 4, 5, ATTRS)
+    writer.append_group(_group(0))
+    usage = collections.namedtuple("usage", "total used free")
+    monkeypatch.setattr(dataset.shutil, "disk_usage", lambda _: usage(2**30, 2**30 - 2**20, 2**20))
+    with pytest.raises(DatasetWriteError, match="1 MiB free.*keeps its 1 groups"):
+        writer.append_group(_group(1))
+    assert not writer.failed and writer.groups_done == 1
+    writer.close()
+    with h5py.File(partial_path(path), "r") as f:
+        assert f["label"].shape[0] == 3
+
+
+def test_a_file_that_does_not_read_back_as_written_is_not_marked_complete(tmp_path):
+    path = tmp_path / "l.h5"
+    writer = DatasetWriter(path, 4, 5, ATTRS)
+    for g in range(3):
+        writer.append_group(_group(g))
+    writer.file["images/head"][4] = 0  # a write the disk lost
+    with pytest.raises(DatasetWriteError, match="does not read back as it was written"):
+        writer.finish()
+    assert not path.exists()
+    with h5py.File(partial_path(path), "r") as f:
+        assert not f.attrs["complete"]
+
+
+def test_a_file_marked_complete_with_groups_missing_is_refused(tmp_path):
+    path = write_synthetic(tmp_path / "c.h5", groups=4)
+    with h5py.File(path, "a") as f:
+        f.attrs["groups_done"] = 3
+    with pytest.raises(DatasetError, match="marked complete but holds 3 of 4 groups"):
+        Dataset.open(path)
+
+
+def test_a_damaged_image_chunk_names_the_file_and_the_array(tmp_path):
+    path = write_synthetic(tmp_path / "d.h5", groups=4, points=8)
+    with h5py.File(path, "r") as f:
+        chunk = f["images/head"].id.get_chunk_info(5)
+    with open(path, "r+b") as raw:
+        raw.seek(chunk.byte_offset)
+        raw.write(b"\xff" * chunk.size)
+    ds = Dataset.open(path)
+    with pytest.raises(DatasetError, match=r"d\.h5: 'images/head' cannot be read in rows 0-.*damaged"):
+        next(ds.batches("train", 4))
+
+
+def test_a_label_that_is_not_finite_is_named_when_the_file_is_opened(tmp_path):
+    path = write_synthetic(tmp_path / "n.h5")
+    with h5py.File(path, "a") as f:
+        f["label"][5, 1] = np.nan
+    with pytest.raises(DatasetError, match=r"'label' holds NaN or inf in 1 rows \(the first: 5\)"):
+        Dataset.open(path)

@@ -164,3 +164,21 @@ def test_the_samples_figure_puts_online_runs_against_gpu_minutes_from_the_benchm
     missing = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_40",
                   "--bench", bench, "--out", out)
     assert missing.returncode == 1 and "no row for point online_40" in missing.stderr
+
+
+def test_a_disk_that_refuses_writes_stops_generate_in_one_line_and_nothing_is_marked_complete(tmp_path):
+    """A file-size limit (`ulimit -f`: writes fail with EFBIG, as on a full disk) at half a whole file's size.
+    h5py reports most such failures only as ignored exceptions; the writer still stops at the first one."""
+    whole = tmp_path / "whole.h5"
+    assert run("generate.py", *TINY_DATA, "--out", whole).returncode == 0
+    limit = whole.stat().st_size // 2
+    out = tmp_path / "cut.h5"
+    code = (f"import resource, runpy, sys; resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit})); "
+            f"sys.argv = sys.argv[1:]; runpy.run_path(sys.argv[0], run_name='__main__')")
+    done = subprocess.run([sys.executable, "-c", code, str(ROOT / "experiments" / "generate.py"), *TINY_DATA,
+                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    errors = [line for line in done.stderr.replace("\r", "\n").splitlines()
+              if line.strip() and not line.startswith("generate:") and "GLFW" not in line and "warn" not in line]
+    assert done.returncode == 1 and len(errors) == 1, done.stderr[-3000:]
+    assert errors[0].startswith(f"error: writing {partial_path(out)} failed ([Errno 27] File too large)")
+    assert not out.exists()

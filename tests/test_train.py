@@ -429,3 +429,15 @@ def test_a_run_directory_that_is_a_file_is_named(dataset, tmp_path):
     (tmp_path / "r").write_text("not a run")
     with pytest.raises(RunMismatch, match="is a file"):
         train(config(tmp_path, "r", "train.epochs=1"), dataset)
+
+
+def test_a_checkpoint_that_cannot_be_saved_stops_the_run_in_one_line(dataset, tmp_path, monkeypatch):
+    import orbax.checkpoint as ocp
+
+    def disk_full(self, *args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(ocp.CheckpointManager, "save", disk_full)
+    with pytest.raises(CheckpointError, match=r"saving the latest checkpoint \(epoch 1\) of .* failed.*"
+                                              r"\[Errno 28\] No space left on device.*resume the run"):
+        train(config(tmp_path, "r", "train.epochs=1"), dataset)

@@ -3,16 +3,25 @@
 Writing is atomic: samples go to `<path>.partial`, which is renamed to `<path>` only once complete;
 an interrupted writer leaves only the `.partial` file, which `DatasetWriter(resume=True)` continues when
 it was begun with the same config (seed, scene and data entries but those of `SPEED_ONLY` and the path).
+A file is marked complete only after it reads back: every group written, every array of the same length, and
+the CRC-32 of the arrays as read equal to the one kept while writing (attribute `checksum`). A write that fails
+(a full disk, a file-size limit), even where HDF5 reports it only as an ignored exception, stops the writer with
+one line and leaves the `.partial` with the groups counted done before it.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import pathlib
 import queue
+import shutil
+import sys
 import threading
+import zlib
+from contextlib import contextmanager
 from typing import Any, Iterator
 
 import h5py
@@ -24,6 +33,7 @@ try:  # registers HDF5's Bitshuffle filter (`data.image_compression: bitshuffle`
 except ImportError:  # e.g. the GPU machine's staged packages: 'bitshuffle' files can then not be made or read
     hdf5plugin = None
 
+from research import files
 from research.data.config import SPEED_ONLY
 from research.data.schema import ATTRS, FOVEA_INPUTS, SCHEMA_VERSION, SPLITS, datasets, is_image, trailing_shape
 from research.errors import Refusal
@@ -31,6 +41,56 @@ from research.errors import Refusal
 
 class DatasetError(Refusal, RuntimeError):
     """A dataset file is missing, truncated, incomplete or not in our format."""
+
+
+class DatasetWriteError(DatasetError):
+    """Writing a dataset file failed (full disk, file-size limit, I/O error) or it did not read back as written."""
+
+    exit_at_once = True  # a file whose writes failed is left open (`_write_errors`), and HDF5 crashes closing it
+
+
+# Free space the writer keeps beyond the next group's expected size, bytes: HDF5's metadata and chunk index grow
+# with the file, and a disk that fills mid-group can leave the file's metadata unreadable.
+FREE_SPACE_MARGIN = 64 * 2**20
+
+
+def group_checksum(crc: int, samples: dict[str, np.ndarray], names: dict[str, tuple[type, tuple | str]]) -> int:
+    """CRC-32 `crc` continued over one group's arrays, in schema order, as they are stored (dtype-cast bytes)."""
+    for name, (dtype, _) in names.items():
+        crc = zlib.crc32(np.ascontiguousarray(samples[name], dtype=dtype).tobytes(), crc)
+    return crc
+
+
+@contextmanager
+def _write_errors(writer: "DatasetWriter", groups_done: int) -> Iterator[None]:
+    """Turn a failed write to `writer`'s file, which held `groups_done` groups before the block, into one
+    `DatasetWriteError`: an error HDF5 raises inside the block, or one that h5py can only report as an ignored
+    exception (a chunk written when its handle is freed; its traceback, which h5py prints, is kept back too). The
+    writer is then marked failed: HDF5 crashes when it closes a file whose writes failed, so the file is left to
+    the process's end (`research.errors.Refusal.exit_at_once`)."""
+    ignored: list[BaseException] = []
+    default_hook, stderr = sys.unraisablehook, sys.stderr
+
+    def keep(unraisable) -> None:
+        if isinstance(unraisable.exc_value, (OSError, RuntimeError)):
+            ignored.append(unraisable.exc_value)
+        else:
+            default_hook(unraisable)
+
+    sys.unraisablehook, sys.stderr = keep, io.StringIO()
+    try:
+        yield
+    except (OSError, RuntimeError) as err:  # h5py raises RuntimeError where HDF5 fails to flush
+        ignored.insert(0, err)
+    finally:
+        held, sys.unraisablehook, sys.stderr = sys.stderr.getvalue(), default_hook, stderr
+    if not ignored:
+        sys.stderr.write(held)
+        return
+    writer.failed = True
+    raise DatasetWriteError(f"writing {writer.tmp} failed ({files.os_reason(ignored[0])}); the groups written before "
+                            f"may be lost with it: make room, then resume (--resume; {groups_done} groups were "
+                            "counted done) or, where that is refused as unreadable, start afresh (--fresh)")
 
 
 def partial_path(path: str | os.PathLike) -> pathlib.Path:
@@ -67,6 +127,8 @@ class DatasetWriter:
         self.tmp = partial_path(self.path)
         check_writable(self.path, attrs if resume else None)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._group_bytes = 0  # the most bytes one group has added to the file
+        self.failed = False  # a write failed: the file is not closed (`_write_errors`)
         if resume and self.tmp.exists():
             self.file = h5py.File(self.tmp, "a")
             self._truncate_to_done_groups()
@@ -92,7 +154,7 @@ class DatasetWriter:
                                      chunks=(1 if image else 1024, *shape),
                                      **(IMAGE_COMPRESSION[self.image_compression] if image else {}))
         base = {"schema_version": SCHEMA_VERSION, "image_height": height, "image_width": width,
-                "groups_done": 0, "complete": False}
+                "groups_done": 0, "checksum": zlib.crc32(b""), "complete": False}
         for key, value in {**attrs, **base}.items():
             self.file.attrs[key] = value
 
@@ -111,23 +173,58 @@ class DatasetWriter:
         missing = set(names) - set(samples)
         if missing:
             raise DatasetError(f"append_group: missing arrays {sorted(missing)}")
+        self._check_free_space()
+        before = self.tmp.stat().st_size
+        done, crc = self.groups_done, group_checksum(int(self.file.attrs["checksum"]), samples, names)
+        for step in (lambda: self._append_rows(samples, names, n), self.file.flush,  # each checked before the next
+                     lambda: self._count_group(done + 1, crc), self.file.flush):
+            with _write_errors(self, done):
+                step()
+        self._group_bytes = max(self._group_bytes, self.tmp.stat().st_size - before)
+
+    def _append_rows(self, samples: dict[str, np.ndarray], names: dict[str, tuple[type, tuple | str]],
+                     n: int) -> None:
+        """Append `n` rows to every array (a function of its own, so that the datasets' handles, whose
+        release may write a chunk, are released inside `_write_errors`)."""
         for name, (dtype, _) in names.items():
             ds = self.file[name]
             start = ds.shape[0]
             ds.resize(start + n, axis=0)
             ds[start:] = np.asarray(samples[name], dtype=dtype)
-        self.file.attrs["groups_done"] = self.groups_done + 1
-        self.file.flush()
+
+    def _count_group(self, groups_done: int, checksum: int) -> None:
+        self.file.attrs["checksum"] = checksum
+        self.file.attrs["groups_done"] = groups_done
+
+    def _check_free_space(self) -> None:
+        """Stop, with the file intact, before a group that would not fit the disk (the largest group so far,
+        plus `FREE_SPACE_MARGIN`)."""
+        free = shutil.disk_usage(self.tmp.parent).free
+        need = self._group_bytes + FREE_SPACE_MARGIN
+        if free < need:
+            raise DatasetWriteError(f"{self.tmp.parent} has {free / 2**20:.0f} MiB free, and the next group of "
+                                    f"{self.tmp.name} needs about {need / 2**20:.0f} MiB: it keeps its "
+                                    f"{self.groups_done} groups; make room and resume generation (--resume)")
 
     def finish(self) -> pathlib.Path:
-        """Mark complete, close, and rename into place. Returns the final path."""
-        self.file.attrs["complete"] = True
-        self.file.close()
+        """Check that the file reads back as written (`verify_partial`), mark it complete, and rename it into
+        place. Returns the final path."""
+        done = self.groups_done
+        with _write_errors(self, done):
+            self.file.close()
+        verify_partial(self.tmp)
+        with _write_errors(self, done):
+            with h5py.File(self.tmp, "a") as file:
+                file.attrs["complete"] = True
+        with h5py.File(self.tmp, "r") as file:
+            if not bool(file.attrs["complete"]):
+                raise DatasetWriteError(f"{self.tmp}: marking it complete did not reach the disk")
         os.replace(self.tmp, self.path)
         return self.path
 
     def close(self) -> None:
-        if self.file.id.valid:
+        """Close the file, unless a write to it failed (closing it then crashes HDF5)."""
+        if self.file.id.valid and not self.failed:
             self.file.close()
 
 
@@ -153,9 +250,42 @@ def check_writable(path: str | os.PathLike, resume_attrs: dict | None = None) ->
     if path.is_dir():
         raise DatasetError(f"dataset path {path} is a directory: give a file name (e.g. {path / 'data.h5'})")
     if resume_attrs is not None and partial_path(path).exists():
-        with h5py.File(partial_path(path), "r") as begun:
+        with _open_file(partial_path(path)) as begun:
             _check_schema(begun, partial_path(path), require_complete=False)
             _check_same_content(begun.attrs, resume_attrs, partial_path(path))
+
+
+def _open_file(path: pathlib.Path) -> h5py.File:
+    """`path` opened read-only; `DatasetError` where it is no readable HDF5 file."""
+    try:
+        return h5py.File(path, "r")
+    except OSError as err:
+        hint = " (an unfinished file: delete it, or generate with --fresh)" if path.suffix == ".partial" else ""
+        raise DatasetError(f"{path} is not a readable HDF5 file ({' '.join(str(err).split())}){hint}") from None
+
+
+def verify_partial(path: pathlib.Path) -> None:
+    """Raise `DatasetWriteError` unless the unfinished file at `path` reads back whole: every group of
+    `groups_total` counted done, every array as long as the others, the groups in order, and the CRC-32 of the
+    arrays as read equal to the attribute `checksum` kept while writing."""
+    with _open_file(path) as file:
+        _check_schema(file, path, require_complete=False)
+        done, total = int(file.attrs["groups_done"]), int(file.attrs["groups_total"])
+        if done != total:
+            raise DatasetWriteError(f"{path} holds {done} of {total} groups: resume generation (--resume)")
+        names = datasets(file_fovea_size(file))
+        group = file["group"][:]
+        if len(group) and (np.any(np.diff(group) < 0) or group[0] != 0 or group[-1] != total - 1):
+            raise DatasetWriteError(f"{path}: its 'group' column is not the groups 0..{total - 1} in order")
+        bounds = np.searchsorted(group, np.arange(total + 1))
+        crc = zlib.crc32(b"")
+        for g in range(total):
+            rows = slice(int(bounds[g]), int(bounds[g + 1]))
+            crc = group_checksum(crc, {name: file[name][rows] for name in names}, names)
+        if crc != int(file.attrs["checksum"]):
+            raise DatasetWriteError(f"{path} does not read back as it was written (CRC-32 {crc:08x}, written "
+                                    f"{int(file.attrs['checksum']):08x}): the disk lost writes; generate it "
+                                    "afresh (--fresh)")
 
 
 def _check_same_content(begun: h5py.AttributeManager, attrs: dict, path: pathlib.Path) -> None:
@@ -189,9 +319,12 @@ def _check_schema(file: h5py.File, path: pathlib.Path, require_complete: bool = 
         raise DatasetError(f"{path} is not a dataset of this project (attributes missing: {missing})")
     if int(file.attrs["schema_version"]) != SCHEMA_VERSION:
         raise DatasetError(f"{path} has schema version {file.attrs['schema_version']}, expected {SCHEMA_VERSION}")
+    done, total = int(file.attrs["groups_done"]), int(file.attrs["groups_total"])
     if require_complete and not bool(file.attrs["complete"]):
-        raise DatasetError(f"{path} is incomplete ({file.attrs['groups_done']}/{file.attrs['groups_total']} "
-                           "groups): the writer stopped; re-run generation with --resume")
+        raise DatasetError(f"{path} is incomplete ({done}/{total} groups): the writer stopped; re-run generation "
+                           "with --resume")
+    if require_complete and done != total:
+        raise DatasetError(f"{path} is marked complete but holds {done} of {total} groups: generate it afresh")
     if hdf5plugin is None and "images/head" in file and BITSHUFFLE_FILTER in filter_ids(file["images/head"]):
         raise DatasetError(f"{path} stores its images with the Bitshuffle filter: install hdf5plugin to read it "
                            "(pip install hdf5plugin)")
@@ -208,6 +341,17 @@ def _check_schema(file: h5py.File, path: pathlib.Path, require_complete: bool = 
             n = ds.shape[0]
         elif ds.shape[0] != n:
             raise DatasetError(f"{path}: '{name}' has {ds.shape[0]} rows, others {n} (truncated file?)")
+
+
+def _check_finite(file: h5py.File, path: pathlib.Path) -> None:
+    """Refuse a file whose float arrays (labels, joint readings, angles) hold NaN or inf."""
+    for name, (dtype, _) in datasets(file_fovea_size(file)).items():
+        if np.issubdtype(dtype, np.floating):
+            bad = np.flatnonzero(~np.isfinite(read_rows(file[name], np.arange(len(file[name])))).reshape(
+                len(file[name]), -1).all(axis=1))
+            if len(bad):
+                raise DatasetError(f"{path}: '{name}' holds NaN or inf in {len(bad)} rows (the first: {bad[0]}): "
+                                   "the generator failed or the file was altered; generate it afresh")
 
 
 class Dataset:
@@ -230,11 +374,9 @@ class Dataset:
             hint = f" (an unfinished {partial_path(path).name} exists: resume generation)" \
                 if partial_path(path).exists() else ""
             raise DatasetError(f"dataset file not found: {path}{hint}")
-        try:
-            file = h5py.File(path, "r")
-        except OSError as err:
-            raise DatasetError(f"{path} is not a readable HDF5 file ({err})") from None
+        file = _open_file(path)
         _check_schema(file, path)
+        _check_finite(file, path)
         return cls(path, file)
 
     def __len__(self) -> int:
@@ -247,8 +389,8 @@ class Dataset:
         digest = hashlib.sha1(repr(self.image_shape).encode())
         for name in datasets(self.fovea_size):
             data = self._file[name]
-            for part in (data[:1], data[-1:]) if is_image(name) else (data[:],):
-                digest.update(np.ascontiguousarray(part).tobytes())
+            rows = np.array([0, len(data) - 1]) if is_image(name) and len(data) else np.arange(len(data))
+            digest.update(np.ascontiguousarray(read_rows(data, rows)).tobytes())
         return digest.hexdigest()[:16]
 
     def indices(self, split: str) -> np.ndarray:
@@ -260,7 +402,7 @@ class Dataset:
     def array(self, name: str, split: str | None = None) -> np.ndarray:
         """One dataset (all rows, or one split's rows) as a numpy array."""
         data = self._file[name]
-        return data[:] if split is None else read_rows(data, self.indices(split))
+        return read_rows(data, np.arange(len(data)) if split is None else self.indices(split))
 
     def _split_arrays(self, split: str) -> dict[str, np.ndarray]:
         if split not in self._cache:
@@ -299,7 +441,12 @@ def read_rows(data: h5py.Dataset, rows: np.ndarray) -> np.ndarray:
     if len(rows) == 0:
         return np.zeros((0, *data.shape[1:]), data.dtype)
     runs = np.split(rows, np.flatnonzero(np.diff(rows) != 1) + 1)
-    return np.concatenate([data[run[0]:run[-1] + 1] for run in runs])
+    try:
+        return np.concatenate([data[run[0]:run[-1] + 1] for run in runs])
+    except OSError as err:  # a damaged chunk (HDF5 cannot read or decompress it)
+        raise DatasetError(f"{data.file.filename}: '{data.name.lstrip('/')}' cannot be read in rows "
+                           f"{rows[0]}-{rows[-1]} ({' '.join(str(err).split())[:200]}): the file is damaged; "
+                           "generate it afresh") from None
 
 
 def prefetch(iterator: Iterator, size: int = 2) -> Iterator:

@@ -26,15 +26,17 @@ With a fovea (`scene.fovea.size` S > 0, file attribute `fovea_size`; `research.s
 
 File attributes (`ATTRS`): the resolved config (YAML), the seed, provenance (package versions, git commit,
 machine; JSON), the controller's nominal kinematic model as MJCF text and the name of its end-effector
-frame (so `label` can be recomputed from `q_arm` and `q_arm_bench`), image size and preprocessing, and
-`complete` (true only once every group is written; the file is renamed into place only then).
+frame (so `label` can be recomputed from `q_arm` and `q_arm_bench`), image size and preprocessing,
+`groups_done` of `groups_total`, `checksum` (the CRC-32 of every array's rows, group by group in the order above,
+as stored) and `complete` (true only once every group is written and the file read back to that checksum; the
+file is renamed into place only then).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 SPLITS = {"train": 0, "val": 1, "test": 2}
 
 # name -> (dtype, trailing shape; "image" means (H, W, 3))
@@ -62,7 +64,7 @@ FOVEA_DATASETS: dict[str, tuple[type, tuple | str]] = {
 FOVEA_INPUTS = {"fovea_head": "fovea/head", "fovea_torso": "fovea/torso", "fovea_centre": "fovea_centre"}
 
 ATTRS = ("schema_version", "config_yaml", "seed", "provenance_json", "nominal_mjcf", "ee_frame",
-         "image_height", "image_width", "preprocessing", "groups_total", "groups_done", "complete")
+         "image_height", "image_width", "preprocessing", "groups_total", "groups_done", "checksum", "complete")
 
 
 def is_benchmark(label):

@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from research.config import Config
+from research.errors import Refusal
 from research.control.ik import IKSolver
 from research.control.kinematics import Kinematics
 from research.control.servo import Servo
@@ -216,6 +217,10 @@ def setup_trial(scene: world.World, config: Config, spec: TrialSpec, kin: Kinema
     return Trial(plant, servo, float(np.linalg.norm(plant.true_offset())))
 
 
+class UnreachableStart(Refusal, RuntimeError):
+    """No start pose of a trial's configured distances and directions is reachable (and in view)."""
+
+
 def _place_tool(model: mujoco.MjModel, data: mujoco.MjData, spec: TrialSpec, misalignment: np.ndarray,
                 config: Config, rng: np.random.Generator) -> None:
     """Set the true arm joints so the tip is at a random start offset from the slot (CPU IK seeded with the
@@ -233,8 +238,12 @@ def _place_tool(model: mujoco.MjModel, data: mujoco.MjData, spec: TrialSpec, mis
                 if not config.eval.start_in_view or start_in_view(model, data, spec.screw, config):
                     return
                 break  # reachable but out of view: draw another start
-    raise RuntimeError(f"trial {spec}: no reachable start pose{' in view' if config.eval.start_in_view else ''} "
-                       f"in {PLACEMENT_TRIES} draws")
+    e = config.eval
+    where = " in both views" if e.start_in_view else ""
+    raise UnreachableStart(f"trial {spec.seed} (M{spec.screw}): no start the arm can reach{where} in "
+                           f"{PLACEMENT_TRIES} draws of eval.start_min..start_max = {e.start_min}..{e.start_max} m "
+                           f"at eval.start_elevation >= {e.start_elevation} rad: bring the starts closer to the slot"
+                           + (" or set eval.start_in_view=false" if e.start_in_view else ""))
 
 
 def start_in_view(model: mujoco.MjModel, data: mujoco.MjData, screw: int, config: Config) -> bool:

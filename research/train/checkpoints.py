@@ -4,18 +4,21 @@ for resume) and `<run_dir>/checkpoints/best/<epoch>/` (parameters, meta; for the
 `meta` (JSON): epoch (epochs completed), step (optimiser steps done), best_score (mm, lower is better),
 image_shape [H, W]. Orbax writes each checkpoint to a temporary folder and renames it when complete, so a
 run killed mid-save keeps its previous checkpoint. A checkpoint that is missing or cannot be read (damaged
-on disk) raises `CheckpointError`, naming its folder and epoch and the way to go on.
+on disk) raises `CheckpointError`, naming its folder and epoch and the way to go on; so does a save that fails
+(a full disk), which orbax reports at the next save or at the end (saves run in the background).
 """
 
 from __future__ import annotations
 
+import contextlib
 import pathlib
-from typing import Any
+from typing import Any, Iterator
 
 import jax
 import orbax.checkpoint as ocp
 
 from research.errors import Refusal
+from research.files import os_reason
 
 
 class CheckpointError(Refusal, OSError):
@@ -43,13 +46,25 @@ class Checkpoints:
     def save(self, params: Any, opt_state: Any, meta: dict, best: tuple[Any, dict] | None = None) -> None:
         """Save the latest checkpoint for epoch `meta['epoch']` and, if given, `best` = (params, meta) as the
         best checkpoint for epoch `best[1]['epoch']`."""
-        self.latest.save(meta["epoch"], args=ocp.args.Composite(params=ocp.args.StandardSave(params),
-                                                                opt_state=ocp.args.StandardSave(opt_state),
-                                                                meta=ocp.args.JsonSave(meta)))
+        with self._saving(f"the latest checkpoint (epoch {meta['epoch']})"):
+            self.latest.save(meta["epoch"], args=ocp.args.Composite(params=ocp.args.StandardSave(params),
+                                                                    opt_state=ocp.args.StandardSave(opt_state),
+                                                                    meta=ocp.args.JsonSave(meta)))
         if best is not None:
             best_params, best_meta = best
-            self.best.save(best_meta["epoch"], args=ocp.args.Composite(params=ocp.args.StandardSave(best_params),
-                                                                       meta=ocp.args.JsonSave(best_meta)))
+            with self._saving(f"the best checkpoint (epoch {best_meta['epoch']})"):
+                self.best.save(best_meta["epoch"], args=ocp.args.Composite(
+                    params=ocp.args.StandardSave(best_params), meta=ocp.args.JsonSave(best_meta)))
+
+    @contextlib.contextmanager
+    def _saving(self, what: str) -> Iterator[None]:
+        """`CheckpointError` for a save that fails here or, in the background, since the last one."""
+        try:
+            yield
+        except Exception as err:  # orbax and tensorstore raise their own kinds; the cause stays chained
+            raise CheckpointError(f"saving {what} of {self.run_dir} failed, or one before it did "
+                                  f"({os_reason(err)}): the checkpoints already saved are kept; make room and "
+                                  "resume the run") from err
 
     def restore_latest(self, params: Any, opt_state: Any) -> tuple[Any, Any, dict] | None:
         """(params, opt_state, meta) of the latest checkpoint, shaped like the given trees; None if there is none."""
@@ -63,9 +78,10 @@ class Checkpoints:
 
     def close(self) -> None:
         """Wait for pending (asynchronous) saves and release the managers."""
-        for manager in (self.latest, self.best):
-            manager.wait_until_finished()
-            manager.close()
+        for which, manager in (("latest", self.latest), ("best", self.best)):
+            with self._saving(f"the {which} checkpoint"):
+                manager.wait_until_finished()
+                manager.close()
 
 
 def _restore(manager: ocp.CheckpointManager, run_dir: pathlib.Path, which: str, epoch: int, args: Any) -> Any:
@@ -79,7 +95,7 @@ def _restore(manager: ocp.CheckpointManager, run_dir: pathlib.Path, which: str, 
         else:
             way = (f"its latest checkpoint may still be read (Predictor.load(run_dir, 'latest')), or train afresh "
                    f"({afresh})")
-        detail = (str(err).splitlines() or [""])[0][:160]
+        detail = (str(err).splitlines() or [""])[0].split(" See full TensorStore details")[0][:160]
         folder = run_dir / "checkpoints" / which / str(epoch)
         raise CheckpointError(f"the {which} checkpoint of {run_dir} (epoch {epoch}, {folder}) cannot be read "
                               f"({type(err).__name__}: {detail}): {way}") from err
