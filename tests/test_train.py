@@ -20,6 +20,7 @@ from flax import nnx
 from research.config import ConfigError, load_config
 from research.data.dataset import Dataset, DatasetError
 from research.evaluate.runner import evaluate
+from research.files import WriteError
 from research.loss import head_spec
 from research.model import registry
 from research.model.config import TINY
@@ -239,6 +240,9 @@ def test_evaluation_refuses_a_network_of_another_image_size_and_a_missing_run(fi
         with pytest.raises(CheckpointError, match=problem):
             evaluate(config(tmp_path, "r"), source, tmp_path / "out")
     assert not (run / "eval").exists() and not (tmp_path / "out").exists()
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(WriteError, match="evaluation folder .*a_file is a file"):
+        evaluate(config(tmp_path, "r"), run, tmp_path / "a_file")
 
 
 @pytest.mark.parametrize("damage", ["meta", "arrays"])

@@ -51,8 +51,11 @@ def evaluate(config: Config, source: str | pathlib.Path | EstimatorFactory, out_
     """Run every trial, write the outputs into `out_dir` (holding its lock: `research.locks`), return the summary
     (JSON-serialisable)."""
     factory = estimator_factory(config, source)  # checks the run directory before anything is written
+    out_dir = pathlib.Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise files.WriteError(f"the evaluation folder {out_dir} is a file: give a directory (--out DIR)")
     with locks.exclusive(out_dir, "evaluate"):
-        return _evaluate(config, factory, pathlib.Path(out_dir))
+        return _evaluate(config, factory, out_dir)
 
 
 def _evaluate(config: Config, factory: EstimatorFactory, out_dir: pathlib.Path) -> dict:
