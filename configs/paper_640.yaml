@@ -6,6 +6,8 @@
 # Expected time on one H100: data ~2 min, 40 epochs ~8 min, 300 trials ~5 min. Expected result: not yet run.
 base: paper.yaml
 name: paper_640
+data:
+  splits: [train, val, test]  # the file-trained points read its train groups
 scene:
   image_scale: 1.0           # 640x480, the paper's network input
 model:

@@ -12,6 +12,7 @@ data:
   pipeline: device              # the validation and test file, and the online stream, from the device executor
   renderer: warp
   render_batch: 1024
+  splits: [train, val, test]    # the file-trained points read its train groups
 train:                          # the batch-32 recipe of the paper, from the file or online (paper.yaml's is batch 256)
   source: file
   batch_size: 32

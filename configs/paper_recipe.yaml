@@ -13,6 +13,8 @@
 #   long256 0.49 mm at 2.05M samples, still falling (10% over the last quarter). Its closed loop did not run yet.
 base: paper_online.yaml
 name: paper_recipe
+data:
+  splits: [train, val, test]  # the file its results were made with (paper.yaml's holds val and test only)
 train:
   loss_k: 3.0                   # the best lever of paper_online.yaml (val error 0.99 mm at |d| < 16 mm)
   lr_scaling: sqrt              # peak lr 1e-4 x sqrt(batch / 32): 1e-4 / 2e-4 / 2.8e-4 at batch 32 / 128 / 256

@@ -16,7 +16,7 @@ from omegaconf import OmegaConf
 from research import files
 from research.config import Config, to_yaml
 from research.data import visited
-from research.data.config import SPEED_ONLY
+from research.data.config import ALL_SPLITS, SPEED_ONLY
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 # Config entries that change how fast or how often things are done, not what a stage produces.
@@ -34,9 +34,10 @@ def _key(fields: dict) -> str:
 
 def _hashed(config: Config, section: str) -> dict:
     """The entries of one config section that determine a stage's result (all but `NOT_HASHED`, `train.online`
-    unless the training is online, and `scene.fovea` unless it has a size)."""
+    unless the training is online, `scene.fovea` unless it has a size, and `data.splits` while it names them all)."""
     skip = (*NOT_HASHED.get(section, ()), *(("online",) if section == "train" and config.train.source == "file" else ()),
-            *(("fovea",) if section == "scene" and config.scene.fovea.size == 0 else ()))
+            *(("fovea",) if section == "scene" and config.scene.fovea.size == 0 else ()),
+            *(("splits",) if section == "data" and tuple(config.data.splits) == ALL_SPLITS else ()))
     return {k: v for k, v in vars(getattr(config, section)).items() if k not in skip}
 
 

@@ -336,3 +336,33 @@ def test_device_pipeline_refuses_the_classic_renderer():
 
     with pytest.raises(ConfigError, match="data.renderer"):
         load_config(overrides=[*DEVICE, "data.renderer=classic"])
+
+
+def test_a_file_of_some_splits_holds_those_groups_of_the_whole_file(dataset_pair, tmp_path):
+    """data.splits=[val,test] (a file for online training) holds the whole file's val and test groups and
+    nothing else: the same groups, screws and splits, the same draws (joint readings within the IK's float32
+    rounding, an encoder step), and its own dataset key."""
+    from research import pipeline
+
+    whole = dataset_pair[0]
+    config = load_config(overrides=[*TINY, "data.splits=[val,test]"])
+    assert pipeline.dataset_key(config) != pipeline.dataset_key(load_config(overrides=TINY))
+    part = Dataset.open(generate(config, tmp_path / "part.h5"))
+    held = np.isin(whole.array("split"), [1, 2])
+    assert 0 < held.sum() < len(held) and part.attrs["groups_total"] == len(np.unique(whole.array("group")[held]))
+    for name in ("group", "screw", "split"):
+        assert np.array_equal(part.array(name), whole.array(name)[held]), name
+    step = 2 * np.pi / 2 ** config.scene.encoder_bits
+    assert np.abs(part.array("q_arm_bench") - whole.array("q_arm_bench")[held]).max() <= 1.01 * step
+    assert np.abs(part.array("label") - whole.array("label")[held]).max() < 1e-3
+
+
+def test_a_training_on_a_file_without_training_groups_is_refused_by_its_key():
+    from research.config import ConfigError
+    from research.train.trainer import steps_per_epoch
+
+    config = load_config(overrides=[*TINY, "data.splits=[val,test]", "train.source=file"])
+    with pytest.raises(ConfigError, match="data.splits.*without training groups.*train online"):
+        steps_per_epoch(config, None)
+    with pytest.raises(ConfigError, match="data.splits"):
+        load_config(overrides=[*TINY, "data.splits=[val,val]"])

@@ -12,6 +12,7 @@ JACOBIANS = ("autodiff", "analytic")
 # Entries that change how fast a dataset is made, not the arrays it holds: the datasets' keys leave them out
 # (research.pipeline), and an unfinished file may be resumed with them changed (research.data.dataset).
 SPEED_ONLY = ("render_batch", "workers", "image_compression")
+ALL_SPLITS = ("train", "val", "test")  # a file's splits (research.data.schema.SPLITS), in order
 
 
 @dataclass
@@ -67,6 +68,9 @@ class DataConfig:
     alignment_noise: float = 0.0002  # benchmark tip-to-slot error left by "teleoperation", m (1 sigma)
     val_fraction: float = 0.1
     test_fraction: float = 0.1
+    # The splits whose groups the file holds. A file for online training (train.source: online, whose training
+    # groups come from the stream) needs only val and test: the same groups, the same arrays, a fifth of the work.
+    splits: list[str] = field(default_factory=lambda: list(ALL_SPLITS))
     renderer: str = "classic"  # 'classic' (CPU OpenGL) or 'warp' (MJX Warp batch renderer)
     # Which executor of the plan (research/data/plan.py) makes the groups: 'host', each point's view check,
     # labels and sensor noise on the CPU (MuJoCo, numpy; research/data/host.py); 'device', every per-point
@@ -114,6 +118,9 @@ class DataConfig:
         require(0 <= self.val_fraction < 1 and 0 <= self.test_fraction < 1
                 and self.val_fraction + self.test_fraction < 1, "data.val_fraction",
                 "val_fraction + test_fraction must be in [0, 1)")
+        require(len(self.splits) >= 1 and set(self.splits) <= set(ALL_SPLITS)
+                and len(set(self.splits)) == len(self.splits), "data.splits",
+                f"must be some of {list(ALL_SPLITS)}, each once, got {list(self.splits)}")
         require(self.renderer in ("classic", "warp"), "data.renderer",
                 f"must be 'classic' or 'warp', got {self.renderer!r}")
         require(self.pipeline in ("host", "device"), "data.pipeline",

@@ -161,8 +161,8 @@ class DatasetWriter:
     def _truncate_to_done_groups(self) -> None:
         """Drop samples of a group that was being written when the writer stopped."""
         done = self.groups_done
-        groups = self.file["group"][:]
-        keep = int(np.sum(groups < done)) if len(groups) else 0
+        starts = group_starts(self.file["group"][:])
+        keep = int(starts[done])
         for name in self.names:
             self.file[name].resize(keep, axis=0)
 
@@ -255,6 +255,11 @@ def check_writable(path: str | os.PathLike, resume_attrs: dict | None = None) ->
             _check_same_content(begun.attrs, resume_attrs, partial_path(path))
 
 
+def group_starts(group: np.ndarray) -> np.ndarray:
+    """The first row of each group of a file's `group` column (groups in increasing order), and its length."""
+    return np.r_[np.flatnonzero(np.r_[True, group[1:] != group[:-1]]) if len(group) else [], len(group)].astype(int)
+
+
 def _open_file(path: pathlib.Path) -> h5py.File:
     """`path` opened read-only; `DatasetError` where it is no readable HDF5 file."""
     try:
@@ -275,9 +280,9 @@ def verify_partial(path: pathlib.Path) -> None:
             raise DatasetWriteError(f"{path} holds {done} of {total} groups: resume generation (--resume)")
         names = datasets(file_fovea_size(file))
         group = file["group"][:]
-        if len(group) and (np.any(np.diff(group) < 0) or group[0] != 0 or group[-1] != total - 1):
-            raise DatasetWriteError(f"{path}: its 'group' column is not the groups 0..{total - 1} in order")
-        bounds = np.searchsorted(group, np.arange(total + 1))
+        bounds = group_starts(group)
+        if np.any(np.diff(group) < 0) or len(bounds) != total + 1:
+            raise DatasetWriteError(f"{path}: its 'group' column is not {total} groups in increasing order")
         crc = zlib.crc32(b"")
         for g in range(total):
             rows = slice(int(bounds[g]), int(bounds[g + 1]))

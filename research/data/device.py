@@ -24,6 +24,7 @@ from the same distribution. Every array has a fixed size per config (a batch is 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import jax
@@ -182,15 +183,23 @@ class DeviceExecutor:
 
     # ---- one batch of groups ------------------------------------------------------------------------------
     def groups(self, start: int, stop: int) -> list[dict[str, np.ndarray]]:
-        """The samples of groups start..stop-1 on the host (one dict per group, as `HostExecutor.groups`)."""
-        return self.samples(start, stop).to_groups()
+        """The samples of groups start..stop-1 on the host (`groups_at`)."""
+        return self.groups_at(range(start, stop))
+
+    def groups_at(self, indices: Sequence[int]) -> list[dict[str, np.ndarray]]:
+        """The samples of the groups `indices` on the host (one dict per group, as `HostExecutor.groups_at`)."""
+        return self.samples_at(indices).to_groups()
 
     def samples(self, start: int, stop: int, timings: dict[str, float] | None = None) -> DeviceSamples:
-        """The kept samples of groups start..stop-1 (at most `data.batch_groups`; any indices, beyond the
+        """The kept samples of groups start..stop-1 (`samples_at`)."""
+        return self.samples_at(range(start, stop), timings)
+
+    def samples_at(self, indices: Sequence[int], timings: dict[str, float] | None = None) -> DeviceSamples:
+        """The kept samples of the groups `indices` (at most `data.batch_groups`; any indices, beyond the
         dataset's too), left on the device. Given `timings`, each stage waits for the device and adds its
         seconds there (draws, benchmark, candidates, samples): slower, for profiling."""
         clock = _Clock(timings)
-        draws = [self.plan.draw(i) for i in range(start, stop)]
+        draws = [self.plan.draw(i) for i in indices]
         if not 1 <= len(draws) <= self.size:
             raise ValueError(f"batch of {len(draws)} groups: must be 1 to data.batch_groups = {self.size}")
         padded = draws + [draws[-1]] * (self.size - len(draws))  # padding groups are dropped: one compiled size

@@ -2,9 +2,9 @@
 
 `generate(scene, data, seed, path)` builds the plan of the groups (`research.data.plan`), picks the
 executor that `data.pipeline` names (`research.data.host` on the CPU, `research.data.device` on an
-accelerator), runs it over batches of `data.batch_groups` groups, here or in `data.workers` processes, and
-appends each batch to the file in order. A batch is a pure function of the seed and its group indices, so
-the file does not depend on the number of workers.
+accelerator), runs it over batches of `data.batch_groups` of the file's groups (those of the splits
+`data.splits` names), here or in `data.workers` processes, and appends each batch to the file in order. A batch
+is a pure function of the seed and its group indices, so the file does not depend on the number of workers.
 """
 
 from __future__ import annotations
@@ -52,12 +52,12 @@ def _generate(scene: SceneConfig, data: DataConfig, seed: int, path: str | pathl
     run = executor(scene, data, seed)
     writer = DatasetWriter(path, run.plan.height, run.plan.width, attrs(run.plan), resume=resume,
                            image_compression=data.image_compression)
-    spans = [(a, min(data.groups, a + data.batch_groups)) for a in range(writer.groups_done, data.groups,
-                                                                          data.batch_groups)]
+    left = run.plan.file_groups[writer.groups_done:]  # the file's groups not yet written, in order
+    batches = [left[a:a + data.batch_groups].tolist() for a in range(0, len(left), data.batch_groups)]
     try:
-        with tqdm(total=data.groups, initial=writer.groups_done, unit="group", desc="generate",
+        with tqdm(total=len(run.plan.file_groups), initial=writer.groups_done, unit="group", desc="generate",
                   disable=not progress) as bar:
-            for samples in _batches(run, spans):
+            for samples in _batches(run, batches):
                 writer.append_group(samples)
                 bar.update(1)
                 bar.set_postfix(samples=writer.file["label"].shape[0])
@@ -73,7 +73,8 @@ def attrs(plan: Plan) -> dict:
     config = OmegaConf.create({"seed": plan.seed, "scene": OmegaConf.structured(plan.scene),
                                "data": OmegaConf.structured(plan.data)})
     return {"config_yaml": OmegaConf.to_yaml(config), "seed": plan.seed, "provenance_json": json.dumps(provenance()),
-            "nominal_mjcf": plan.world.kinematics_xml, "ee_frame": world.EE_SITE, "groups_total": plan.data.groups,
+            "nominal_mjcf": plan.world.kinematics_xml, "ee_frame": world.EE_SITE,
+            "groups_total": len(plan.file_groups),
             "fovea_size": plan.scene.fovea.size,
             "preprocessing": f"resize {cameras.RESIZED} * {plan.scene.image_scale}, central crop "
                              f"{cameras.CROP} * {plan.scene.image_scale} (opencv), renderer {plan.data.renderer}"
@@ -81,21 +82,21 @@ def attrs(plan: Plan) -> dict:
                                 f"{plan.scene.fovea.scale}" if plan.scene.fovea.size else "")}
 
 
-def _batches(run: Executor, spans: list[tuple[int, int]]) -> Iterator[dict[str, np.ndarray]]:
-    """The groups of every span [start, stop), in order: made by `run`, or by `data.workers` processes (host
+def _batches(run: Executor, batches: list[list[int]]) -> Iterator[dict[str, np.ndarray]]:
+    """The groups of every batch of group indices, in order: made by `run`, or by `data.workers` processes (host
     pipeline only: the device executor has the accelerator to itself)."""
     data = run.plan.data
-    workers = min(data.workers, len(spans)) if data.pipeline == "host" else 1
+    workers = min(data.workers, len(batches)) if data.pipeline == "host" else 1
     if workers <= 1:
-        for span in spans:
-            yield from run.groups(*span)
+        for batch in batches:
+            yield from run.groups_at(batch)
         return
     context = multiprocessing.get_context("spawn")  # a fresh interpreter: no forked JAX or OpenGL state
     with ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker,
                              initargs=(run.plan.scene, data, run.plan.seed)) as pool:
         queue = collections.deque()
-        for span in spans:
-            queue.append(pool.submit(_worker_batch, span))
+        for batch in batches:
+            queue.append(pool.submit(_worker_batch, batch))
             if len(queue) > 2 * workers:  # a bounded number of batches in flight (their images are large)
                 yield from queue.popleft().result()
         while queue:
@@ -115,5 +116,5 @@ def _start_worker(scene: SceneConfig, data: DataConfig, seed: int) -> None:
     _WORKER = executor(scene, data, seed)
 
 
-def _worker_batch(span: tuple[int, int]) -> list[dict[str, np.ndarray]]:
-    return _WORKER.groups(*span)
+def _worker_batch(batch: list[int]) -> list[dict[str, np.ndarray]]:
+    return _WORKER.groups_at(batch)

@@ -10,7 +10,7 @@ noise drawn per group from its noise seed, head camera then torso camera. The ru
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -49,10 +49,14 @@ class HostExecutor:
         self.renderer.close()
 
     def groups(self, start: int, stop: int) -> list[dict[str, np.ndarray]]:
-        """The samples of groups start..stop-1 (one dict of arrays per group, the schema's names plus
+        """The samples of groups start..stop-1 (`groups_at`)."""
+        return self.groups_at(range(start, stop))
+
+    def groups_at(self, indices: Sequence[int]) -> list[dict[str, np.ndarray]]:
+        """The samples of the groups `indices` (one dict of arrays per group, the schema's names plus
         'q_true'), generated as one batch."""
         plan = self.plan
-        draws = [plan.draw(i) for i in range(start, stop)]
+        draws = [plan.draw(i) for i in indices]
         worlds = [self._world(d) for d in draws]
         # Benchmark: the true robot (teleoperated) puts the tip on the slot.
         targets = [rules.bench_target(*self._home_frames(w), d.params.misalignment, d.alignment)

@@ -43,6 +43,7 @@ import numpy as np
 from research.arrays import namespace
 from research.data.batched_ik import BatchedIK
 from research.data.config import DataConfig
+from research.data.schema import SPLITS
 from research.data import visited
 from research.data.distances import (assign_splits, sample_bands, sample_directions, sample_in_bands,
                                      sample_zone_directions)
@@ -91,6 +92,8 @@ class Plan:
         self.width, self.height = cameras.crop_size(scene.image_scale)
         self.home = self._home_pose()
         self.splits = assign_splits(data, stream(seed, "data"), data.groups)
+        # The groups the file holds, in order: those of the splits `data.splits` names.
+        self.file_groups = np.flatnonzero(np.isin(self.splits, [SPLITS[name] for name in data.splits]))
         self.visited = visited.load(data.visited, scene.screws, data.max_distance) if data.visited_fraction else None
 
     def _home_pose(self) -> np.ndarray:

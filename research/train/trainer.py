@@ -163,6 +163,9 @@ def steps_per_epoch(config: Config, ds: Dataset) -> int:
         from research.data.online import online_plan
 
         return online_plan(config).steps_per_epoch
+    if "train" not in config.data.splits:
+        raise ConfigError(f"config key 'data.splits': {list(config.data.splits)} makes a file without training "
+                          "groups, and train.source 'file' trains on them: add 'train', or train online")
     steps = len(ds.indices("train")) // config.train.batch_size
     if steps == 0:
         raise ConfigError(f"config key 'train.batch_size': the train split of {ds.path} has "
