@@ -192,16 +192,6 @@ def test_fingerprint_follows_the_arrays_not_the_file(tmp_path):
     assert a.fingerprint() == same.fingerprint() != other.fingerprint()
 
 
-def _group(g: int, points: int = 3) -> dict[str, np.ndarray]:
-    """One group of a 4x5-pixel file, all arrays keyed as in the schema."""
-    rng = np.random.default_rng(g)
-    return {"images/head": rng.integers(0, 255, (points, 4, 5, 3)), "images/torso": np.zeros((points, 4, 5, 3)),
-            "head_angles": np.zeros((points, 2)), "q_arm": rng.normal(size=(points, 7)),
-            "q_arm_bench": np.zeros((points, 7)), "label": rng.normal(size=(points, 3)),
-            "true_offset": np.zeros((points, 3)), "screw": np.full(points, 4), "split": np.zeros(points),
-            "group": np.full(points, g)}
-
-
 ATTRS = {"config_yaml": "", "seed": 0, "provenance_json": "{}", "nominal_mjcf": "", "ee_frame": "ee",
          "preprocessing": "", "groups_total": 3}
 

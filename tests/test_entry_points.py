@@ -6,7 +6,6 @@ import pathlib
 import subprocess
 import sys
 
-import pytest
 
 from research import cli
 from research.config import ConfigError, load_config, to_yaml

@@ -2,7 +2,6 @@
 
 import mujoco
 import numpy as np
-import pytest
 
 from research.sim import placement, randomize, robot, world
 from research.sim.config import SceneConfig

@@ -145,7 +145,7 @@ def samples_summary(runs: dict[str, pathlib.Path], source: str, rates: dict[str,
 def training_summary(runs: dict[str, pathlib.Path], source: str) -> str:
     """Markdown: per model, the epochs where close-range errors first fall below 1 mm, the best validation
     close-range error beside the error of predicting zero there, and the last epoch."""
-    lines = [f"# Training summary (close range: |d| < 16 mm)", "", f"Made by `{source}` from each run's metrics.jsonl.", "",
+    lines = ["# Training summary (close range: |d| < 16 mm)", "", f"Made by `{source}` from each run's metrics.jsonl.", "",
              "| model | epochs | train err_mm_close first < 1 mm | val err_mm_close best (epoch) | val: predicting zero | "
              "last epoch: train / val err_mm_close | last epoch: train / val err_mm | samples/s |",
              "|---|---|---|---|---|---|---|---|"]
