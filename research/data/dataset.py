@@ -174,22 +174,22 @@ class DatasetWriter:
             raise DatasetError(f"append_group: missing arrays {sorted(missing)}")
         self._check_free_space()
         before = self.tmp.stat().st_size
-        done, crc = self.groups_done, group_checksum(int(self.file.attrs["checksum"]), samples, names)
-        for step in (lambda: self._append_rows(samples, names, n), self.file.flush,  # each checked before the next
+        stored = {name: np.ascontiguousarray(samples[name], dtype=dtype) for name, (dtype, _) in names.items()}
+        done, crc = self.groups_done, group_checksum(int(self.file.attrs["checksum"]), stored, names)
+        for step in (lambda: self._append_rows(stored, n), self.file.flush,  # each checked before the next
                      lambda: self._count_group(done + 1, crc), self.file.flush):
             with _write_errors(self, done):
                 step()
         self._group_bytes = max(self._group_bytes, self.tmp.stat().st_size - before)
 
-    def _append_rows(self, samples: dict[str, np.ndarray], names: dict[str, tuple[type, tuple | str]],
-                     n: int) -> None:
-        """Append `n` rows to every array (a function of its own, so that the datasets' handles, whose
-        release may write a chunk, are released inside `_write_errors`)."""
-        for name, (dtype, _) in names.items():
+    def _append_rows(self, stored: dict[str, np.ndarray], n: int) -> None:
+        """Append `n` rows to every array (`stored`: the schema's dtypes; a function of its own, so that the
+        datasets' handles, whose release may write a chunk, are released inside `_write_errors`)."""
+        for name, rows in stored.items():
             ds = self.file[name]
             start = ds.shape[0]
             ds.resize(start + n, axis=0)
-            ds[start:] = np.asarray(samples[name], dtype=dtype)
+            ds[start:] = rows
 
     def _count_group(self, groups_done: int, checksum: int) -> None:
         self.file.attrs["checksum"] = checksum
@@ -215,9 +215,6 @@ class DatasetWriter:
         with _write_errors(self, done):
             with h5py.File(self.tmp, "a") as file:
                 file.attrs["complete"] = True
-        with h5py.File(self.tmp, "r") as file:
-            if not bool(file.attrs["complete"]):
-                raise DatasetWriteError(f"{self.tmp}: marking it complete did not reach the disk")
         os.replace(self.tmp, self.path)
         return self.path
 
@@ -255,8 +252,9 @@ def check_writable(path: str | os.PathLike, resume_attrs: dict | None = None) ->
 
 
 def group_starts(group: np.ndarray) -> np.ndarray:
-    """The first row of each group of a file's `group` column (groups in increasing order), and its length."""
-    return np.r_[np.flatnonzero(np.r_[True, group[1:] != group[:-1]]) if len(group) else [], len(group)].astype(int)
+    """The first row of each group of a file's `group` column (groups in increasing order), then its length."""
+    firsts = np.flatnonzero(np.diff(group, prepend=group[:1] - 1)) if len(group) else np.zeros(0, int)
+    return np.append(firsts, len(group))
 
 
 def _open_file(path: pathlib.Path) -> h5py.File:
@@ -351,8 +349,8 @@ def _check_finite(file: h5py.File, path: pathlib.Path) -> None:
     """Refuse a file whose float arrays (labels, joint readings, angles) hold NaN or inf."""
     for name, (dtype, _) in datasets(file_fovea_size(file)).items():
         if np.issubdtype(dtype, np.floating):
-            bad = np.flatnonzero(~np.isfinite(read_rows(file[name], np.arange(len(file[name])))).reshape(
-                len(file[name]), -1).all(axis=1))
+            values = read_rows(file[name], np.arange(len(file[name])))
+            bad = np.flatnonzero(~np.isfinite(values.reshape(len(values), -1)).all(axis=1))
             if len(bad):
                 raise DatasetError(f"{path}: '{name}' holds NaN or inf in {len(bad)} rows (the first: {bad[0]}): "
                                    "the generator failed or the file was altered; generate it afresh")
