@@ -1,7 +1,8 @@
 """What writing a dataset costs: appending a group with the images stored with each `data.image_compression`
-filter (`research.data.dataset.IMAGE_COMPRESSION`, as `DatasetWriter` stores them), and how much the filter
-of an existing dataset file saves on its images; given one, also its first images written again with each of
-those filters and gzip level 4 with the byte shuffle: seconds and size.
+filter (`research.data.dataset.IMAGE_COMPRESSION`, as `DatasetWriter` stores them); a whole file written by
+`DatasetWriter` at 320x240, its groups appended and then read back and checked by `finish()` (the checksum); and
+how much the filter of an existing dataset file saves on its images; given one, also its first images written
+again with each of those filters and gzip level 4 with the byte shuffle: seconds and size.
 
     python experiments/benchmarks/bench_write.py [--dataset runs/datasets/<key>.h5] [--groups 30] [--points 20]
         [--out FILE.md]
@@ -24,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from common import machine_line, table_header, table_row  # noqa: E402
 from research.cli import tee  # noqa: E402
-from research.data.dataset import IMAGE_COMPRESSION, filter_ids  # noqa: E402
+from research.data.dataset import IMAGE_COMPRESSION, DatasetWriter, filter_ids  # noqa: E402
 from research.sim.cameras import crop_size  # noqa: E402
 from research.sim.config import SceneConfig  # noqa: E402
 
@@ -45,6 +46,28 @@ def ms_per_group(height: int, width: int, compression: str, groups: int, points:
                 ds[-points:] = views
             file.flush()
         return (time.perf_counter() - start) / groups * 1e3
+
+
+def writer_ms_per_group(height: int, width: int, compression: str, groups: int, points: int) -> tuple[float, float]:
+    """(ms per group to append, ms per group for `finish()` to read the file back and check it) of a file of
+    `groups` groups of `points` samples written by `DatasetWriter`."""
+    rng = np.random.default_rng(0)
+    noise = SceneConfig().camera_noise_std
+    views = np.clip(128 + rng.normal(0, noise, (points, height, width, 3)), 0, 255).astype(np.uint8)
+    small = {name: np.zeros((points, size)) for name, size in
+             (("head_angles", 2), ("q_arm", 7), ("q_arm_bench", 7), ("label", 3), ("true_offset", 3))}
+    attrs = {"config_yaml": "", "seed": 0, "provenance_json": "{}", "nominal_mjcf": "", "ee_frame": "ee",
+             "preprocessing": "bench", "groups_total": groups}
+    with tempfile.TemporaryDirectory() as tmp:
+        writer = DatasetWriter(pathlib.Path(tmp) / "bench.h5", height, width, attrs, image_compression=compression)
+        start = time.perf_counter()
+        for g in range(groups):
+            writer.append_group({"images/head": views, "images/torso": views, **small, "screw": np.full(points, 4),
+                                 "split": np.zeros(points), "group": np.full(points, g)})
+        append = (time.perf_counter() - start) / groups * 1e3
+        start = time.perf_counter()
+        writer.finish()
+        return append, (time.perf_counter() - start) / groups * 1e3
 
 
 def rewrite(views: np.ndarray, filter_args: dict) -> tuple[float, float, float]:
@@ -85,6 +108,12 @@ def _run(args: argparse.Namespace) -> None:
         for compression in IMAGE_COMPRESSION:
             ms = ms_per_group(height, width, compression, args.groups, args.points)
             print(table_row(f"{width}x{height}", compression, f"{ms:.1f}"), flush=True)
+    width, height = crop_size(0.5)
+    print(f"\nDatasetWriter, {args.groups} groups of {args.points} samples at {width}x{height}:\n")
+    print(table_header("images", "ms per group, append", "ms per group, read back and check (finish)"))
+    for compression in IMAGE_COMPRESSION:
+        append, check = writer_ms_per_group(height, width, compression, args.groups, args.points)
+        print(table_row(compression, f"{append:.1f}", f"{check:.1f}"), flush=True)
     if args.dataset:
         with h5py.File(args.dataset, "r") as file:
             views = file["images/head"][:args.groups * args.points]
