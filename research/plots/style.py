@@ -5,9 +5,11 @@ from __future__ import annotations
 import pathlib
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import FuncFormatter, NullFormatter  # noqa: E402
 
 COLUMN_WIDTH = 3.5  # inches, one IEEE column
 PALETTE = {"det_mph": "#1b6ca8", "det_sph": "#e3872d", "resnet_mlp": "#5c9e3f", "oracle": "#7f7f7f"}
@@ -26,8 +28,32 @@ def figure(height: float = 2.4, width: float = COLUMN_WIDTH, ncols: int = 1, nro
     return plt.subplots(nrows, ncols, figsize=(width, height), constrained_layout=True)
 
 
+def plain_log_ticks(fig) -> None:
+    """Label every log-scaled axis of `fig` with plain numbers (0.5, 2, 300), not powers of ten: the decades,
+    and where an axis spans less than two decades also the ticks at 2, 3 and 5 times a power of ten."""
+    plain = FuncFormatter(lambda value, _: f"{value:g}")
+    for ax in fig.axes:
+        for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
+            if scale == "log":
+                axis.set_major_formatter(plain)
+                axis.set_minor_formatter(FuncFormatter(_minor_label) if _decades(axis) < 2 else NullFormatter())
+
+
+def _minor_label(value: float, _) -> str:
+    """A minor log tick's label: the plain number at 2, 3 and 5 times a power of ten, else none."""
+    return f"{value:g}" if value > 0 and round(value / 10 ** np.floor(np.log10(value)), 6) in (2, 3, 5) else ""
+
+
+def _decades(axis) -> float:
+    """How many powers of ten the axis spans."""
+    low, high = sorted(axis.get_view_interval())
+    return float(np.log10(high / low)) if low > 0 else float("inf")
+
+
 def save(fig, path: str | pathlib.Path, source: str) -> pathlib.Path:
-    """Write `path`.png and `path`.pdf; `source` (the command that made it) goes into the metadata."""
+    """Write `path`.png and `path`.pdf (log axes labelled in plain numbers); `source` (the command that made it)
+    goes into the metadata."""
+    plain_log_ticks(fig)
     path = pathlib.Path(path).with_suffix("")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path.with_suffix(".png"), metadata={"Software": source})
