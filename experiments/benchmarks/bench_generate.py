@@ -44,7 +44,8 @@ def bench(config: Config, groups: int, stage_seconds: dict[str, float]) -> tuple
         batches = [make(first, min(first + size, size + groups)) for first in range(size, size + groups, size)]
         compute = time.perf_counter() - start
         with tempfile.TemporaryDirectory() as tmp:
-            writer = DatasetWriter(f"{tmp}/bench.h5", run.plan.height, run.plan.width, attrs(run.plan),
+            file_attrs = {**attrs(run.plan), "groups_total": groups}  # the groups timed, whatever data.splits
+            writer = DatasetWriter(f"{tmp}/bench.h5", run.plan.height, run.plan.width, file_attrs,
                                    image_compression=config.data.image_compression)
             start = time.perf_counter()
             samples = 0

@@ -12,7 +12,8 @@ Columns, each timed after a first compiling pass:
 - train only: `--steps` train steps on one random batch already on the device, dispatched back to back;
 - online: the trainer's loop over `--rounds` rounds of the online source (each trains `steps_per_round` steps on
   rows drawn from the ring buffer while the next round's fresh batch is generated ahead in a thread), samples/s
-  of the train step;
+  of the train step, timed from round 2 (round 0 compiles; round 1's batch is made during round 0, so round 1
+  waits for no generation as no round of a whole training does);
 - generator: `DevicePipeline.samples` of one batch of GROUPS fresh groups (the second of two), kept samples per
   second.
 Writes OUT.json (`card`, `rows`: resolution "HxW", batch, reuse, train_only_samples_s, online_samples_s,
@@ -45,6 +46,7 @@ from research.train.optimizer import make_optimizer  # noqa: E402
 from research.train.step import Steps, data_mesh  # noqa: E402
 
 DEVICE = ["data.pipeline=device", "data.renderer=warp", "train.source=online"]
+WARM_ROUNDS = 2  # rounds before the timed ones: round 0 compiles, round 1 trains on a batch made during round 0
 
 
 def row_config(base, scale: float, batch: int, reuse: float, groups: int):
@@ -82,15 +84,19 @@ def measure(config, rounds: int, steps_only: int) -> dict:
         jax.block_until_ready(sums)
         return count
 
-    # Online: round 0 fills the buffer and compiles; rounds 1.. each generate one batch and train on the buffer.
+    # Online: round 0 fills the buffer and compiles, while the batch of round 1 is generated ahead, done before
+    # round 1 starts; from round 2 on each round waits for the batch generated beside the previous round's steps,
+    # as in a whole training. Rounds 2.. are timed.
     train_on(source.round_batches(0))
     phase("round 0 (buffer filled, generator and train step compiled)")
+    train_on(source.round_batches(1))
+    phase("round 1 (its batch made during round 0: not timed)")
     start = time.perf_counter()
-    trained = sum(train_on(source.round_batches(r)) for r in range(1, 1 + rounds))
+    trained = sum(train_on(source.round_batches(r)) for r in range(WARM_ROUNDS, WARM_ROUNDS + rounds))
     online = trained * config.train.batch_size / (time.perf_counter() - start)
     phase(f"{rounds} online rounds ({trained} steps)")
     # Train only: one batch the source drew, again and again.
-    batch = next(source.round_batches(1 + rounds))
+    batch = next(source.round_batches(WARM_ROUNDS + rounds))
     source.settle()  # the next round's batch, generated ahead, would share the card with these steps
     train_on([batch])
     start = time.perf_counter()
@@ -100,7 +106,7 @@ def measure(config, rounds: int, steps_only: int) -> dict:
     # Generator: fresh batches of groups into device memory (the first of them may still compile a round size).
     rates = []
     for b in range(2):
-        first = source.plan.groups_of(2 + rounds + source.plan.slots + b)[0]
+        first = source.plan.groups_of(WARM_ROUNDS + 1 + rounds + source.plan.slots + b)[0]
         start = time.perf_counter()
         samples = source.device.samples(first, first + source.plan.batch_groups).block_until_ready()
         rates.append(int(np.sum(samples.group_sizes)) / (time.perf_counter() - start))
@@ -111,7 +117,8 @@ def measure(config, rounds: int, steps_only: int) -> dict:
     return {"resolution": f"{h}x{w}", "batch": config.train.batch_size, "reuse": config.train.online.reuse,
             "batch_groups": source.plan.batch_groups, "steps_per_round": source.plan.steps_per_round,
             "rounds": rounds, "train_only_samples_s": train_only, "online_samples_s": online,
-            "generator_samples_s": generator, "online_over_train_only": online / train_only, "generation": "ahead"}
+            "generator_samples_s": generator, "online_over_train_only": online / train_only, "generation": "ahead",
+            "timed_from_round": WARM_ROUNDS}
 
 
 def serial_rate(row: dict) -> float:
@@ -126,15 +133,25 @@ def overlap_rate(row: dict) -> float:
     return min(row["train_only_samples_s"], row["reuse"] * row["generator_samples_s"])
 
 
+def overlap_gained(row: dict) -> float:
+    """How much of the possible overlap the online rate reached: 0 where it equals the serial estimate (generation
+    and steps one after the other), 1 where it reaches the overlap bound."""
+    serial, bound_rate = serial_rate(row), overlap_rate(row)
+    return (row["online_samples_s"] - serial) / (bound_rate - serial) if bound_rate > serial else 0.0
+
+
 def bound(row: dict) -> str:
     """What bounds the online rate. Generation ahead (`generation` 'ahead'): the slower of the generator (reuse x
-    its rate) and the train step. Serial (rows measured before the source generated ahead, no `generation`): the
-    generator where its time is over a third of the round. With the share of a serial round generation takes."""
+    its rate) and the train step, and the share of the possible overlap reached. Serial (rows measured before the
+    source generated ahead, no `generation`): the generator where its time is over a third of the round. With the
+    share of a serial round generation takes."""
     generator_share = serial_rate(row) / (row["reuse"] * row["generator_samples_s"])
     if row.get("generation") == "ahead":
         slower = "generator" if row["reuse"] * row["generator_samples_s"] < row["train_only_samples_s"] else "train step"
-    else:
-        slower = "generator (serial)" if generator_share > 1 / 3 else "train step (serial)"
+        timed = "" if row.get("timed_from_round", 1) >= 2 else "; round 1 timed (its batch made while compiling)"
+        return (f"{slower}, generation {generator_share:.0%} of a serial round, {overlap_gained(row):.0%} of the "
+                f"overlap reached{timed}")
+    slower = "generator (serial)" if generator_share > 1 / 3 else "train step (serial)"
     return f"{slower}, generation {generator_share:.0%} of a serial round"
 
 
@@ -142,7 +159,10 @@ def markdown(card: str, rows: list[dict], command: str) -> str:
     lines = [f"# Online training throughput ({card})", "", f"Command: `{command}`", "",
              "Serial estimate: the online rate if each round's generation and train steps ran one after the other, "
              "1 / (1 / train only + 1 / (reuse x generator)); online above it means generation overlapped the steps. "
-             "Overlap bound: the rate if generation ran wholly beside the steps, min(train only, reuse x generator).",
+             "Overlap bound: the rate if generation ran wholly beside the steps, min(train only, reuse x generator). "
+             "Overlap reached: (online - serial estimate) / (overlap bound - serial estimate). Rows that timed round 1 "
+             "(its batch made during the compiling round 0, so one round of the two had no generation to wait for) "
+             "overstate a whole training's rate.",
              "", "| resolution | batch | reuse | groups per batch | steps per round | train only (samples/s) | "
              "online (samples/s) | online / train only | generator (samples/s) | serial estimate | overlap bound | "
              "bound by |",
