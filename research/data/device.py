@@ -197,7 +197,7 @@ class DeviceExecutor:
     def samples_at(self, indices: Sequence[int], timings: dict[str, float] | None = None) -> DeviceSamples:
         """The kept samples of the groups `indices` (at most `data.batch_groups`; any indices, beyond the
         dataset's too), left on the device. Given `timings`, each stage waits for the device and adds its
-        seconds there (draws, benchmark, candidates, samples): slower, for profiling."""
+        seconds there (draws, benchmark, candidates, sample inputs, renders): slower, for profiling."""
         clock = _Clock(timings)
         draws = [self.plan.draw(i) for i in indices]
         if not 1 <= len(draws) <= self.size:
@@ -228,9 +228,8 @@ class DeviceExecutor:
         bench = np.where(np.asarray(seen)[:n], at + np.arange(n), -1)
         owner, point_id, source = rules.kept_rows(draws, bench, chosen)
         source = rules.pad_rows(source, self.capacity)
-        out = self._assemble(draws, q_buffer[source], t_buffer[source], owner, point_id, enc_bench, nom_pos, fields)
-        clock.lap("samples", out.arrays)
-        return out
+        return self._assemble(draws, q_buffer[source], t_buffer[source], owner, point_id, enc_bench, nom_pos, fields,
+                              clock)
 
     def _place(self, draws: list, body: tuple, slot_pos, enc_bench, nom_pos, nom_mat, offsets, head_q):
         """`plan.candidate_rounds` on the device: each round's pending candidates in IK calls of `ik_size`,
@@ -262,10 +261,12 @@ class DeviceExecutor:
         return q_buffer, t_buffer, chosen
 
     def _assemble(self, draws: list, q_true: jax.Array, true_offset: jax.Array, owner: np.ndarray,
-                  point_id: np.ndarray, enc_bench: jax.Array, nom_pos: jax.Array, fields: dict) -> DeviceSamples:
+                  point_id: np.ndarray, enc_bench: jax.Array, nom_pos: jax.Array, fields: dict,
+                  clock: "_Clock") -> DeviceSamples:
         """Readings, renders and sensor effects of the N kept samples (true joints and offsets padded to the
         capacity; `owner` the group in the batch and `point_id` of each), in chunks of `data.render_batch`
-        samples written into capacity-sized arrays."""
+        samples written into capacity-sized arrays. `clock` laps each chunk's inputs ("sample inputs", the
+        per-sample rows gathered from the groups') apart from its renders and sensor effects ("renders")."""
         seed = jnp.asarray([self.plan.noise_seed(d.index) for d in draws])
         exposure = jnp.asarray([d.params.exposure for d in draws], jnp.float32)
         n = len(owner)
@@ -273,13 +274,17 @@ class DeviceExecutor:
         arrays = {}
         for index, _ in rules.chunks(n, self.renderer.batch_size):
             g = jnp.asarray(owner[index])
-            chunk = self._chunk(q_true[index], enc_bench[g], nom_pos[g], {k: v[g] for k, v in fields.items()},
-                                seed[g], jnp.asarray(point_id[index]), exposure[g])
+            inputs = (q_true[index], enc_bench[g], nom_pos[g], {k: v[g] for k, v in fields.items()}, seed[g],
+                      jnp.asarray(point_id[index]), exposure[g])
+            clock.lap("sample inputs", inputs)
+            chunk = self._chunk(*inputs)
             if not arrays:
                 arrays = {k: jnp.zeros((self.capacity, *v.shape[1:]), v.dtype) for k, v in chunk.items()}
             arrays = {k: self._put(arrays[k], v, int(index[0])) for k, v in chunk.items()}
+            clock.lap("renders", arrays)
         arrays.update({"true_offset": true_offset, "q_true": q_true,
                        **{k: jnp.asarray(v) for k, v in rules.group_columns(draws, owner).items()}})
+        clock.lap("sample inputs", arrays)
         return DeviceSamples(arrays, np.bincount(owner[:n], minlength=len(draws)))
 
 
