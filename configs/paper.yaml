@@ -23,6 +23,8 @@ data:
   pipeline: device           # the file and the online stream from the device executor, MuJoCo Warp renders
   renderer: warp
   render_batch: 1024
+  ik_batch: 6144             # one IK call per candidate round of a 240-group stream batch (240 x 25 points); at 48
+                             # a batch made ~110 calls, each a wait for the device (data/config.py, ik_batch)
 model:                       # ResNet18 per camera, d_model 256, 4 + 4 Transformer layers
   compute_dtype: bfloat16
 train:

@@ -13,6 +13,7 @@ data:
   renderer: warp
   render_batch: 1024
   splits: [train, val, test]    # the file-trained points read its train groups
+  ik_batch: 48                  # the generator its results were made with (paper.yaml's 6144 moves the IK's last bits)
 train:                          # the batch-32 recipe of the paper, from the file or online (paper.yaml's is batch 256)
   source: file
   batch_size: 32

@@ -30,7 +30,7 @@ from research.config import load_config  # noqa: E402
 from research.evaluate import estimation_error  # noqa: E402
 from research.plots import figures  # noqa: E402
 from research.reproduce import point_errors, training_summary_markdown  # noqa: E402
-from research.runs import trained_on  # noqa: E402
+from research.runs import check_config, trained_on  # noqa: E402
 from research.sweep import sweep_configs, write_table  # noqa: E402
 
 
@@ -101,6 +101,8 @@ def main() -> None:
         runs = {name: path for name, path in runs.items() if path.exists()}  # all points: the trained ones
         if not runs:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
+        for name, path in runs.items():  # a run of another config (its config.yaml) is refused, naming what differs
+            check_config(path.parent, points[name], "plot it with the overrides it was trained with (its config.yaml)")
         stem = pathlib.Path(args.out) if args.out else pathlib.Path(base.results_dir or f"results/{base.name}") / "error_vs_samples"
         stem.parent.mkdir(parents=True, exist_ok=True)
         rates = online_rates(args.bench, {name: points[name] for name in runs}) if args.bench else None

@@ -71,7 +71,7 @@ def claim(config: Config, dataset: Dataset) -> None:
     bound = path / DATASET_FILE
     fingerprint = dataset.fingerprint()
     if holds_training(path):
-        _check_config(path, config)
+        check_config(path, config)
         if bound.exists():
             old = json.loads(bound.read_text())
             if old["fingerprint"] != fingerprint:
@@ -82,19 +82,20 @@ def claim(config: Config, dataset: Dataset) -> None:
     bound.write_text(json.dumps({"path": str(dataset.path), "fingerprint": fingerprint}, indent=2))
 
 
-def _check_config(path: pathlib.Path, config: Config) -> None:
-    """Refuse `config` for a run directory whose config.yaml has another training stage key."""
+def check_config(path: pathlib.Path, config: Config, remedy: str = _AFRESH) -> None:
+    """Refuse `config` for a run directory whose config.yaml has another training stage key, naming the entries
+    that differ; `remedy` (formatted with `path`) says what to do instead (default: train afresh)."""
     try:
         old = load_config(path / "config.yaml")
     except ConfigError as err:
         raise RunMismatch(f"{path} holds a training whose config.yaml cannot be read ({err}): "
-                          f"{_AFRESH.format(path=path)}") from None
+                          f"{remedy.format(path=path)}") from None
     if stage_key(old, "train") == stage_key(config, "train"):
         return
     differ = _training_differences(old, config)
     more = f" and {len(differ) - 5} more" if len(differ) > 5 else ""
     raise RunMismatch(f"{path} holds a training of another config ({', '.join(differ[:5])}{more}): "
-                      f"{_AFRESH.format(path=path)}")
+                      f"{remedy.format(path=path)}")
 
 
 def _training_differences(old: Config, new: Config) -> list[str]:

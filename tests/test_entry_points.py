@@ -10,6 +10,7 @@ import sys
 from research import cli
 from research.config import ConfigError, load_config, to_yaml
 from research.data.dataset import Dataset, DatasetWriter, partial_path
+from research.sweep import sweep_configs
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TINY_DATA = ["data.groups=4", "data.points_min=2", "data.points_max=2", "data.batch_groups=2",
@@ -115,9 +116,13 @@ def test_eval_table_compares_two_trainings_of_one_model_under_their_labels(tmp_p
     assert refused.returncode == 1 and refused.stderr.strip() == "error: --labels names 1 models for 2 trials files"
 
 
-def _write_metrics(run_dir: pathlib.Path, errors_mm: list[float]) -> None:
-    """A metrics.jsonl with one record an epoch, as the trainer writes them (the fields the samples figure reads)."""
+def _write_metrics(run_dir: pathlib.Path, errors_mm: list[float], *overrides: str) -> None:
+    """A run of paper_online.yaml's point named by `run_dir` (trained with `overrides`): its config.yaml, and a
+    metrics.jsonl with one record an epoch, as the trainer writes them (the fields the samples figure reads)."""
+    point = run_dir.name.removeprefix("paper_online-")
+    (_, config), = sweep_configs("configs/paper_online.yaml", [f"run_root={run_dir.parent}", *overrides], only=[point])
     run_dir.mkdir(parents=True)
+    (run_dir / "config.yaml").write_text(to_yaml(config))
     lines = [{"epoch": i + 1, "train/samples_seen": 1000 * (i + 1), "train/groups_seen": 60 * (i + 1),
               "val/err_mm_close": e, "val/err_mm": 3 * e, "train/err_mm_close": e, "val/zero_err_mm_close": 6.5,
               "samples_per_s": 100.0} for i, e in enumerate(errors_mm)]
@@ -140,6 +145,16 @@ def test_the_samples_figure_draws_the_named_points_only_and_refuses_unknown_ones
     assert refused.returncode == 1 and "has no point onlin_40" in refused.stderr
     unfinished = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_long")
     assert unfinished.returncode == 1 and "online_long has no metrics.jsonl" in unfinished.stderr
+
+
+def test_the_samples_figure_refuses_a_run_of_another_config_naming_what_differs(tmp_path):
+    _write_metrics(tmp_path / "paper_online-online_40", [1.9, 1.5], "train.loss_k=3")
+    refused = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_40",
+                  "--out", tmp_path / "fig")
+    assert refused.returncode == 1 and "train.loss_k 3.0 -> 1.0" in refused.stderr, refused.stderr
+    done = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "train.loss_k=3",
+               "--points", "online_40", "--out", tmp_path / "fig")
+    assert done.returncode == 0, done.stderr
 
 
 def test_the_samples_figure_puts_online_runs_against_gpu_minutes_from_the_benchmark(tmp_path):
