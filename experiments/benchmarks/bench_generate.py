@@ -1,7 +1,8 @@
 """Benchmark data generation: samples/s end to end (IK + render + preprocess + write) and without the write.
 
     python experiments/benchmarks/bench_generate.py [CONFIG] [key=value ...] [--groups 48]
-        [--scales 0.25 0.5 1.0] [--workers 1 2] [--variants "key=value ..." ...] [--end-to-end-only] [--out FILE.md]
+        [--scales 0.25 0.5 1.0] [--workers 1 2] [--variants "key=value ..." ...] [--end-to-end-only] [--no-write]
+        [--out FILE.md]
 
 Prints a Markdown table (machine, resolution, renderer, samples/s with and without writing). The first
 batch of each resolution is a warm-up (it compiles the batched IK) and is not timed. With --workers, a
@@ -29,8 +30,9 @@ from research.data.generate import attrs, executor, generate  # noqa: E402
 from research.sim.cameras import crop_size  # noqa: E402
 
 
-def bench(config: Config, groups: int, stage_seconds: dict[str, float]) -> tuple[int, float, float]:
-    """(samples, s without writing, s with writing) for `groups` groups after one warm-up batch. With
+def bench(config: Config, groups: int, stage_seconds: dict[str, float], write: bool = True
+          ) -> tuple[int, float, float | None]:
+    """(samples, s without writing, s with writing or None) for `groups` groups after one warm-up batch. With
     `data.pipeline=device` "without writing" ends with the samples in device memory (block_until_ready);
     writing then includes the copy to the host; and one more batch, timed stage by stage, fills
     `stage_seconds`."""
@@ -43,24 +45,29 @@ def bench(config: Config, groups: int, stage_seconds: dict[str, float]) -> tuple
         start = time.perf_counter()
         batches = [make(first, min(first + size, size + groups)) for first in range(size, size + groups, size)]
         compute = time.perf_counter() - start
-        with tempfile.TemporaryDirectory() as tmp:
-            file_attrs = {**attrs(run.plan), "groups_total": groups}  # the groups timed, whatever data.splits
-            writer = DatasetWriter(f"{tmp}/bench.h5", run.plan.height, run.plan.width, file_attrs,
-                                   image_compression=config.data.image_compression)
-            start = time.perf_counter()
-            samples = 0
-            for batch in batches:
-                for group in (batch.to_groups() if device else batch):
-                    writer.append_group(group)
-                    samples += len(group["label"])
-            writer.finish()
-            write = time.perf_counter() - start
+        samples = (sum(int(batch.group_sizes.sum()) for batch in batches) if device else
+                   sum(len(group["label"]) for batch in batches for group in batch))
+        write_seconds = _write(run, config, groups, batches, device) if write else None
         del batches  # device memory: at 640x480 a batch of 256 groups holds ~12 GB of images
         if device:  # once more, each stage waiting for the device: where the time goes
             run.samples(size, min(2 * size, size + groups), stage_seconds)
-        return samples, compute, compute + write
+        return samples, compute, None if write_seconds is None else compute + write_seconds
     finally:
         run.close()
+
+
+def _write(run, config: Config, groups: int, batches: list, device: bool) -> float:
+    """Seconds to write `batches` (the groups of each, copied to the host if on the device) to a dataset file."""
+    with tempfile.TemporaryDirectory() as tmp:
+        file_attrs = {**attrs(run.plan), "groups_total": groups}  # the groups timed, whatever data.splits
+        writer = DatasetWriter(f"{tmp}/bench.h5", run.plan.height, run.plan.width, file_attrs,
+                               image_compression=config.data.image_compression)
+        start = time.perf_counter()
+        for batch in batches:
+            for group in (batch.to_groups() if device else batch):
+                writer.append_group(group)
+        writer.finish()
+        return time.perf_counter() - start
 
 
 def bench_end_to_end(config: Config, groups: int, workers: int) -> tuple[int, float]:
@@ -83,6 +90,8 @@ def main() -> None:
     p.add_argument("--variants", nargs="+", default=[""],
                    help="override strings for the generate() table, one row each ('' = none)")
     p.add_argument("--end-to-end-only", action="store_true", help="only the generate() table (needs --workers)")
+    p.add_argument("--no-write", action="store_true", help="the first table without its 'with write' column (the "
+                   "copy to the host and the compression take most of a device batch's time)")
     p.add_argument("--out", default=None, help="also write the table to this file (e.g. results/bench/...md)")
     args, config = cli.parse(p)
     with cli.tee(args.out):
@@ -106,10 +115,10 @@ def _batches_table(args: argparse.Namespace, config: Config) -> None:
         cfg = replace(config, [f"scene.image_scale={scale}", f"data.batch_groups={size}",
                                f"data.groups={max(config.data.groups, args.groups + size)}"])
         seconds = {}
-        n, compute, total = bench(cfg, args.groups, seconds)
+        n, compute, total = bench(cfg, args.groups, seconds, write=not args.no_write)
         w, h = crop_size(scale)
         print(table_row(f"{w}x{h}", cfg.data.renderer, cfg.data.pipeline, cfg.data.image_compression, args.groups,
-                        n, f"{n / compute:.0f}", f"{n / total:.0f}"), flush=True)
+                        n, f"{n / compute:.0f}", "-" if total is None else f"{n / total:.0f}"), flush=True)
         if seconds:
             stages.append(f"{w}x{h}, one batch of the device pipeline stage by stage (each waiting for the device): "
                           + ", ".join(f"{stage} {s:.2f} s" for stage, s in seconds.items()))

@@ -9,7 +9,8 @@
 #
 # The campaign, in order: the first point's dataset (the validation file of all of them, where they share it);
 # the generator stage by stage alone on the card if BENCH_GENERATE is set (bench_generate.py CONFIG data.workers=1
-# $BENCH_GENERATE, e.g. "data.batch_groups=240 --groups 240 --scales 0.5", written to generate.md);
+# --no-write ARGS for each '|'-separated ARGS, e.g. "data.batch_groups=240 --groups 240 --scales 0.5 | data.ik_batch=48
+# data.batch_groups=240 --groups 240 --scales 0.5", the tables one after the other in generate.md);
 # the online benchmark alone on the card if BENCH_ROWS is set (bench_online.py CONFIG --rows $BENCH_ROWS); then
 # every point's training side by side, each point's closed-loop evaluation as soon as it is trained. Stages resume
 # as paper_run.sh's do (runs/ stays while the machine is held). The machine goes back 30 s after a call ends, so
@@ -38,10 +39,14 @@ drive() {  # drive CONFIG POINT ...
   echo "[campaign] $config $* from $(date +%T)"
   point "$1" data
   if [ -n "${BENCH_GENERATE:-}" ] && [ ! -f "$home/generate.md" ]; then
-    read -r -a args <<< "$BENCH_GENERATE"
-    timeout 300 python3 experiments/benchmarks/bench_generate.py "$config" data.workers=1 "${args[@]}" \
-      --out "$home/generate.md" > "$home/logs/generate.txt" 2>&1
-    echo "[campaign] generator stages: exit $? at $(date +%T)"
+    IFS='|' read -r -a variants <<< "$BENCH_GENERATE"
+    for i in "${!variants[@]}"; do
+      read -r -a args <<< "${variants[$i]}"
+      timeout 240 python3 experiments/benchmarks/bench_generate.py "$config" data.workers=1 "${args[@]}" \
+        --no-write --out "$home/generate_$i.md" > "$home/logs/generate_$i.txt" 2>&1
+      echo "[campaign] generator stages (${variants[$i]}): exit $? at $(date +%T)"
+    done
+    cat "$home"/generate_*.md > "$home/generate.md"
   fi
   if [ -n "${BENCH_ROWS:-}" ] && { [ ! -f "$home/online_train.json" ] || [ -f "$home/bench.partial" ]; }; then
     touch "$home/bench.partial"
