@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from research._validate import require
+from research.data.schema import SPLITS
 
 # How the batched IK computes its residual's Jacobian (`data.ik_jacobian`, research.data.batched_ik): here, not
 # there, so that checking a config does not import JAX.
@@ -12,7 +13,7 @@ JACOBIANS = ("autodiff", "analytic")
 # Entries that change how fast a dataset is made, not the arrays it holds: the datasets' keys leave them out
 # (research.pipeline), and an unfinished file may be resumed with them changed (research.data.dataset).
 SPEED_ONLY = ("render_batch", "workers", "image_compression")
-ALL_SPLITS = ("train", "val", "test")  # a file's splits (research.data.schema.SPLITS), in order
+ALL_SPLITS = tuple(SPLITS)  # a file's splits, in order
 
 
 @dataclass
