@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from mujoco import mjx
+from mujoco.mjx.warp import types as mjxw_types
 
 from research.data.config import JACOBIANS
 
@@ -31,6 +32,16 @@ def kinematics_only(model: mujoco.MjModel) -> mujoco.MjModel:
     copy.geom_contype[:] = 0
     copy.geom_conaffinity[:] = 0
     return copy
+
+
+def put_kinematics_model(model: mujoco.MjModel) -> mjx.Model:
+    """`kinematics_only(model)` on the default device, for batched forward kinematics.
+
+    Under MJX's Warp backend (the default on a GPU) each kinematics call runs without CUDA graph capture: Warp's
+    capture is global to the process, so a capture taken while another thread (the trainer, with generation ahead)
+    launches or copies on the card fails both. IK calls of a few thousand rows lose nothing by it."""
+    no_capture = getattr(mjxw_types.GraphMode, "NONE", None)  # GraphMode is a plain int without warp installed
+    return mjx.put_model(kinematics_only(model), graph_mode=no_capture)
 
 
 @dataclass(frozen=True)
@@ -65,7 +76,7 @@ class BatchedIK:
         self.qpos_index = jnp.array([model.jnt_qposadr[j] for j in joint_ids])
         self.lower = jnp.array([model.jnt_range[j, 0] for j in joint_ids])
         self.upper = jnp.array([model.jnt_range[j, 1] for j in joint_ids])
-        self.mjx_model = mjx.put_model(kinematics_only(model))
+        self.mjx_model = put_kinematics_model(model)
         self.iterations, self.damping = iterations, damping
         self.rotation_weight, self.max_step = rotation_weight, max_step
         devices = jax.local_devices() if devices is None else list(devices)

@@ -34,7 +34,7 @@ from mujoco import mjx
 from mujoco.mjx._src import math as mjx_math
 
 from research.data import plan as rules
-from research.data.batched_ik import kinematics_only
+from research.data.batched_ik import put_kinematics_model
 from research.data.config import DataConfig
 from research.data.plan import Plan
 from research.sim import cameras, fovea, placement, randomize, render, world
@@ -70,7 +70,7 @@ class DeviceExecutor:
         self.ik = plan.batched_ik()
         self.ik_size = plan.ik_call_size()
         self.clearance = plan.tool_clearance()
-        self.mx = mjx.put_model(kinematics_only(self.model))
+        self.mx = put_kinematics_model(self.model)
         self.blank = mjx.make_data(self.mx)
         site = lambda name: self.model.site(name).id  # noqa: E731
         self.ee_id, self.tip_id = site(world.EE_SITE), site(world.TIP_SITE)

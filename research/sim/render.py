@@ -185,12 +185,15 @@ class WarpRenderer:
         """`context_options`: further arguments of MuJoCo Warp's `create_render_context` (e.g.
         enable_emission=False), for profiling (experiments/benchmarks/profile_device_samples.py)."""
         from mujoco import mjx
+        from mujoco.mjx.warp import types as mjxw_types
 
         if np.any(model.light_bodyid != 0):
             raise ValueError("WarpRenderer expects all lights on the world body")
         self.model, self.batch_size = model, batch_size
         self.width, self.height = view_size(model)
-        self._mx = mjx.put_model(model, impl="warp")
+        # No CUDA graph capture: Warp's capture is global to the process, and the trainer's thread (generation
+        # ahead) launches and copies on the card meanwhile, which fails the capture and the copy both.
+        self._mx = mjx.put_model(model, impl="warp", graph_mode=mjxw_types.GraphMode.NONE)
         options = dict(use_textures=True, use_shadows=False, render_rgb=True, render_depth=False,
                        render_seg=segmentation) | (context_options or {})
         self._context = mjx.create_render_context(model, nworld=batch_size, cam_res=(self.width, self.height),
