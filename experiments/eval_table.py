@@ -1,4 +1,4 @@
-"""Table II (SR with 95% Wilson interval, how the trials ended, strict SR, CE mean +- std per model and screw)
+"""Table II (SR with 95% Wilson interval, how the trials ended, strict SR, CE mean +- std and median per model and screw)
 from trial rows, each re-judged under the current rule with the config's bit (`research.evaluate.trial.rejudge`).
 
     python experiments/eval_table.py [CONFIG.yaml] [key=value ...] --trials A/trials.csv [B/trials.csv ...]

@@ -51,7 +51,8 @@ def reproduce(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bo
     start = time.perf_counter()
     base = load_config(path, overrides)
     points = sweep_configs(path, overrides, only)
-    stopping_rule(points)  # one rule for every model, before any work
+    check_one_point_per_model(points)  # before any work: one row per model,
+    stopping_rule(points)  # and one rule for every model
     for i, (name, config) in enumerate(points):
         print(f"[reproduce] point {i + 1}/{len(points)}: {name} -> {point_dir(config)}", flush=True)
         run_point(config, force=force)
@@ -70,6 +71,7 @@ def remake_tables(path: str | pathlib.Path, overrides: Sequence[str] = ()) -> pa
     current rule and rewritten), running nothing; README.md's line on the tables names this command."""
     base = load_config(path, overrides)
     points = sweep_configs(path, overrides)
+    check_one_point_per_model(points)
     out = results_dir(base)
     trials = out / "trials.csv"
     if not trials.is_file():
@@ -83,6 +85,18 @@ def remake_tables(path: str | pathlib.Path, overrides: Sequence[str] = ()) -> pa
     lines = [line for line in lines if not line.startswith(TABLES)] + [tables_line(command)]
     files.write_text(readme, "\n".join(lines) + "\n")
     return out
+
+
+def check_one_point_per_model(points: list[tuple[str, Config]]) -> None:
+    """ConfigError if two points train the same `model.name`: Table II has one row per model, and trials are told
+    apart by it. Two trainings of one model are compared by `experiments/eval_table.py --labels`."""
+    by_model: dict[str, list[str]] = {}
+    for name, config in points:
+        by_model.setdefault(config.model.name, []).append(name)
+    shared = {model: names for model, names in by_model.items() if len(names) > 1}
+    if shared:
+        raise ConfigError(f"sweep points share a model ({shared}): Table II has one row per model; compare them "
+                          "with `python experiments/eval_table.py CONFIG --trials A B --labels NAME_A NAME_B`")
 
 
 def stopping_rule(points: list[tuple[str, Config]]) -> dict:
@@ -218,7 +232,7 @@ def table2_markdown(summary: list[dict], command: str, rule: dict) -> str:
              "`research/evaluate/engagement.py`); a timeout or a safety stop is a failure.", "",
              "SR: 95% Wilson interval. converged / timeout / safety stop: how the trials ended (counts). Strict SR: "
              "converged and the blade fits the slot without touching an edge. CE: true tip-to-slot-centre distance "
-             f"where each trial ended (all trials), mean ± std. p: two-sided tests of {REFERENCE}'s SR against this "
+             f"where each trial ended (all trials), mean ± std, and its median. p: two-sided tests of {REFERENCE}'s SR against this "
              "model's on the same screw: Fisher exact, and the exact McNemar test over the paired seeds (every "
              "model ran the same trials). sr_tolerance.png: SR against a radial lateral tolerance.", "",
              stats.table_markdown(summary, [*stats.comparison_columns(REFERENCE), *PAPER_COLUMNS]).rstrip()]

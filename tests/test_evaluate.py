@@ -97,6 +97,14 @@ def summary_rows():
              "ce_mm": 1.0 + k / 10, "radial_mm": k / 10} for m, wins in (("det_mph", 8), ("base", 2)) for k in range(10)]
 
 
+def test_one_far_safety_stop_moves_the_ce_mean_but_not_its_median():
+    rows = summary_rows()[:10]
+    rows[-1] = {**rows[-1], "ce_mm": 160.0}  # the safety stop ended 160 mm away
+    s = stats.summarize(rows)[0]
+    assert s["ce_mean_mm"] == pytest.approx((sum(1.0 + k / 10 for k in range(9)) + 160.0) / 10)
+    assert s["ce_median_mm"] == pytest.approx(1.45)
+
+
 def test_fisher_exact_against_a_hand_computed_case():
     """8/10 against 2/10: the tables as or less likely than the observed one under the hypergeometric null
     (margins 10/10/10/10) are k = 0, 1, 2, 8, 9, 10 successes of the first row: C(10,k) C(10,10-k) / C(20,10)."""
@@ -119,7 +127,7 @@ def test_table_columns_and_curve():
     table = stats.table_markdown(summary, stats.comparison_columns("det_mph")).splitlines()
     assert [c.strip() for c in table[0].strip("|").split("|")] == [
         "model", "screw", "trials", "SR [95% CI]", "converged", "timeout", "safety stop", "strict SR", "CE (mm)",
-        "p vs det_mph (Fisher)", "p vs det_mph (McNemar, paired)"]
+        "CE median (mm)", "p vs det_mph (Fisher)", "p vs det_mph (McNemar, paired)"]
     assert table[2].startswith("| base | M4 | 10 | 20% [") and "| 8 | 1 | 1 | 10% |" in table[2]
     assert table[3].endswith("| - | - |")  # the reference is not tested against itself
     # SR at a radial tolerance: the converged trials within it (the timeout at 0.8 mm counts at no tolerance)

@@ -100,10 +100,20 @@ def test_tables_are_remade_from_trials_alone_under_the_current_rule(tiny_sweep, 
 
 def test_points_with_different_stopping_rules_fail_before_any_work(tmp_path):
     config = tmp_path / "rules.yaml"
-    config.write_text("name: rules\nsweep:\n  a: []\n  b: [control.converge_ticks=3]\n")
+    config.write_text("name: rules\nsweep:\n  a: []\n  b: [model.name=det_sph, control.converge_ticks=3]\n")
     with pytest.raises(ConfigError, match="control.converge_ticks"):
         reproduce(config, [f"run_root={tmp_path}"])
     assert not any(tmp_path.glob("rules-*"))
+
+
+def test_two_points_of_one_model_fail_before_any_work_naming_the_table_that_tells_them_apart(tmp_path):
+    config = tmp_path / "twins.yaml"  # Table II's rows are told apart by model name alone
+    config.write_text("name: twins\nsweep:\n  a: []\n  b: [train.epochs=2]\n")
+    for call in (lambda: reproduce(config, [f"run_root={tmp_path}"]),
+                 lambda: remake_tables(config, [f"results_dir={tmp_path / 'results'}"])):
+        with pytest.raises(ConfigError, match=r"share a model.*'a', 'b'.*eval_table.py"):
+            call()
+    assert not any(tmp_path.glob("twins-*")) and not (tmp_path / "results").exists()
 
 
 def test_finished_points_are_skipped(tiny_sweep, monkeypatch):

@@ -41,7 +41,8 @@ def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float,
 
 def summarize(rows: Sequence[dict]) -> list[dict]:
     """One summary per (model, screw): trials, successes, SR and its 95% Wilson interval, how the trials ended
-    (converged, timeouts, safety stops: counts), strict SR, CE mean/std over all trials (mm)."""
+    (converged, timeouts, safety stops: counts), strict SR, CE mean/std and median over all trials (mm; the median is what one safety stop far from the
+    slot leaves standing)."""
     out = []
     for model, screw in sorted({(r["model"], int(r["screw"])) for r in rows}):
         group = [r for r in rows if r["model"] == model and int(r["screw"]) == screw]
@@ -55,7 +56,8 @@ def summarize(rows: Sequence[dict]) -> list[dict]:
                     "sr_lo": lo, "sr_hi": hi, "converged": converged, "timeouts": timeouts,
                     "safety_stops": n - converged - timeouts,
                     "sr_strict": sum(bool(r["success_strict"]) for r in group) / n,
-                    "ce_mean_mm": float(ce.mean()), "ce_std_mm": float(ce.std(ddof=1)) if n > 1 else 0.0})
+                    "ce_mean_mm": float(ce.mean()), "ce_std_mm": float(ce.std(ddof=1)) if n > 1 else 0.0,
+                    "ce_median_mm": float(np.median(ce))})
     return out
 
 
@@ -204,6 +206,7 @@ MEASURED: list[Column] = [
     ("safety stop", lambda s: str(s["safety_stops"])),
     ("strict SR", lambda s: f"{100 * s['sr_strict']:.0f}%"),
     ("CE (mm)", lambda s: f"{s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f}"),
+    ("CE median (mm)", lambda s: f"{s['ce_median_mm']:.2f}"),
 ]
 
 
