@@ -1,6 +1,6 @@
 """Where the tip is when the servo stops: the residual offset along each camera's line of sight and across it.
 
-    python experiments/convergence_direction.py [CONFIG] [--out results/<name>/convergence_direction.md]
+    python experiments/convergence_direction.py [CONFIG] [key=value ...] [--out results/<name>/convergence_direction.md]
 
 The paper's failure case for DET-SPH (Sec. IV): the tip on the line from the head camera to the screw head,
 where both views show it centred over the head and the network believes it aligned. This script reads each
@@ -16,7 +16,6 @@ from research.env import configure
 
 configure()
 
-import argparse  # noqa: E402
 import pathlib  # noqa: E402
 import shlex  # noqa: E402
 import sys  # noqa: E402
@@ -25,7 +24,6 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from research import cli  # noqa: E402
-from research.config import load_config  # noqa: E402
 from research.evaluate import estimation_error  # noqa: E402
 from research.evaluate.stats import read_csv  # noqa: E402
 from research.pipeline import point_dir  # noqa: E402
@@ -61,7 +59,7 @@ def final_offsets(eval_dir: pathlib.Path) -> list[tuple[int, np.ndarray]]:
 
 
 def direction_rows(name: str, offsets: list[tuple[int, np.ndarray]], rays: dict) -> list[str]:
-    """Markdown rows of one model: per direction, the along / across split of its converged trials' offsets."""
+    """Markdown rows of one sweep point: per direction, the along / across split of its converged trials' offsets."""
     rows = []
     norm = np.array([np.linalg.norm(t) for _, t in offsets])
     for cam in DIRECTIONS:
@@ -74,21 +72,18 @@ def direction_rows(name: str, offsets: list[tuple[int, np.ndarray]], rays: dict)
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("config", nargs="?", default="configs/paper.yaml")
+    p = cli.parser(__doc__)
+    p.set_defaults(config="configs/paper.yaml")
     p.add_argument("--out", default=None, help="default: results/<config name>/convergence_direction.md")
-    cli.add_traceback_flag(p)
-    args = p.parse_args()
-    cli.one_line_refusals(args)
-    base = load_config(args.config)
+    args, base = cli.parse(p)
     rays = lines_of_sight(base)
     rows, missing = [], []
-    for _, config in sweep_configs(args.config):
+    for name, config in sweep_configs(args.config, args.overrides):
         eval_dir = point_dir(config) / "eval"
         if not (eval_dir / "trajectories.csv").is_file():
             missing.append(str(eval_dir))
             continue
-        rows += direction_rows(config.model.name, final_offsets(eval_dir), rays)
+        rows += direction_rows(name, final_offsets(eval_dir), rays)
     if not rows:
         sys.exit(f"error: no evaluated point of {args.config} (looked for {', '.join(missing)})")
     command = "python experiments/convergence_direction.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
@@ -103,7 +98,7 @@ def main() -> None:
         "to the slot (nominal world). Medians in mm; `share` = |along| / |offset|; for offsets with no preferred "
         f"direction its median is 0.50 and it exceeds cos 45 deg in {ISOTROPIC_BEYOND_45:.0%} of trials. Lines of "
         f"sight: {angles}.", "",
-        "| model | converged trials | direction | offset | along the line of sight | across it | share, median "
+        "| point | converged trials | direction | offset | along the line of sight | across it | share, median "
         "| share > cos 45 deg |",
         "|---|---|---|---|---|---|---|---|", *rows, ""])
     out = pathlib.Path(args.out or f"results/{base.name}/convergence_direction.md")

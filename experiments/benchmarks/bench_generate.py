@@ -94,8 +94,18 @@ def main() -> None:
                    "copy to the host and the compression take most of a device batch's time)")
     p.add_argument("--out", default=None, help="also write the table to this file (e.g. results/bench/...md)")
     args, config = cli.parse(p)
+    quiet_warp()
     with cli.tee(args.out):
         _run(args, config)
+
+
+def quiet_warp() -> None:
+    """Keep Warp's start-up and module-load lines (printed to stdout) out of the table --out writes."""
+    try:
+        import warp
+    except ImportError:
+        return
+    warp.config.log_level = warp.LOG_WARNING
 
 
 def _run(args: argparse.Namespace, config: Config) -> None:
