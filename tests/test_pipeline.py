@@ -10,6 +10,8 @@ import csv
 import json
 import pathlib
 import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -96,6 +98,20 @@ def test_tables_are_remade_from_trials_alone_under_the_current_rule(tiny_sweep, 
     with pytest.raises(ConfigError, match="another stopping rule.*control.converge_on=every"):
         remake_tables(config, [*overrides, f"results_dir={results}", "control.converge_on=median"])
     assert (results / "table2.md").read_text() == before  # nothing rewritten
+
+
+def test_the_estimation_error_script_labels_each_evaluated_point_by_name(tiny_sweep, tmp_path):
+    config, overrides, _ = tiny_sweep
+    script = pathlib.Path(__file__).resolve().parent.parent / "experiments" / "estimation_error.py"
+    run = lambda *args: subprocess.run([sys.executable, str(script), str(config), *args],  # noqa: E731
+                                       capture_output=True, text=True, timeout=600)
+    done = run(*overrides, "--out", str(tmp_path / "errors"))
+    assert done.returncode == 0, done.stderr
+    text = (tmp_path / "errors.md").read_text()
+    assert "## det_mph" in text and "## det_sph" in text
+    assert (tmp_path / "errors_fig.png").is_file() and (tmp_path / "errors.csv").is_file()
+    empty = run(*[o for o in overrides if not o.startswith("run_root=")], f"run_root={tmp_path / 'none'}")
+    assert empty.returncode == 1 and "no point of" in empty.stderr and "det_mph, det_sph" in empty.stderr
 
 
 def test_points_with_different_stopping_rules_fail_before_any_work(tmp_path):
