@@ -27,7 +27,7 @@ import sys  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.config import load_config  # noqa: E402
-from research.evaluate import estimation_error  # noqa: E402
+from research.evaluate import estimation_error, stats  # noqa: E402
 from research.plots import figures  # noqa: E402
 from research.reproduce import point_errors, training_summary_markdown  # noqa: E402
 from research.runs import check_config, trained_on  # noqa: E402
@@ -60,8 +60,9 @@ def main() -> None:
             if not done.exists():
                 sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first")
             summary = json.loads(done.read_text())
+            trials = stats.read_rows([pathlib.Path(config.run_root) / config.name / "eval" / "trials.csv"])
             rows += [{"point": name, **r, **{f"offline_{k}": v for k, v in summary.get("offline", {}).items()}}
-                     for r in summary["summary"]]
+                     for r in stats.summarize(trials)]
             if "offline" in summary:
                 offline[name] = summary["offline"]
         out = pathlib.Path("results/ablations") / base.name

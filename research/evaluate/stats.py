@@ -41,8 +41,8 @@ def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float,
 
 def summarize(rows: Sequence[dict]) -> list[dict]:
     """One summary per (model, screw): trials, successes, SR and its 95% Wilson interval, how the trials ended
-    (converged, timeouts, safety stops: counts), strict SR, CE mean/std and median over all trials (mm; the median is what one safety stop far from the
-    slot leaves standing)."""
+    (converged, timeouts, safety stops: counts), strict SR, CE mean/std, median and quartiles over all trials (mm; the median is what one safety stop far
+    from the slot leaves standing)."""
     out = []
     for model, screw in sorted({(r["model"], int(r["screw"])) for r in rows}):
         group = [r for r in rows if r["model"] == model and int(r["screw"]) == screw]
@@ -57,7 +57,8 @@ def summarize(rows: Sequence[dict]) -> list[dict]:
                     "safety_stops": n - converged - timeouts,
                     "sr_strict": sum(bool(r["success_strict"]) for r in group) / n,
                     "ce_mean_mm": float(ce.mean()), "ce_std_mm": float(ce.std(ddof=1)) if n > 1 else 0.0,
-                    "ce_median_mm": float(np.median(ce))})
+                    "ce_median_mm": float(np.median(ce)), "ce_q25_mm": float(np.percentile(ce, 25)),
+                    "ce_q75_mm": float(np.percentile(ce, 75))})
     return out
 
 

@@ -20,7 +20,7 @@ from matplotlib.ticker import MaxNLocator, NullLocator
 
 from research.evaluate.stats import read_csv, wilson_interval
 from research.model.config import ModelConfig
-from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, save
+from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, quartile_bars, save
 from research.train.plateau import plateau
 
 
@@ -191,10 +191,11 @@ def error_vs_distance(predictions: Sequence[pathlib.Path], path: pathlib.Path, s
 
 def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: pathlib.Path, source: str,
              offline: dict[str, dict] | None = None) -> pathlib.Path:
-    """SR (with 95% interval) and CE (mean +- std) per screw for each point of an ablation sweep, and, where
-    `offline` gives them (point -> the evaluation's offline errors), the test-split estimation error.
+    """SR (with 95% interval) and CE (median and quartiles) per screw for each point of an ablation sweep, and,
+    where `offline` gives them (point -> the evaluation's offline errors), the test-split estimation error.
 
-    `rows` are sweep summary rows (point, screw, sr, sr_lo, sr_hi, ce_mean_mm, ce_std_mm); `points` gives
+    `rows` are sweep summary rows (point, screw, sr, sr_lo, sr_hi, ce_median_mm, ce_q25_mm, ce_q75_mm:
+    `research.evaluate.stats.summarize`'s); `points` gives
     the x axis (categorical, in sweep order); `offline[point]` has error_mm, error_close_mm and
     zero_predictor_close_mm (|d| < 16 mm; the error of always predicting zero).
     """
@@ -212,11 +213,11 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         sr = np.array([float(r["sr"]) for r in sel]) * 100
         err = np.array([[float(r["sr"]) - float(r["sr_lo"]), float(r["sr_hi"]) - float(r["sr"])] for r in sel]).T * 100
         ax_sr.errorbar(xs, sr, yerr=err, color=colour, marker="o", ls="none", capsize=2, label=str(screw))
-        ax_ce.errorbar(xs, [float(r["ce_mean_mm"]) for r in sel], yerr=[float(r["ce_std_mm"]) for r in sel],
+        ax_ce.errorbar(xs, [float(r["ce_median_mm"]) for r in sel], yerr=quartile_bars(sel),
                        color=colour, marker="o", ls="none", capsize=2, label=str(screw))
     ax_sr.set(ylabel="success rate (%)", ylim=(0, 105), title=f"(a) SR: {title}")
-    ax_ce.set(ylabel="convergence error (mm)", title=f"(b) CE: {title}")
-    ax_ce.set_ylim(bottom=0)  # a CE is a distance: the lower std bar of a skewed, runaway-heavy CE stops at 0
+    ax_ce.set(ylabel="convergence error, median (mm)", title=f"(b) CE, quartiles: {title}")
+    ax_ce.set_ylim(bottom=0)
     ax_sr.legend()
     if offline:
         ax_off = axes[2]

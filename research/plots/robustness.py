@@ -46,12 +46,12 @@ def plot_suite(summary: Sequence[dict], path: str | pathlib.Path, source: str) -
             colour = style.PALETTE.get(model)
             label = style.MODEL_LABELS.get(model, model)
             sr_ax.errorbar(xs, sr, yerr=err, marker="o", ms=3, capsize=2, color=colour, label=label)
-            ce_ax.errorbar(xs, [s["ce_mean_mm"] for _, s in shown], yerr=[s["ce_std_mm"] for _, s in shown],
+            ce_ax.errorbar(xs, [s["ce_median_mm"] for _, s in shown], yerr=style.quartile_bars([s for _, s in shown]),
                            marker="o", ms=3, capsize=2, color=colour, label=label)
         sr_ax.set_title(name)
         sr_ax.set_ylim(-3, 103)
         sr_ax.set_ylabel("SR (%)")
-        ce_ax.set_ylabel("CE (mm)")
+        ce_ax.set_ylabel("CE, median (mm)")
         ce_ax.set_xlabel(CONDITIONS[name].axis)
         for ax in (sr_ax, ce_ax):
             ax.set_xticks(x)
@@ -60,5 +60,5 @@ def plot_suite(summary: Sequence[dict], path: str | pathlib.Path, source: str) -
     handles, labels = axes[0, 0].get_legend_handles_labels()
     if handles:  # beside the panels, so that it covers no point
         fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=7)
-    fig.suptitle("Closed-loop SR (95% Wilson) and CE (mean ± std) per condition; nominal first", fontsize=8)
+    fig.suptitle("Closed-loop SR (95% Wilson) and CE (median, quartiles) per condition; nominal first", fontsize=8)
     return style.save(fig, path, source)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pathlib
+from typing import Sequence
 
 import matplotlib
 import numpy as np
@@ -48,6 +49,12 @@ def _decades(axis) -> float:
     """How many powers of ten the axis spans."""
     low, high = sorted(axis.get_view_interval())
     return float(np.log10(high / low)) if low > 0 else float("inf")
+
+
+def quartile_bars(summaries: Sequence[dict]) -> np.ndarray:
+    """(2, n) error bars from each summary's CE median down to its first quartile and up to its third (mm)."""
+    return np.array([[float(s["ce_median_mm"]) - float(s["ce_q25_mm"]), float(s["ce_q75_mm"]) - float(s["ce_median_mm"])]
+                     for s in summaries]).T.reshape(2, -1)
 
 
 def save(fig, path: str | pathlib.Path, source: str) -> pathlib.Path:
