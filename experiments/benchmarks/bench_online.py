@@ -70,7 +70,9 @@ def measure(config, rounds: int, steps_only: int) -> dict:
     sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("data"))
     source = OnlineSource(config, sharding)
     source_shape = source.plan.image_shape
-    graphdef, params = nnx.split(registry.build(config.model, source_shape, registry.init_rngs(config.seed)))
+    net = registry.build(config.model, source_shape, registry.init_rngs(config.seed),
+                         fovea=config.scene.fovea.size > 0)  # as the trainer builds it
+    graphdef, params = nnx.split(net)
     steps = Steps(graphdef, head_spec(config.model), tx, config.train.loss_k, config.train.augment,
                   jax_key(config.seed, "noise"), mesh, config.train.shift_pixels)
     state = [steps.replicate(params), steps.replicate(tx.init(params))]
