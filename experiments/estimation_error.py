@@ -16,11 +16,9 @@ import pathlib  # noqa: E402
 import shlex  # noqa: E402
 import sys  # noqa: E402
 
-from research import cli, files  # noqa: E402
-from research.evaluate import estimation_error, stats  # noqa: E402
+from research import cli  # noqa: E402
 from research.pipeline import point_dir  # noqa: E402
-from research.plots import figures  # noqa: E402
-from research.reproduce import point_errors  # noqa: E402
+from research.reproduce import point_errors, write_estimation_errors  # noqa: E402
 from research.sweep import sweep_configs  # noqa: E402
 
 
@@ -39,13 +37,8 @@ def main() -> None:
     command = "python experiments/estimation_error.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     out = pathlib.Path(args.out or f"results/{base.name}/estimation_error")
     out.parent.mkdir(parents=True, exist_ok=True)
-    text = estimation_error.markdown(tables, command)
-    if missing:
-        text += f"\nNot evaluated yet: {', '.join(missing)}.\n"
-    files.write_text(out.with_suffix(".md"), text)
-    files.write_text(out.with_suffix(".csv"), stats.to_csv(estimation_error.csv_rows(tables)))
-    figures.open_vs_closed_loop(tables, out.parent / f"{out.name}_fig", command)
-    print(text)
+    note = f"\nNot evaluated yet: {', '.join(missing)}.\n" if missing else ""
+    print(write_estimation_errors(tables, out, out.parent / f"{out.name}_fig", command, note))
 
 
 if __name__ == "__main__":

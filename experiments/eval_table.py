@@ -1,5 +1,5 @@
-"""Table II (SR with 95% Wilson interval, how the trials ended, strict SR, CE mean +- std and median per model and screw)
-from trial rows, each re-judged under the current rule with the config's bit (`research.evaluate.trial.rejudge`).
+"""Table II (SR with 95% Wilson interval, how the trials ended, strict SR, CE mean +- std and median per model and
+screw) from trial rows, each re-judged under the current rule with the config's bit (`research.evaluate.trial.rejudge`).
 
     python experiments/eval_table.py [CONFIG.yaml] [key=value ...] --trials A/trials.csv [B/trials.csv ...]
         [--labels A B ...] [--out results/tables/table2]

@@ -28,6 +28,7 @@ import sys  # noqa: E402
 from research import cli  # noqa: E402
 from research.config import load_config  # noqa: E402
 from research.evaluate import estimation_error, stats  # noqa: E402
+from research.pipeline import point_dir  # noqa: E402
 from research.plots import figures  # noqa: E402
 from research.reproduce import point_errors, training_summary_markdown  # noqa: E402
 from research.runs import check_config, trained_on  # noqa: E402
@@ -56,11 +57,11 @@ def main() -> None:
         points = sweep_configs(args.config, args.overrides)
         rows, offline = [], {}
         for name, config in points:
-            done = pathlib.Path(config.run_root) / config.name / "eval_done.json"
+            done = point_dir(config) / "eval_done.json"
             if not done.exists():
                 sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first")
             summary = json.loads(done.read_text())
-            trials = stats.read_rows([pathlib.Path(config.run_root) / config.name / "eval" / "trials.csv"])
+            trials = stats.read_rows([point_dir(config) / "eval" / "trials.csv"])
             rows += [{"point": name, **r, **{f"offline_{k}": v for k, v in summary.get("offline", {}).items()}}
                      for r in stats.summarize(trials)]
             if "offline" in summary:

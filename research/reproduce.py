@@ -190,9 +190,18 @@ def training_summary_markdown(metrics: dict[str, pathlib.Path], source: str) -> 
 def estimation_errors(points: list[tuple[str, Config]], out: pathlib.Path, command: str) -> None:
     """estimation_error.{md,csv} and fig_open_vs_closed_loop: each model's open- against closed-loop error."""
     tables = {config.model.name: point_errors(config) for _, config in points}
-    files.write_text(out / "estimation_error.md", estimation_error.markdown(tables, command))
-    files.write_text(out / "estimation_error.csv", stats.to_csv(estimation_error.csv_rows(tables)))
-    figures.open_vs_closed_loop(tables, out / "fig_open_vs_closed_loop", command)
+    write_estimation_errors(tables, out / "estimation_error", out / "fig_open_vs_closed_loop", command)
+
+
+def write_estimation_errors(tables: dict[str, estimation_error.ModelErrors], stem: pathlib.Path,
+                            figure: pathlib.Path, command: str, note: str = "") -> str:
+    """`stem`.md (with `note` after the tables) and `stem`.csv of `tables` (label -> errors), and the figure;
+    returns the Markdown."""
+    text = estimation_error.markdown(tables, command) + note
+    files.write_text(stem.with_suffix(".md"), text)
+    files.write_text(stem.with_suffix(".csv"), stats.to_csv(estimation_error.csv_rows(tables)))
+    figures.open_vs_closed_loop(tables, figure, command)
+    return text
 
 
 def point_errors(config: Config) -> estimation_error.ModelErrors:
@@ -232,8 +241,8 @@ def table2_markdown(summary: list[dict], command: str, rule: dict) -> str:
              "`research/evaluate/engagement.py`); a timeout or a safety stop is a failure.", "",
              "SR: 95% Wilson interval. converged / timeout / safety stop: how the trials ended (counts). Strict SR: "
              "converged and the blade fits the slot without touching an edge. CE: true tip-to-slot-centre distance "
-             f"where each trial ended (all trials), mean ± std, and its median. p: two-sided tests of {REFERENCE}'s SR against this "
-             "model's on the same screw: Fisher exact, and the exact McNemar test over the paired seeds (every "
+             f"where each trial ended (all trials), mean ± std, and its median. p: two-sided tests of {REFERENCE}'s SR "
+             "against this model's on the same screw: Fisher exact, and the exact McNemar test over the paired seeds (every "
              "model ran the same trials). sr_tolerance.png: SR against a radial lateral tolerance.", "",
              stats.table_markdown(summary, [*stats.comparison_columns(REFERENCE), *PAPER_COLUMNS]).rstrip()]
     return "\n".join(lines) + "\n"

@@ -24,7 +24,8 @@
 #
 # Each wait returns campaign.tar.gz (per point: config, metrics.jsonl, logs, provenance, finished trials; no
 # checkpoints or datasets, which do not fit the trip back), online_train.{json,md} once the benchmark has run,
-# generate.md once the generator's stages have, and gpu.txt. Back here: python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT.
+# generate.md once the generator's stages have, and gpu.txt. Back here:
+#   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT
 set -uo pipefail
 home=runs/campaign; mkdir -p "$home/logs"
 

@@ -41,8 +41,8 @@ def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float,
 
 def summarize(rows: Sequence[dict]) -> list[dict]:
     """One summary per (model, screw): trials, successes, SR and its 95% Wilson interval, how the trials ended
-    (converged, timeouts, safety stops: counts), strict SR, CE mean/std, median and quartiles over all trials (mm; the median is what one safety stop far
-    from the slot leaves standing)."""
+    (converged, timeouts, safety stops: counts), strict SR, CE mean/std, median and quartiles over all trials
+    (mm; the median is what one safety stop far from the slot leaves standing)."""
     out = []
     for model, screw in sorted({(r["model"], int(r["screw"])) for r in rows}):
         group = [r for r in rows if r["model"] == model and int(r["screw"]) == screw]

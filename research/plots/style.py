@@ -53,8 +53,9 @@ def _decades(axis) -> float:
 
 def quartile_bars(summaries: Sequence[dict]) -> np.ndarray:
     """(2, n) error bars from each summary's CE median down to its first quartile and up to its third (mm)."""
-    return np.array([[float(s["ce_median_mm"]) - float(s["ce_q25_mm"]), float(s["ce_q75_mm"]) - float(s["ce_median_mm"])]
-                     for s in summaries]).T.reshape(2, -1)
+    median = np.array([float(s["ce_median_mm"]) for s in summaries])
+    return np.stack([median - [float(s["ce_q25_mm"]) for s in summaries],
+                     [float(s["ce_q75_mm"]) for s in summaries] - median]).reshape(2, -1)
 
 
 def save(fig, path: str | pathlib.Path, source: str) -> pathlib.Path:
