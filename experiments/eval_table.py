@@ -25,15 +25,8 @@ def main() -> None:
     p.add_argument("--labels", nargs="+", default=None, help="the model label of each trials file, in order")
     p.add_argument("--out", default="results/tables/table2")
     args, config = cli.parse(p)
-    if args.labels is not None and len(args.labels) != len(args.trials):
-        sys.exit(f"error: --labels names {len(args.labels)} models for {len(args.trials)} trials files")
     try:
-        files = [stats.read_rows([path]) for path in args.trials]
-        if args.labels is not None:
-            files = [[{**r, "model": label} for r in rows] for label, rows in zip(args.labels, files)]
-        rows = rejudge([r for rows in files for r in rows], config.eval)
-    except FileNotFoundError as err:
-        sys.exit(f"error: no trials file {err.filename}")
+        rows = rejudge(stats.read_labelled_rows(args.trials, args.labels), config.eval)
     except ValueError as err:
         sys.exit(f"error: {err}")
     models = list(dict.fromkeys(r["model"] for r in rows))

@@ -44,3 +44,13 @@ def test_a_damaged_file_is_refused_naming_file_and_line(tmp_path, damage, messag
 def test_a_missing_file_is_named(tmp_path):
     with pytest.raises(TrialsFileError, match="not found"):
         stats.read_rows([tmp_path / "absent.csv"])
+
+
+def test_labels_tell_two_trainings_of_one_model_apart(tmp_path):
+    (tmp_path / "a").mkdir(), (tmp_path / "b").mkdir()
+    paths = [write(tmp_path / d, stats.to_csv(ROWS)) for d in ("a", "b")]
+    rows = stats.read_labelled_rows(paths, ["plain", "fovea"])
+    assert [r["model"] for r in rows] == ["plain"] * 3 + ["fovea"] * 3
+    assert [r["model"] for r in stats.read_labelled_rows(paths)] == ["det_mph"] * 6
+    with pytest.raises(TrialsFileError, match="1 labels for 2 trials files"):
+        stats.read_labelled_rows(paths, ["plain"])

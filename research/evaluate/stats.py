@@ -157,6 +157,16 @@ def read_rows(paths: Iterable[str | pathlib.Path]) -> list[dict]:
     return rows
 
 
+def read_labelled_rows(paths: Sequence[str | pathlib.Path], labels: Sequence[str] | None = None) -> list[dict]:
+    """`read_rows` of each file in turn, each file's rows renamed to its label in `labels` (one per file, in
+    order; None keeps the rows' own `model`): two trainings of one model told apart in a table or a figure."""
+    if labels is None:
+        return read_rows(paths)
+    if len(labels) != len(paths):
+        raise TrialsFileError(f"{len(labels)} labels for {len(paths)} trials files: name one label per file")
+    return [{**row, "model": label} for path, label in zip(paths, labels) for row in read_rows([path])]
+
+
 def _typed_trial(row: dict, where: str) -> dict:
     """One trials.csv row with its fields checked and typed back; `where` names the file and line in errors."""
     if None in row or any(value is None for value in row.values()):
