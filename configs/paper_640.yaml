@@ -10,6 +10,8 @@ data:
   splits: [train, val, test]  # the file-trained points read its train groups
 scene:
   image_scale: 1.0           # 640x480, the paper's network input
+  fovea:
+    size: 0                  # the whole frame at the fovea's pixels: no window
 model:
   stem: space_to_depth       # the same stem convolution, computed 6% faster on an H100 (results/bench/gpu_profile_train.md)
 train:                       # the batch-32 recipe from the file (paper.yaml's online batch-256 recipe is untried here)

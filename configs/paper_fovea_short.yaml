@@ -12,8 +12,8 @@ name: paper_fovea_short
 train:
   epochs: 10
 sweep:
-  det_mph: [model.name=det_mph]
+  det_mph: [model.name=det_mph, scene.fovea.size=0]
   fovea192: [model.name=det_mph, scene.fovea.size=192, scene.fovea.scale=1.0]
   # The whole frames at 640x480 (the paper's input, 4x the pixels): the issue's third point at equal samples. Not yet
   # run (UNTIL=train OVERRIDES="train.epochs=4" ... start configs/paper_fovea_short.yaml p640, ~6-8 min expected).
-  p640: [model.name=det_mph, scene.image_scale=1.0, model.stem=space_to_depth, train.shift_pixels=16]
+  p640: [model.name=det_mph, scene.fovea.size=0, scene.image_scale=1.0, model.stem=space_to_depth, train.shift_pixels=16]

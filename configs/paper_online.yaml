@@ -8,6 +8,9 @@
 # Expected result (results/paper_online/): val error |d| < 16 mm online 1.58 mm, file 1.77 (zero 6.49) at 20 epochs.
 base: paper.yaml
 name: paper_online
+scene:
+  fovea:
+    size: 0                     # the 320x240 images alone, as its results were made
 data:
   pipeline: device              # the validation and test file, and the online stream, from the device executor
   renderer: warp
