@@ -13,7 +13,7 @@
 # (train.checkpoint_every epochs), so a call that runs out of time is continued by the next call on the
 # same warm machine: everything lives under runs/ in the device's copy of the repo, which stays between
 # calls. Stage the packages first (../shared/device/README.md): `bash ../shared/device/pack.sh
-# omegaconf==2.4.0` here, then device calls `bash .device/stageN/stage.sh` for N = 1..4 (carry
+# omegaconf==2.4.0 && bash experiments/gpu/restage.sh` here (the stages re-split to fit beside the tree), then device calls `bash .device/stageN/stage.sh` for N = 1..4 (carry
 # .device/stageN), each within 30 s of the last (a fresh machine needs all five stages again); then two
 # calls, each within 30 s of the last (the config's header gives the times; `campaign.sh` runs the same stages
 # as one background job that several calls watch, which loses no time between calls):

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Re-splits the stages of .device/ (made by ../shared/device/pack.sh, 44 MiB each) so that each stage fits one device
+# call beside this working tree: a call carries at most 64 MiB, the tracked files included.
+#
+#   bash ../shared/device/pack.sh omegaconf==2.4.0 && bash experiments/gpu/restage.sh
+#
+# Prints the new stages; carry them one per call as before (.device/stage1 ... .device/stageN, the last with .gl).
+set -euo pipefail
+cd "$(git rev-parse --show-toplevel)"
+[ -f .device/STAGES ] || { echo "restage.sh: no .device/STAGES: run ../shared/device/pack.sh first" >&2; exit 1; }
+tree=$(git ls-files -z | xargs -0 stat -c %s | awk '{s += $1} END {print s}')
+gl=$(du -cb .gl 2>/dev/null | tail -n 1 | cut -f 1)
+limit=$(( 60 * 1024 * 1024 - tree - ${gl:-0} ))  # 4 MiB to spare (a call of 44 MiB + 20.6 MB was refused); .gl rides with the last stage
+(( limit >= 8 * 1024 * 1024 )) || { echo "restage.sh: the working tree ($tree bytes) leaves no room for a stage" >&2; exit 1; }
+
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+mkdir "$work/files"
+cp .device/stage1/stage.sh "$work/"
+for f in .device/stage*/*; do
+  case $(basename "$f") in stage.sh|MANIFEST) ;; *) mv "$f" "$work/files/" ;; esac
+done
+cat "$work"/files/warp.so.xz.part* > "$work/warp.so.xz" && rm "$work"/files/warp.so.xz.part*
+split -b "$limit" -d "$work/warp.so.xz" "$work/files/warp.so.xz.part" && rm "$work/warp.so.xz"
+(cd "$work/files" && sha256sum * > "$work/MANIFEST")
+
+rm -rf .device && mkdir .device
+n=0; declare -a used=()
+while read -r size name; do  # largest first, each into the first stage with room
+  placed=0
+  for ((i = 1; i <= n; i++)); do
+    if (( used[i] + size <= limit )); then mv "$work/files/$name" ".device/stage$i/"; used[i]=$((used[i] + size)); placed=1; break; fi
+  done
+  if (( !placed )); then n=$((n + 1)); mkdir ".device/stage$n"; used[n]=$size; mv "$work/files/$name" ".device/stage$n/"; fi
+done < <(cd "$work/files" && stat -c '%s %n' * | sort -rn)
+for ((i = 1; i <= n; i++)); do cp "$work/MANIFEST" "$work/stage.sh" ".device/stage$i/"; done
+echo "$n" > .device/STAGES
+du -sb .device/stage*
+echo "stages: $n of at most $limit bytes beside a working tree of $tree bytes"
