@@ -172,3 +172,25 @@ def test_jit_forward_fused_matches_as_trained():
     np.testing.assert_allclose(fused["offset_heads"], plain["offset_heads"], atol=1e-6)
     np.testing.assert_allclose(fused["confidence"], plain["confidence"], atol=1e-6)
     np.testing.assert_array_equal(fused["head"], plain["head"])
+
+
+@pytest.mark.parametrize("name", MODEL_NAMES)
+def test_every_network_reads_the_fovea_windows_fused_or_not(name):
+    """Built with a fovea, each network's output depends on the windows and on their centres, and
+    fuse_for_inference leaves that function unchanged (the deployed one is the trained one)."""
+    net = registry.build(tiny(f"model.name={name}"), (H, W), registry.init_rngs(0), fovea=True)
+    rng = np.random.default_rng(5)
+    window = lambda: jnp.asarray(rng.integers(0, 256, (2, 16, 16, 3), dtype=np.uint8))  # noqa: E731
+    fovea = {"fovea_head": window(), "fovea_torso": window(),
+             "fovea_centre": jnp.asarray(rng.uniform(-1, 1, (2, 4)), jnp.float32)}
+    call = nnx.jit(lambda net, x, f: net(*x, fovea=f))
+    x = inputs(seed=4)
+    out = call(net, x, fovea)
+    n = 4 if name == "det_mph" else 1
+    assert out["offset"].shape == (2, n, 3) and np.all(np.isfinite(np.asarray(out["offset"])))
+    for changed in ({**fovea, "fovea_head": fovea["fovea_torso"]}, {**fovea, "fovea_centre": -fovea["fovea_centre"]}):
+        assert not np.allclose(call(net, x, changed)["offset"], out["offset"])
+    graphdef, state = nnx.split(net)
+    fused = nnx.merge(graphdef, state)
+    fused.fuse_for_inference()
+    np.testing.assert_allclose(call(fused, x, fovea)["offset"], out["offset"], atol=1e-5)
