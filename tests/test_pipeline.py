@@ -260,9 +260,9 @@ def test_ablation_figure_from_the_points_files(tiny_sweep, tmp_path):
 
 def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_path, monkeypatch):
     config = tmp_path / "twins.yaml"
-    config.write_text("name: twins\nsweep:\n  base: []\n  same: []\n  other: [train.lr=0.002]\n")
+    config.write_text("name: twins\nsweep:\n  base: []\n  same: []\n  again: []\n  other: [train.lr=0.002]\n")
     overrides = [*SCALE, "eval.trials=1", f"run_root={tmp_path / 'runs'}"]
-    (_, base), (_, same), (_, other) = sweep_configs(config, overrides)
+    (_, base), (_, same), (_, again), (_, other) = sweep_configs(config, overrides)
     made = finished_det_mph(tiny_sweep)  # base's very config: the module run's det_mph, finished, copied as base
     shutil.copytree(point_dir(made), point_dir(base))
     copy_dataset(made, tmp_path / "runs")
@@ -279,6 +279,10 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_
     assert (point_dir(same) / "checkpoints").is_dir() and (point_dir(same) / "eval" / "trials.csv").exists()
     with pytest.raises(RuntimeError, match="trained again"):
         run_point(other)  # a different config is no twin
+    import research.pipeline as pipeline  # finished twins need no dataset (e.g. runs brought from a GPU machine)
+    monkeypatch.setattr(pipeline, "ensure_dataset", lambda config: (_ for _ in ()).throw(RuntimeError("data made")))
+    assert run_point(again)["summary"] == first["summary"]
+    assert stage_done(again, "eval")["adopted_from"] in (str(point_dir(base)), str(point_dir(same)))
 
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
