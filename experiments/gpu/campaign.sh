@@ -19,13 +19,16 @@
 # after staging (../shared/device/README.md) the calls follow each other at once, each within 30 s of the last:
 #
 #   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/campaign.sh start configs/paper.yaml det_mph
-#       && bash experiments/gpu/campaign.sh wait 560", carry=[".device/stage5", ".gl"], timeout_s=600)
+#       && bash experiments/gpu/campaign.sh wait 560", carry=[".device/stage5", ".gl", ".device_cache"], timeout_s=600)
 #   run(command="bash experiments/gpu/campaign.sh wait 580", timeout_s=600)      (again until "campaign done")
 #
 # Each wait returns campaign.tar.gz (per point: config, metrics.jsonl, logs, provenance, finished trials; no
 # checkpoints or datasets, which do not fit the trip back), online_train.{json,md} once the benchmark has run,
-# generate.md once the generator's stages have, and gpu.txt. Back here:
+# generate.md once the generator's stages have, gpu.txt, and once the campaign is done device_cache.tar.gz (the
+# compiled Warp kernels and XLA executables, when under DEVICE_CACHE_MB, default 10). Back here:
 #   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT
+# which also keeps device_cache.tar.gz in .device_cache/; carried with the last stage
+# (carry=[".device/stage5", ".gl", ".device_cache"]), env.sh unpacks it there, and a fresh machine compiles less.
 set -uo pipefail
 home=runs/campaign; mkdir -p "$home/logs"
 
@@ -70,7 +73,19 @@ pack() {
   cp "$home"/online_train.json "$home"/online_train.md "$home"/generate.md "$OUT/" 2>/dev/null
   tar czf "$OUT/campaign.tar.gz" --exclude=checkpoints --exclude='*.h5' --exclude='*.gif' --exclude='*.tar.gz' \
     --exclude=pid -C runs campaign $(cd runs && ls -d "$name"-* 2>/dev/null)
+  [ -f "$home/done" ] && pack_device_cache
   ls -la "$OUT"
+}
+
+pack_device_cache() {  # the compile caches for the next fresh machine, when small enough to carry
+  local file=$OUT/device_cache.tar.gz max=$(( ${DEVICE_CACHE_MB:-10} * 1024 * 1024 )) dirs=()
+  [ -d "$HOME/.cache/warp" ] && dirs+=(-C "$HOME/.cache" warp)
+  [ -d runs/jax_cache ] && dirs+=(-C "$PWD/runs" jax_cache)  # -C is relative to the last -C
+  [ ${#dirs[@]} -gt 0 ] || return 0
+  tar czf "$file" "${dirs[@]}"
+  if [ "$(stat -c %s "$file")" -gt "$max" ]; then
+    echo "device cache: $(stat -c %s "$file") bytes, over DEVICE_CACHE_MB=${DEVICE_CACHE_MB:-10}: not packed"; rm -f "$file"
+  fi
 }
 
 case "${1:-}" in

@@ -5,17 +5,20 @@
     python experiments/gpu/collect.py --bench A.md B.md --combine bench_generate_device --tag h200   (one file, A then B)
 
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
-results/paper/ from these files (it trains and evaluates nothing again).
+results/paper/ from these files (it trains and evaluates nothing again). A device_cache.tar.gz beside an archive
+(campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz, for the next machine's last stage call.
 """
 
 import argparse
 import pathlib
 import re
+import shutil
 import tarfile
 
 
 # Log noise between the tables: absl/XLA lines (e.g. CUDA timer warnings) and Warp's start-up banner.
 LOG_LINE = re.compile(r"^([WIEF]\d{4} \d\d:\d\d:\d\d|Warp \d|Module |\s+\S)")
+DEVICE_CACHE = pathlib.Path(".device_cache/device_cache.tar.gz")  # where env.sh looks for it on the device
 
 
 def main() -> None:
@@ -45,6 +48,15 @@ def main() -> None:
         with tarfile.open(archive) as tar:
             tar.extractall(root, filter="data")
         print(f"{archive} -> {root}")
+        keep_device_cache(pathlib.Path(archive).with_name(DEVICE_CACHE.name))
+
+
+def keep_device_cache(found: pathlib.Path) -> None:
+    """Copy a campaign's compile caches (`found`, if it exists) to DEVICE_CACHE, replacing older ones."""
+    if found.is_file():
+        DEVICE_CACHE.parent.mkdir(exist_ok=True)
+        shutil.copyfile(found, DEVICE_CACHE)
+        print(f"{found} -> {DEVICE_CACHE} (carry .device_cache with the last stage)")
 
 
 if __name__ == "__main__":
