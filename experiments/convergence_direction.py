@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.evaluate import estimation_error  # noqa: E402
-from research.evaluate.stats import read_csv  # noqa: E402
+from research.evaluate.stats import csv_file, read_csv  # noqa: E402
 from research.pipeline import point_dir  # noqa: E402
 from research.sim import world  # noqa: E402
 from research.sweep import sweep_configs  # noqa: E402
@@ -80,7 +80,7 @@ def main() -> None:
     rows, missing = [], []
     for name, config in sweep_configs(args.config, args.overrides):
         eval_dir = point_dir(config) / "eval"
-        if not (eval_dir / "trajectories.csv").is_file():
+        if not csv_file(eval_dir / "trajectories.csv").is_file():
             missing.append(str(eval_dir))
             continue
         rows += direction_rows(name, final_offsets(eval_dir), rays)

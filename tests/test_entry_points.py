@@ -196,3 +196,25 @@ def test_a_disk_that_refuses_writes_stops_generate_in_one_line_and_nothing_is_ma
     assert done.returncode == 1 and len(errors) == 1, done.stderr[-3000:]
     assert errors[0].startswith(f"error: writing {partial_path(out)} failed ([Errno 27] File too large)")
     assert not out.exists()
+
+
+def test_collect_keeps_trajectories_gzipped_and_the_readers_take_them(tmp_path):
+    """What a GPU call brings back lands in the run root with its trajectories compressed (the results travel
+    with every device call), and every reader finds them under the plain name."""
+    import tarfile
+
+    from research.evaluate import stats
+
+    rows = [{"model": "det_mph", "screw": 8, "seed": s, "time_s": 0.1 * s, "true_x_mm": 1.5} for s in range(3)]
+    run_dir = tmp_path / "made" / "demo-det_mph" / "eval"
+    run_dir.mkdir(parents=True)
+    (run_dir / "trajectories.csv").write_text(stats.to_csv(rows))
+    archive = tmp_path / "out" / "campaign.tar.gz"
+    archive.parent.mkdir()
+    with tarfile.open(archive, "w:gz") as tar:
+        tar.add(tmp_path / "made" / "demo-det_mph", arcname="demo-det_mph")
+    done = run("gpu/collect.py", archive, "--run-root", tmp_path / "runs")
+    assert done.returncode == 0, done.stderr
+    kept = tmp_path / "runs" / "demo-det_mph" / "eval" / "trajectories.csv"
+    assert not kept.exists() and kept.with_name("trajectories.csv.gz").is_file()
+    assert stats.csv_file(kept).is_file() and stats.read_csv(kept) == stats.read_csv(run_dir / "trajectories.csv")

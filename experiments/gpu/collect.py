@@ -5,11 +5,14 @@
     python experiments/gpu/collect.py --bench A.md B.md --combine bench_generate_device --tag h200   (one file, A then B)
 
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
-results/paper/ from these files (it trains and evaluates nothing again). A device_cache.tar.gz beside an archive
+results/paper/ from these files (it trains and evaluates nothing again). The trajectories (trajectories.csv, 2-6 MB a point) are kept gzipped
+(trajectories.csv.gz, a third the size; the readers take either): results travel with every device call, which
+carries at most 64 MiB. A device_cache.tar.gz beside an archive
 (campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz, for the next machine's last stage call.
 """
 
 import argparse
+import gzip
 import pathlib
 import re
 import shutil
@@ -47,8 +50,19 @@ def main() -> None:
     for archive in args.archives:
         with tarfile.open(archive) as tar:
             tar.extractall(root, filter="data")
+            names = tar.getnames()
+        for name in names:
+            if pathlib.Path(name).name == "trajectories.csv":
+                compress(root / name)
         print(f"{archive} -> {root}")
         keep_device_cache(pathlib.Path(archive).with_name(DEVICE_CACHE.name))
+
+
+def compress(path: pathlib.Path) -> None:
+    """Replace `path` with `<path>.gz` (no timestamp inside: the same file gives the same bytes)."""
+    packed = path.with_name(path.name + ".gz")
+    packed.write_bytes(gzip.compress(path.read_bytes(), mtime=0))
+    path.unlink()
 
 
 def keep_device_cache(found: pathlib.Path) -> None:

@@ -18,7 +18,7 @@ from typing import Sequence
 import numpy as np
 from matplotlib.ticker import MaxNLocator, NullLocator
 
-from research.evaluate.stats import read_csv, wilson_interval
+from research.evaluate.stats import csv_file, read_csv, wilson_interval
 from research.model.config import ModelConfig
 from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, quartile_bars, save
 from research.train.plateau import plateau
@@ -240,7 +240,7 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
 
 def servo_trajectories(files: Sequence[pathlib.Path], path: pathlib.Path, source: str, per_screw: int = 2) -> pathlib.Path:
     """True (solid) and estimated (dotted) |offset| vs time of the first trials of each screw, per model."""
-    rows = [r for f in files if pathlib.Path(f).exists() for r in read_csv(f)]
+    rows = [r for f in files if csv_file(f).exists() for r in read_csv(f)]
     screws = sorted({int(r["screw"]) for r in rows}, reverse=True)
     fig, axes = figure(2.2, width=7.16, ncols=max(len(screws), 1))
     axes = np.atleast_1d(axes)
