@@ -16,6 +16,7 @@ import pathlib
 from typing import Sequence
 
 import numpy as np
+from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator, NullLocator
 
 from research.evaluate.stats import csv_file, read_csv, wilson_interval
@@ -257,7 +258,9 @@ def servo_trajectories(files: Sequence[pathlib.Path], path: pathlib.Path, source
                     int(r["seed"]) for r in trials) else None)
                 ax.plot(t, est, color=colour, ls=":", lw=0.8)
         ax.set(xlabel="time (s)", ylabel="|offset| (mm)", yscale="log", title=f"M{screw}")
-    axes[0].legend()
+    handles, _ = axes[0].get_legend_handles_labels()
+    axes[0].legend(handles=[*handles, Line2D([], [], color="0.3", label="true"),
+                            Line2D([], [], color="0.3", ls=":", lw=0.8, label="estimated")])
     return save(fig, path, source)
 
 
