@@ -52,3 +52,12 @@ def test_below_plane_sorts_tips_into_head_plate_and_beside_and_counts_unconverge
     where = ee.below_plane(traces, trials)
     assert (where.over_head, where.beside_head, where.in_plate) == (0.25, 0.25, 0.25)
     assert (where.unconverged, where.unconverged_in_plate) == (2, 1)
+
+
+def test_near_the_slot_a_shrunk_estimate_and_a_sideways_one_are_told_apart():
+    true = np.array([[0.6, 0.0, 0.0], [0.0, 1.2, 0.0], [0.0, 0.0, 3.0], [0.0, 0.0, 0.0]])  # mm; the last on the slot
+    shrunk = ee.near_slot(0.3 * true, true)
+    assert [b.label for b in shrunk] == ["0.5-1", "1-1.5", "2-4"]  # empty bins and the zero offset left out
+    assert all(b.n == 1 and np.isclose(b.gain_along, 0.3) and np.isclose(b.cosine, 1.0) for b in shrunk)
+    sideways = ee.near_slot(np.roll(true, 1, axis=1), true)  # the same length, at right angles
+    assert all(np.isclose(b.gain_along, 0.0) and np.isclose(b.cosine, 0.0) for b in sideways)

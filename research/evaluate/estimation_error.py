@@ -11,6 +11,10 @@ torso frame: the upper hemisphere every data point is drawn from, `research.data
 tip was: over the head (in it, or in its slot), inside the fixture plate (below the head's foot, the head height
 k under the slot centre), or beside the head above the plate (the screw axis taken as torso z).
 
+Near the slot, closed loop: whether the error is a bias toward zero or noise, per finer true-distance bin: the
+gain along the truth (median of estimate . true / |true|^2: 1 an unbiased magnitude, 0.3 an estimate a third of
+the true offset) and the direction (median cosine between estimate and truth: 1 the right direction).
+
 At convergence: the last estimate of each trial that converged, i.e. what the servo believed when it stopped
 (|estimate|, below `control.converge_threshold` by construction) against where the tip really was.
 """
@@ -26,6 +30,7 @@ from research.sim.world import ISO1207
 
 BIN_EDGES_MM = (0.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0, np.inf)  # true-distance bins, mm
 BENCHMARK = "benchmark"  # the bin label of test samples at distance exactly 0
+NEAR_EDGES_MM = (0.0, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0)  # the finer bins of the near-the-slot table, mm
 
 
 @dataclass(frozen=True)
@@ -69,6 +74,31 @@ def binned(distance_mm: np.ndarray, error_mm: np.ndarray, benchmark_bin: bool) -
             inside &= ~at_zero
         if inside.any():
             out.append(_stats(_bin_label(lo, hi), lo, error_mm[inside]))
+    return out
+
+
+@dataclass(frozen=True)
+class NearBin:
+    """Closed-loop estimates whose true distance lies in [lo, hi) mm: how their magnitude and direction compare."""
+
+    label: str
+    n: int
+    gain_along: float  # median of est . true / |true|^2 (1: unbiased; < 1: shrunk toward zero)
+    cosine: float  # median cosine between est and true (1: the right direction)
+
+
+def near_slot(est: np.ndarray, true: np.ndarray) -> list[NearBin]:
+    """Per NEAR_EDGES_MM bin (empty ones left out), the gain along the truth and the direction of the
+    estimates `est` of the true offsets `true` ((n, 3), mm)."""
+    distance = np.linalg.norm(true, axis=1)
+    out = []
+    for lo, hi in zip(NEAR_EDGES_MM[:-1], NEAR_EDGES_MM[1:]):
+        inside = (distance >= lo) & (distance < hi) & (distance > 0)
+        if inside.any():
+            dot, d = np.sum(est[inside] * true[inside], axis=1), distance[inside]
+            cosine = dot / np.maximum(d * np.linalg.norm(est[inside], axis=1), 1e-12)
+            out.append(NearBin(_bin_label(lo, hi), int(inside.sum()), float(np.median(dot / d ** 2)),
+                               float(np.median(cosine))))
     return out
 
 
@@ -133,6 +163,7 @@ class ModelErrors:
     below_fraction: float
     where_below: BelowPlane
     final: dict[str, float]
+    near: list[NearBin]
 
 
 def model_errors(predictions: Sequence[dict], trajectories: Sequence[dict], trials: Sequence[dict]) -> ModelErrors:
@@ -141,7 +172,7 @@ def model_errors(predictions: Sequence[dict], trajectories: Sequence[dict], tria
     closed = {side: binned(*_closed_loop(est, true, side), benchmark_bin=False) for side in ("all", "above", "below")}
     return ModelErrors(binned(*open_loop(predictions), benchmark_bin=True), closed["all"], closed["above"],
                        closed["below"], float(np.mean(true[:, 2] < 0)) if len(true) else 0.0,
-                       below_plane(trajectories, trials), at_convergence(trajectories, trials))
+                       below_plane(trajectories, trials), at_convergence(trajectories, trials), near_slot(est, true))
 
 
 def markdown(tables: dict[str, ModelErrors], command: str) -> str:
@@ -163,6 +194,12 @@ def markdown(tables: dict[str, ModelErrors], command: str) -> str:
                   f"{100 * m.where_below.in_plate:.0f}% inside the plate, {100 * m.where_below.beside_head:.0f}% "
                   f"beside the head above the plate. Of the {m.where_below.unconverged} trials that did not converge, "
                   f"{m.where_below.unconverged_in_plate} ended inside the plate."]
+        if m.near:
+            lines += ["", "Near the slot, closed loop (a bias toward zero, or noise?): the gain along the truth is the "
+                      "median of estimate . true / |true|^2 (1: unbiased, < 1: shrunk toward zero), the direction the "
+                      "median cosine between estimate and truth.", "",
+                      "| true distance (mm) | n | gain along the truth | direction (cosine) |", "|---|---|---|---|",
+                      *(f"| {b.label} | {b.n} | {b.gain_along:.2f} | {b.cosine:.2f} |" for b in m.near), ""]
         if m.final.get("trials"):
             lines += [f"At convergence ({m.final['trials']} converged trials, medians): the servo's last estimate "
                       f"{m.final['estimate_mm']:.2f} mm, the true offset {m.final['true_mm']:.2f} mm, their "
