@@ -11,6 +11,8 @@ every point of a sweep config (runs/<name>-<point>/, each trialled under its poi
 (the figure) and <name>_trials.csv (every trial); <name>: the sweep config's name, the run directory's, or
 <config name>-oracle. A level's trials are kept in the run directory (robustness/): a stopped suite goes on;
 --earlier takes the levels of an earlier report's trials file when its nominal trials are this run's.
+--from-trials FILE runs nothing: the report and the figure are re-made from FILE (a committed <name>_trials.csv),
+the models (for the stopping rule the report states) named as above.
 """
 
 from research.env import configure
@@ -62,6 +64,8 @@ def main() -> None:
     p.add_argument("--earlier", default=None,
                    help="an earlier report's <name>_trials.csv: its levels are not run again if its nominal trials "
                         "of the model are this run's (the same network; e.g. after its run directory was lost)")
+    p.add_argument("--from-trials", default=None,
+                   help="a report's <name>_trials.csv: re-make its report and figure from it, running nothing")
     args = p.parse_args()
     cli.one_line_refusals(args)
     if args.config is None or "=" in args.config:
@@ -70,21 +74,27 @@ def main() -> None:
     name, models = suite_models(args)
     name = args.name or name
     rule = robustness.stopping_rule(models)
-    start = time.perf_counter()
-    earlier = stats.read_rows([args.earlier]) if args.earlier else ()
-    rows = robustness.run_suite(models, levels, earlier=earlier)
-    wall = time.perf_counter() - start
     command = "python experiments/robustness.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    machine = provenance()["machine"]
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     trials = out / f"{name}_trials.csv"
-    trials.write_text(stats.to_csv(rows))
+    if args.from_trials:
+        if args.earlier:
+            sys.exit("error: --from-trials runs nothing: it takes no --earlier")
+        trials = pathlib.Path(args.from_trials)
+        rows = stats.read_rows([trials])
+        how = "Re-made from the trials file, no trial run"
+    else:
+        start = time.perf_counter()
+        rows = robustness.run_suite(models, levels, earlier=stats.read_rows([args.earlier]) if args.earlier else ())
+        machine = provenance()["machine"]
+        how = (f"Ran on {machine['host']} ({machine['cpus']} CPUs, {machine['cpu_model']}; jax on "
+               f"{machine['jax_devices']}) in {(time.perf_counter() - start) / 60:.1f} min (levels read back from "
+               "earlier runs take no time)")
+        trials.write_text(stats.to_csv(rows))
     summary = robustness.summarize(rows)
     text = robustness.markdown(summary, rows, command, rule)
-    text += (f"\nRan on {machine['host']} ({machine['cpus']} CPUs, {machine['cpu_model']}; jax on "
-             f"{machine['jax_devices']}) in {wall / 60:.1f} min (levels read back from earlier runs take no time). "
-             f"Every trial: `{trials.name}`. Figure: `{name}.png`.\n")
+    text += f"\n{how}. Every trial: `{trials.name}`. Figure: `{name}.png`.\n"
     (out / f"{name}.md").write_text(text)
     print(plot_suite(summary, out / name, source=command))
     print(text)

@@ -52,6 +52,13 @@ def test_the_suite_command_writes_the_report_the_figure_and_every_trial(tmp_path
     again = command(tmp_path, "--conditions", *chosen)  # finished levels are read back, not run again
     assert again.returncode == 0 and again.stdout.count("rows of") == len(levels)
     assert (out / f"{name}_trials.csv").read_text() == first
+    shutil.rmtree(tmp_path / "runs")
+    (out / f"{name}.md").unlink()
+    remade = command(tmp_path, "--conditions", *chosen, "--from-trials", out / f"{name}_trials.csv")
+    assert remade.returncode == 0, remade.stderr
+    assert not (tmp_path / "runs").exists() and (out / f"{name}_trials.csv").read_text() == first  # nothing ran
+    text = (out / f"{name}.md").read_text()
+    assert "| nominal | nominal | M6 | 1 | 100% [21-100] |" in text and "Re-made from the trials file" in text
 
 
 def test_a_lost_run_directory_goes_on_from_the_committed_trials_of_the_same_model(tmp_path):
