@@ -113,7 +113,7 @@ def test_eval_table_compares_two_trainings_of_one_model_under_their_labels(tmp_p
     assert len(won) > 0 and any(line.startswith("first,second,M8,30,") and f",{len(won)},0," in line
                                 for line in paired), paired
     refused = run("eval_table.py", "--trials", a, b, "--labels", "first")
-    assert refused.returncode == 1 and refused.stderr.strip() == "error: --labels names 1 models for 2 trials files"
+    assert refused.returncode == 1 and refused.stderr.strip() == "error: 1 labels for 2 trials files: name one label per file"
 
 
 def _write_metrics(run_dir: pathlib.Path, errors_mm: list[float], *overrides: str) -> None:
