@@ -76,7 +76,6 @@ def main() -> None:
     rule = robustness.stopping_rule(models)
     command = "python experiments/robustness.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     trials = out / f"{name}_trials.csv"
     if args.from_trials:
         if args.earlier:
@@ -91,10 +90,12 @@ def main() -> None:
         how = (f"Ran on {machine['host']} ({machine['cpus']} CPUs, {machine['cpu_model']}; jax on "
                f"{machine['jax_devices']}) in {(time.perf_counter() - start) / 60:.1f} min (levels read back from "
                "earlier runs take no time)")
+        out.mkdir(parents=True, exist_ok=True)
         trials.write_text(stats.to_csv(rows))
     summary = robustness.summarize(rows)
     text = robustness.markdown(summary, rows, command, rule)
     text += f"\n{how}. Every trial: `{trials.name}`. Figure: `{name}.png`.\n"
+    out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.md").write_text(text)
     print(plot_suite(summary, out / name, source=command))
     print(text)
