@@ -32,7 +32,7 @@ from research.pipeline import point_dir  # noqa: E402
 from research.plots import figures  # noqa: E402
 from research.reproduce import point_errors, training_summary_markdown  # noqa: E402
 from research.runs import check_config, trained_on  # noqa: E402
-from research.sweep import sweep_configs, write_table  # noqa: E402
+from research.sweep import seed_groups, sweep_configs, write_table  # noqa: E402
 
 
 def main() -> None:
@@ -55,15 +55,15 @@ def main() -> None:
     elif args.figure == "ablation":
         base = load_config(args.config, args.overrides)
         points = sweep_configs(args.config, args.overrides)
-        rows, offline = [], {}
+        rows, offline, trials = [], {}, {}
         for name, config in points:
             done = point_dir(config) / "eval_done.json"
             if not done.exists():
                 sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first")
             summary = json.loads(done.read_text())
-            trials = stats.read_rows([point_dir(config) / "eval" / "trials.csv"])
+            trials[name] = stats.read_rows([point_dir(config) / "eval" / "trials.csv"])
             rows += [{"point": name, **r, **{f"offline_{k}": v for k, v in summary.get("offline", {}).items()}}
-                     for r in stats.summarize(trials)]
+                     for r in stats.summarize(trials[name])]
             if "offline" in summary:
                 offline[name] = summary["offline"]
         out = pathlib.Path("results/ablations") / base.name
@@ -73,7 +73,8 @@ def main() -> None:
                     "offline_* columns: open-loop test-split error in mm (close: |d| < 16 mm; zero_predictor: "
                     "the error of always predicting zero).")
         write_table(rows, out.with_name(base.name + "_summary.csv"), preamble)
-        print(figures.ablation(rows, [n for n, _ in points], base.name, out, source, offline))
+        shown, names, shown_offline, seeds = figures.pool_seeds(rows, offline, trials, seed_groups(points))
+        print(figures.ablation(shown, names, base.name, out, source, shown_offline, seeds))
         errors = {name: point_errors(config) for name, config in points}
         errors_md = out.with_name(base.name + "_estimation_error.md")
         errors_md.write_text(estimation_error.markdown(errors, source))

@@ -18,10 +18,10 @@ import pathlib
 import sys
 import traceback
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
-from research.config import Config, ConfigError, load_config, read_sweep
+from research.config import Config, ConfigError, load_config, read_sweep, to_yaml
 
 
 def sweep_configs(path: str | pathlib.Path, overrides: Sequence[str] = (),
@@ -38,6 +38,18 @@ def sweep_configs(path: str | pathlib.Path, overrides: Sequence[str] = (),
             continue
         out.append((name, load_config(path, [*point, *overrides, f"name={base.name}-{name}"])))
     return out
+
+
+def seed_groups(points: Sequence[tuple[str, Config]]) -> dict[str, list[str]]:
+    """The points grouped by setting: points whose configs differ only in `seed` (and their names) share a group,
+    named after its first point; groups and their points in sweep order. Two seeds of each setting give groups of
+    two, which the ablation figures draw as one entry."""
+    groups: dict[str, list[str]] = {}
+    group_of: dict[str, str] = {}  # a setting (its config without seed and name, as YAML) -> its group's name
+    for name, config in points:
+        setting = to_yaml(replace(config, seed=0, name="setting"))
+        groups.setdefault(group_of.setdefault(setting, name), []).append(name)
+    return groups
 
 
 @dataclass

@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from research.evaluate.stats import summarize
 from research.plots.style import figure, plain_log_ticks
 
 
@@ -29,3 +30,25 @@ def test_a_wide_log_axis_labels_its_decades_alone():
     plain_log_ticks(fig)
     fig.canvas.draw()
     assert set(_tick_labels(ax.xaxis)) <= {"0.001", "0.01", "0.1", "1", "10", "100", "1000", "10000"}
+
+
+def test_two_seeds_of_a_setting_are_drawn_as_one_entry_over_their_pooled_trials(tmp_path):
+    from research.plots import figures
+
+    def trials(successes: int) -> list[dict]:
+        return [{"model": "det_mph", "screw": 8, "seed": s, "success": s < successes, "success_strict": False,
+                 "reason": "converged", "ce_mm": 0.5 + s, "radial_mm": 0.1, "ik_worst_um": 1.0} for s in range(10)]
+
+    per_point = {"a": trials(2), "a_s1": trials(6), "b": trials(9)}
+    rows = [{"point": name, **r} for name, t in per_point.items() for r in summarize(t)]
+    offline = {name: {"error_mm": e, "error_close_mm": e / 2, "zero_predictor_close_mm": 6.0}
+               for name, e in (("a", 4.0), ("a_s1", 2.0), ("b", 3.0))}
+    shown, points, mean, seeds = figures.pool_seeds(rows, offline, per_point, {"a": ["a", "a_s1"], "b": ["b"]})
+    assert points == ["a", "b"] and [(r["point"], r["trials"], r["sr"]) for r in shown] == [("a", 20, 0.4),
+                                                                                            ("b", 10, 0.9)]
+    assert [(r["point"], r["sr"]) for r in seeds] == [("a", 0.2), ("a", 0.6)]  # each seed, under its group
+    assert mean["a"]["error_mm"] == 3.0 and mean["b"] == offline["b"]
+    png = figures.ablation(shown, points, "seeds", tmp_path / "seeds", "test", mean, seeds)
+    assert png.exists() and png.with_suffix(".pdf").exists()
+    assert figures.pool_seeds(rows, offline, per_point, {n: [n] for n in per_point}) == (rows, list(per_point),
+                                                                                          offline, [])

@@ -4,7 +4,7 @@ network twice. (A sweep stopped part way and finished by a second call: tests/te
 import pytest
 
 from research.pipeline import stage_key
-from research.sweep import run_sweep, sweep_configs, waves
+from research.sweep import run_sweep, seed_groups, sweep_configs, waves
 
 
 def test_a_failed_point_is_reported_and_the_others_still_run(tmp_path, monkeypatch):
@@ -35,3 +35,11 @@ def test_points_that_train_the_same_network_run_in_successive_rounds(tmp_path):
     assert stage_key(points[0][1], "train") == stage_key(points[3][1], "train")  # eval.trials: same network
     rounds = [[name for name, _ in wave] for wave in waves(points)]
     assert rounds == [["base", "other"], ["same", "other_twin"], ["more_trials"]]
+
+
+def test_the_seeds_of_one_setting_form_one_group_and_other_settings_their_own(tmp_path):
+    config = tmp_path / "seeds.yaml"
+    config.write_text("name: seeds\nsweep:\n  heads1: [model.name=det_sph]\n  heads4: []\n"
+                      "  heads1_s1: [model.name=det_sph, seed=1]\n  heads4_s1: [seed=1]\n  lr: [train.lr=0.002]\n")
+    groups = seed_groups(sweep_configs(config, [f"run_root={tmp_path}"]))
+    assert groups == {"heads1": ["heads1", "heads1_s1"], "heads4": ["heads4", "heads4_s1"], "lr": ["lr"]}

@@ -19,7 +19,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator, NullLocator
 
-from research.evaluate.stats import csv_file, read_csv, wilson_interval
+from research.evaluate.stats import csv_file, read_csv, summarize, wilson_interval
 from research.model.config import ModelConfig
 from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, quartile_bars, save
 from research.train.plateau import plateau
@@ -190,15 +190,33 @@ def error_vs_distance(predictions: Sequence[pathlib.Path], path: pathlib.Path, s
     return save(fig, path, source)
 
 
+def pool_seeds(rows: list[dict], offline: dict[str, dict], trials: dict[str, list[dict]],
+               groups: dict[str, list[str]]) -> tuple[list[dict], list[str], dict[str, dict], list[dict]]:
+    """`ablation`'s rows, points, offline errors and seed rows with each group of seeds (`research.sweep.seed_groups`:
+    group name -> its points) as one entry: its pooled trials' statistics (`trials`: point -> its trial rows), the
+    mean of its seeds' offline errors, and each seed's own rows of `rows` (named by the group)."""
+    if all(len(names) == 1 for names in groups.values()):
+        return rows, list(groups), offline, []
+    pooled = [{"point": group, **r} for group, names in groups.items()
+              for r in summarize([t for name in names for t in trials[name]])]
+    seeds = [{**r, "point": group} for group, names in groups.items() if len(names) > 1
+             for r in rows if r["point"] in names]
+    mean = {group: {key: sum(offline[n][key] for n in names) / len(names) for key in offline[names[0]]}
+            for group, names in groups.items() if all(n in offline for n in names)}
+    return pooled, list(groups), mean, seeds
+
+
 def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: pathlib.Path, source: str,
-             offline: dict[str, dict] | None = None) -> pathlib.Path:
+             offline: dict[str, dict] | None = None, seed_rows: Sequence[dict] = ()) -> pathlib.Path:
     """SR (with 95% interval) and CE (median and quartiles) per screw for each point of an ablation sweep, and,
     where `offline` gives them (point -> the evaluation's offline errors), the test-split estimation error.
 
     `rows` are sweep summary rows (point, screw, sr, sr_lo, sr_hi, ce_median_mm, ce_q25_mm, ce_q75_mm:
     `research.evaluate.stats.summarize`'s); `points` gives
     the x axis (categorical, in sweep order); `offline[point]` has error_mm, error_close_mm and
-    zero_predictor_close_mm (|d| < 16 mm; the error of always predicting zero).
+    zero_predictor_close_mm (|d| < 16 mm; the error of always predicting zero). Where a point pools several
+    seeds (`research.sweep.seed_groups`), `rows` hold the pooled trials' statistics and `seed_rows` each seed's own
+    rows under the pooled point's name, drawn as hollow markers beside it (their spread: the seeds' error bar).
     """
     fig, axes = figure(2.2, ncols=3 if offline else 2, width=7.16)
     ax_sr, ax_ce = axes[0], axes[1]
@@ -216,7 +234,15 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         ax_sr.errorbar(xs, sr, yerr=err, color=colour, marker="o", ls="none", capsize=2, label=str(screw))
         ax_ce.errorbar(xs, [float(r["ce_median_mm"]) for r in sel], yerr=quartile_bars(sel),
                        color=colour, marker="o", ls="none", capsize=2, label=str(screw))
-    ax_sr.set(ylabel="success rate (%)", ylim=(0, 105), title=f"(a) SR: {title}")
+        seeds = [r for r in seed_rows if r["screw"] == screw and r["point"] in points]
+        if seeds:
+            xs = [points.index(r["point"]) + shift + 0.04 for r in seeds]
+            for ax, key in ((ax_sr, "sr"), (ax_ce, "ce_median_mm")):
+                scale = 100 if key == "sr" else 1
+                ax.plot(xs, [float(r[key]) * scale for r in seeds], ls="none", marker="o", ms=3, mfc="none",
+                        color=colour, label="each seed" if i == 0 and ax is ax_sr else None)
+    pooled = ", seeds pooled" if seed_rows else ""
+    ax_sr.set(ylabel="success rate (%)", ylim=(0, 105), title=f"(a) SR: {title}{pooled}")
     ax_ce.set(ylabel="convergence error, median (mm)", title=f"(b) CE, quartiles: {title}")
     ax_ce.set_ylim(bottom=0)
     ax_sr.legend()
@@ -230,7 +256,7 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         ax_off.plot(xs, [o["error_mm"] for _, o in have], "s", color=HEAD_COLOURS[3], label="all")
         values = [v for _, o in have for v in (o["error_close_mm"], o["zero_predictor_close_mm"], o["error_mm"])
                   if np.isfinite(v) and v > 0]
-        ax_off.set(ylabel="test estimation error (mm)", yscale="log", title="(c) open loop, test split")
+        ax_off.set(ylabel="test estimation error (mm)", yscale="log", title="(c) open loop, test split" + (", seed mean" if seed_rows else ""))
         if values:
             ax_off.set_ylim(min(values) / 4, max(values) * 1.5)  # room below the points for the legend
         ax_off.legend(fontsize="x-small", loc="lower center")
