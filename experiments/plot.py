@@ -1,7 +1,8 @@
 """Figures from files the jobs wrote.
 
     python experiments/plot.py fig5 [CONFIG]              GCW weight per head (Fig. 5) -> results/figures/fig5_gcw
-    python experiments/plot.py ablation CONFIG           SR/CE per sweep point -> results/ablations/<name>
+    python experiments/plot.py ablation CONFIG           SR/CE per sweep point -> results/ablations/<name>* (or
+                                                         results_dir/<name>*, e.g. results/ablations_paper/)
     python experiments/plot.py dataset CONFIG            dataset overview -> results/figures/dataset_overview
     python experiments/plot.py training CONFIG           Fig. 6 and a per-epoch summary of every point that has
                                                          metrics (finished or not) -> results/<name>/
@@ -66,7 +67,7 @@ def main() -> None:
                      for r in stats.summarize(trials[name])]
             if "offline" in summary:
                 offline[name] = summary["offline"]
-        out = pathlib.Path("results/ablations") / base.name
+        out = pathlib.Path(base.results_dir or "results/ablations") / base.name  # e.g. results/ablations_paper
         machines = {m for _, c in points if (m := trained_on(pathlib.Path(c.run_root) / c.name))}
         preamble = (f"Made by `{source}` from the points of `python experiments/sweep.py {args.config}` "
                     f"(trained on: {'; '.join(sorted(machines)) or 'unknown'}). Trials per screw: {base.eval.trials}; "

@@ -37,7 +37,7 @@ class Config:
     name: str = "default"
     seed: int = 0
     run_root: str = "runs"  # run directories go to <run_root>/<name>/
-    results_dir: str = ""  # committed tables and figures of a reproduce job; empty: results/<name>
+    results_dir: str = ""  # folder of committed tables and figures; empty: results/<name> (ablations: results/ablations)
     scene: SceneConfig = field(default_factory=SceneConfig)
     data: DataConfig = field(default_factory=DataConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
