@@ -12,7 +12,7 @@ export JAX_COMPILATION_CACHE_DIR=$PWD/runs/jax_cache
 device_cache=.device_cache/device_cache.tar.gz
 if [ -f "$device_cache" ] && [ ! -f runs/.device_cache_unpacked ]; then
   mkdir -p "$HOME/.cache" runs
-  tar xzf "$device_cache" -C "$HOME/.cache" --wildcards 'warp/*' 2>/dev/null
-  tar xzf "$device_cache" -C runs --wildcards 'jax_cache/*' 2>/dev/null
+  tar xzf "$device_cache" -C "$HOME/.cache" --wildcards 'warp/*' 2>/dev/null || true  # either part may be absent
+  tar xzf "$device_cache" -C runs --wildcards 'jax_cache/*' 2>/dev/null || true
   touch runs/.device_cache_unpacked
 fi
