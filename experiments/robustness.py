@@ -90,12 +90,12 @@ def main() -> None:
         how = (f"Ran on {machine['host']} ({machine['cpus']} CPUs, {machine['cpu_model']}; jax on "
                f"{machine['jax_devices']}) in {(time.perf_counter() - start) / 60:.1f} min (levels read back from "
                "earlier runs take no time)")
-        out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.from_trials:
         trials.write_text(stats.to_csv(rows))
     summary = robustness.summarize(rows)
     text = robustness.markdown(summary, rows, command, rule)
     text += f"\n{how}. Every trial: `{trials.name}`. Figure: `{name}.png`.\n"
-    out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.md").write_text(text)
     print(plot_suite(summary, out / name, source=command))
     print(text)

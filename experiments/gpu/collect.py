@@ -5,10 +5,10 @@
     python experiments/gpu/collect.py --bench A.md B.md --combine bench_generate_device --tag h200   (one file, A then B)
 
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
-results/paper/ from these files (it trains and evaluates nothing again). The trajectories (trajectories.csv, 2-6 MB a point) are kept gzipped
-(trajectories.csv.gz, a third the size; the readers take either): results travel with every device call, which
-carries at most 64 MiB. A device_cache.tar.gz beside an archive
-(campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz, for the next machine's last stage call.
+results/paper/ from these files (it trains and evaluates nothing again). The trajectories (trajectories.csv, 2-6 MB
+a point) are kept gzipped (trajectories.csv.gz, a third the size; the readers take either): results travel with
+every device call, which carries at most 64 MiB. A device_cache.tar.gz beside an archive (campaign.sh's compile
+caches) is kept as .device_cache/device_cache.tar.gz, for the next machine's last stage call.
 """
 
 import argparse

@@ -234,7 +234,7 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         ax_sr.errorbar(xs, sr, yerr=err, color=colour, marker="o", ls="none", capsize=2, label=str(screw))
         ax_ce.errorbar(xs, [float(r["ce_median_mm"]) for r in sel], yerr=quartile_bars(sel),
                        color=colour, marker="o", ls="none", capsize=2, label=str(screw))
-        seeds = [r for r in seed_rows if r["screw"] == screw and r["point"] in points]
+        seeds = [r for r in seed_rows if r["screw"] == screw]
         if seeds:
             xs = [points.index(r["point"]) + shift + 0.04 for r in seeds]
             for ax, key in ((ax_sr, "sr"), (ax_ce, "ce_median_mm")):
@@ -256,7 +256,8 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         ax_off.plot(xs, [o["error_mm"] for _, o in have], "s", color=HEAD_COLOURS[3], label="all")
         values = [v for _, o in have for v in (o["error_close_mm"], o["zero_predictor_close_mm"], o["error_mm"])
                   if np.isfinite(v) and v > 0]
-        ax_off.set(ylabel="test estimation error (mm)", yscale="log", title="(c) open loop, test split" + (", seed mean" if seed_rows else ""))
+        ax_off.set(ylabel="test estimation error (mm)", yscale="log",
+                   title="(c) open loop, test split" + (", seed mean" if seed_rows else ""))
         if values:
             ax_off.set_ylim(min(values) / 4, max(values) * 1.5)  # room below the points for the legend
         ax_off.legend(fontsize="x-small", loc="lower center")
