@@ -3,7 +3,7 @@
 import numpy as np
 
 from research.evaluate.stats import summarize
-from research.plots.style import figure, plain_log_ticks
+from research.plots.style import PALETTE, figure, model_colours, plain_log_ticks
 
 
 def _tick_labels(axis) -> list[str]:
@@ -52,3 +52,13 @@ def test_two_seeds_of_a_setting_are_drawn_as_one_entry_over_their_pooled_trials(
     assert png.exists() and png.with_suffix(".pdf").exists()
     assert figures.pool_seeds(rows, offline, per_point, {n: [n] for n in per_point}) == (rows, list(per_point),
                                                                                           offline, [])
+
+
+def test_every_model_of_a_figure_gets_its_own_colour():
+    """Two trainings of one network under their own labels are told apart, and the named networks keep theirs."""
+    colours = model_colours(["fovea192_nobench", "det_mph", "fovea192", "det_sph", "fovea192"])
+    assert list(colours) == ["fovea192_nobench", "det_mph", "fovea192", "det_sph"]
+    assert colours["det_mph"] == PALETTE["det_mph"] and colours["det_sph"] == PALETTE["det_sph"]
+    assert len(set(colours.values())) == 4
+    many = model_colours([f"run{i}" for i in range(8)])  # more labels than colours: reused, never missing
+    assert len(many) == 8 and len(set(many.values())) == 6

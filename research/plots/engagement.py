@@ -59,11 +59,12 @@ def _offsets_panel(ax, rows: Sequence[dict], bit: Bit, title: str) -> None:
 
 def _curve_panel(ax, rows: Sequence[dict], bit: Bit, models: Sequence[str]) -> None:
     tolerances = np.linspace(0.0, 3.0, 301)
+    colours = style.model_colours(models)
     for model in models:
         mine = [r for r in rows if r["model"] == model]
         if mine:
             ax.plot(tolerances, 100 * success_curve(mine, tolerances), label=style.MODEL_LABELS.get(model, model),
-                    color=style.PALETTE.get(model))
+                    color=colours[model])
     ax.axvline(bit.perpendicular_bound * 1e3, color="#1b6ca8", ls="--", lw=0.8)
     ax.axvline(bit.strict_bound * 1e3, color="#b2403a", ls="--", lw=0.8)
     ax.set(xlabel="radial tolerance (mm)", ylabel="SR (%)", ylim=(-2, 102))

@@ -21,7 +21,7 @@ from matplotlib.ticker import MaxNLocator, NullLocator
 
 from research.evaluate.stats import csv_file, read_csv, summarize, wilson_interval
 from research.model.config import ModelConfig
-from research.plots.style import HEAD_COLOURS, MODEL_LABELS, PALETTE, figure, quartile_bars, save
+from research.plots.style import HEAD_COLOURS, MODEL_LABELS, figure, model_colours, quartile_bars, save
 from research.train.plateau import plateau
 
 
@@ -55,13 +55,14 @@ def training_curves(runs: dict[str, pathlib.Path], path: pathlib.Path, source: s
     metric was logged have no such line)."""
     fig, (ax_a, ax_b) = figure(2.0, ncols=2, width=7.16)
     zero_levels = set()
+    colours = model_colours(list(runs))
     for name, metrics in runs.items():
         records = [r for r in read_jsonl(metrics) if "val/dist_loss" in r]
         if not records:
             continue
         zero_levels |= {round(r["val/zero_err_mm_close"], 2) for r in records if "val/zero_err_mm_close" in r}
         epoch = [r["epoch"] for r in records]
-        colour = PALETTE.get(name, "k")
+        colour = colours[name]
         label = MODEL_LABELS.get(name, name)
         ax_a.plot(epoch, [r["train/dist_loss"] for r in records], color=colour, label=f"{label} train")
         ax_a.plot(epoch, [r["val/dist_loss"] for r in records], color=colour, ls="--", label=f"{label} val")
@@ -169,8 +170,9 @@ def error_vs_distance(predictions: Sequence[pathlib.Path], path: pathlib.Path, s
     """Median (line) and interquartile range (band) of the estimation error in 8 mm distance bins."""
     fig, ax = figure(2.3)
     bins = np.arange(0, 160, 8.0)
-    for file in predictions:
-        rows = read_csv(file)
+    tables = [read_csv(file) for file in predictions]
+    colours = model_colours([rows[0]["model"] for rows in tables])
+    for rows in tables:
         name = rows[0]["model"]
         d = np.array([float(r["distance_mm"]) for r in rows])
         e = np.array([float(r["error_mm"]) for r in rows])
@@ -182,7 +184,7 @@ def error_vs_distance(predictions: Sequence[pathlib.Path], path: pathlib.Path, s
                 centre.append(bins[b] + 4)
                 q = np.percentile(sel, [25, 50, 75])
                 lo.append(q[0]), med.append(q[1]), hi.append(q[2])
-        colour = PALETTE.get(name, "k")
+        colour = colours[name]
         ax.plot(centre, med, color=colour, label=MODEL_LABELS.get(name, name), marker=".")
         ax.fill_between(centre, lo, hi, color=colour, alpha=0.15, lw=0)
     ax.set(xlabel="true distance |d| (mm)", ylabel="estimation error (mm)", yscale="log")
@@ -272,15 +274,16 @@ def servo_trajectories(files: Sequence[pathlib.Path], path: pathlib.Path, source
     screws = sorted({int(r["screw"]) for r in rows}, reverse=True)
     fig, axes = figure(2.2, width=7.16, ncols=max(len(screws), 1))
     axes = np.atleast_1d(axes)
+    colours = model_colours([r["model"] for r in rows])
     for ax, screw in zip(axes, screws):
-        for model in dict.fromkeys(r["model"] for r in rows):
+        for model in colours:
             trials = [r for r in rows if r["model"] == model and int(r["screw"]) == screw]
             for seed in sorted({int(r["seed"]) for r in trials})[:per_screw]:
                 sel = [r for r in trials if int(r["seed"]) == seed]
                 t = [float(r["time_s"]) for r in sel]
                 true = [np.linalg.norm([float(r[f"true_{a}_mm"]) for a in "xyz"]) for r in sel]
                 est = [np.linalg.norm([float(r[f"est_{a}_mm"]) for a in "xyz"]) for r in sel]
-                colour = PALETTE.get(model, "k")
+                colour = colours[model]
                 ax.plot(t, true, color=colour, label=MODEL_LABELS.get(model, model) if seed == min(
                     int(r["seed"]) for r in trials) else None)
                 ax.plot(t, est, color=colour, ls=":", lw=0.8)
@@ -301,11 +304,12 @@ def open_vs_closed_loop(tables: dict, path: pathlib.Path, source: str) -> pathli
     labels = ordered_labels([b for m in tables.values() for b in [*m.open_loop, *m.closed_loop, *m.below]])
     x = {label: i for i, label in enumerate(labels)}
     fig, axes = figure(2.4, width=7.16, ncols=2)
+    colours = model_colours(list(tables))
     panels = ((axes[0], (("open_loop", "-", "open loop"), ("closed_loop", "--", "closed loop")), "(a) open vs closed loop"),
               (axes[1], (("above", "-", "tip above plane"), ("below", ":", "tip below plane")), "(b) closed loop, by tip height"))
     for ax, series, title in panels:
         for model, m in tables.items():
-            colour = PALETTE.get(model, "k")
+            colour = colours[model]
             for field, style, what in series:
                 bins = getattr(m, field)
                 ax.plot([x[b.label] for b in bins], [b.median_mm for b in bins], ls=style, marker=".", color=colour,

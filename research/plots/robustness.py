@@ -18,6 +18,7 @@ COLUMNS = 4  # conditions side by side
 def plot_suite(summary: Sequence[dict], path: str | pathlib.Path, source: str) -> pathlib.Path:
     """Write `path`.png and .pdf: for each condition a panel of SR (%) over one of CE (mm) against its levels."""
     models = list(dict.fromkeys(s["model"] for s in summary))
+    colours = style.model_colours(models)
     conditions = list(dict.fromkeys(s["condition"] for s in summary if s["condition"] != NOMINAL.condition))
     cols = min(COLUMNS, max(1, len(conditions)))
     blocks = max(1, math.ceil(len(conditions) / cols))
@@ -43,7 +44,7 @@ def plot_suite(summary: Sequence[dict], path: str | pathlib.Path, source: str) -
             xs = x[[i for i, _ in shown]] + 0.08 * (k - (len(models) - 1) / 2)
             sr = np.array([100 * s["sr"] for _, s in shown])
             err = np.array([[100 * (s["sr"] - s["sr_lo"]), 100 * (s["sr_hi"] - s["sr"])] for _, s in shown]).T
-            colour = style.PALETTE.get(model)
+            colour = colours[model]
             label = style.MODEL_LABELS.get(model, model)
             sr_ax.errorbar(xs, sr, yerr=err, marker="o", ms=3, capsize=2, color=colour, label=label)
             ce_ax.errorbar(xs, [s["ce_median_mm"] for _, s in shown], yerr=style.quartile_bars([s for _, s in shown]),
