@@ -6,12 +6,13 @@
 #   point a session.
 # Machine: one H100 or H200. Time (H100): data ~2 min (the 60 val and test groups of the plan's 300); a training alone
 #   ~8 min (2,420 samples/s, results/paper_fovea/); 300 trials ~3.5 min.
-# Expected result: DET-MPH val error |d| < 16 mm 0.40 mm, SR 90 / 92 / 97% (M4 / M6 / M8), CE median 1.0-1.2 mm
-#   (results/paper_fovea/ fovea192: this recipe under the name paper_fovea); DET-SPH and ResNet18+MLP not yet run with
-#   it (results/paper/table2.md holds file-trained batch-32 networks of an earlier generator, without the fovea).
-#   Departures from the paper: 320x240 images with 192 px windows at 640x480's pixels, no pretrained backbone, fresh
-#   simulated groups instead of 40 per screw, batch 256 with lr 1e-4 x sqrt(256 / 32), loss weight k = 3, random
-#   shifts of up to 8 px; the stopping rule below (the paper states none) was chosen in results/stop_rules/.
+# Expected result: DET-MPH val error |d| < 16 mm 0.47 mm, SR 96 / 98 / 98% (M4 / M6 / M8), CE median 0.69-0.80 mm
+#   (results/paper_fovea/ fovea192_nobench: this recipe under the name paper_fovea); DET-SPH and ResNet18+MLP not yet
+#   run with it (results/paper/table2.md holds file-trained batch-32 networks of an earlier generator, without the
+#   fovea). Departures from the paper: 320x240 images with 192 px windows at 640x480's pixels, no pretrained backbone,
+#   fresh simulated groups instead of 40 per screw, batch 256 with lr 1e-4 x sqrt(256 / 32), loss weight k = 3, the
+#   benchmark samples out of the loss, random shifts of up to 8 px; the stopping rule below (the paper states none)
+#   was chosen in results/stop_rules/.
 name: paper
 seed: 0
 scene:
@@ -44,6 +45,8 @@ train:
   lr_scaling: sqrt           # peak 2.8e-4 at batch 256
   lr_base_batch: 32
   loss_k: 3.0                # paper_online.yaml's best lever (k = 1: 1.22 mm, k = 3: 0.99 mm at 200k samples)
+  benchmark_weight: 0.0      # the benchmark samples (tip on the slot, label 0) out of the loss: SR 96 / 98 / 98%
+                             # against 90 / 92 / 97% with them, at the same trial seeds (results/paper_fovea/)
   schedule: cosine
   warmup_steps: 100
   shift_pixels: 8            # random translation of each training image, pixels (4% of the width)

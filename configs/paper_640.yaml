@@ -19,6 +19,7 @@ train:                       # the batch-32 recipe from the file (paper.yaml's o
   batch_size: 32
   lr_scaling: none
   loss_k: 1.0
+  benchmark_weight: 1.0      # the benchmark samples in the loss, as in paper_online.yaml's batch-32 recipe
   epochs: 40
   checkpoint_every: 2
   shift_pixels: 16           # the same 4% of the width as paper.yaml's 8 px at 320x240

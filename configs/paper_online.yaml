@@ -22,6 +22,7 @@ train:                          # the batch-32 recipe of the paper, from the fil
   batch_size: 32
   lr_scaling: none
   loss_k: 1.0
+  benchmark_weight: 1.0         # the benchmark samples in the loss, as its results were made
   checkpoint_every: 2
   epochs: 20                    # one call of ~10 minutes trains both points side by side
   online:                       # used by the 'online' points: 60 fresh groups an epoch (~158 steps of 32, as the

@@ -287,7 +287,7 @@ def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_
 
 @pytest.mark.parametrize("config, point, data_key, eval_key", [
     ("configs/cpu_default.yaml", "det_mph", "9254eec8735f", "057c7aaba26b"),
-    ("configs/paper.yaml", "det_mph", "0e623250c00a", "11715e767c40"),  # = paper_fovea.yaml fovea192
+    ("configs/paper.yaml", "det_mph", "0e623250c00a", "f930613c5dd5"),  # = paper_fovea.yaml fovea192_nobench
     ("configs/paper_recipe.yaml", "long256", "547905076020", "9100a642d576"),  # its file holds every split
     ("configs/ablation_heads.yaml", "heads4", "9254eec8735f", "a60f9e3df09f"),  # the CPU default's dataset
 ])
