@@ -25,7 +25,7 @@
 # Each wait returns campaign.tar.gz (per point: config, metrics.jsonl, logs, provenance, finished trials; no
 # checkpoints or datasets, which do not fit the trip back), online_train.{json,md} once the benchmark has run,
 # generate.md once the generator's stages have, gpu.txt, and once the campaign is done device_cache.tar.gz (the
-# compiled Warp kernels and XLA executables, when under DEVICE_CACHE_MB, default 10). Back here:
+# compiled Warp kernels and XLA executables, when under DEVICE_CACHE_MB, default 16). Back here:
 #   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT
 # which also keeps device_cache.tar.gz in .device_cache/; carried with the last stage
 # (carry=[".device/stage5", ".gl", ".device_cache"]), env.sh unpacks it there, and a fresh machine compiles less.
@@ -78,13 +78,13 @@ pack() {
 }
 
 pack_device_cache() {  # the compile caches for the next fresh machine, when small enough to carry
-  local file=$OUT/device_cache.tar.gz max=$(( ${DEVICE_CACHE_MB:-10} * 1024 * 1024 )) dirs=()
+  local file=$OUT/device_cache.tar.gz max=$(( ${DEVICE_CACHE_MB:-16} * 1024 * 1024 )) dirs=()
   [ -d "$HOME/.cache/warp" ] && dirs+=(-C "$HOME/.cache" warp)
   [ -d runs/jax_cache ] && dirs+=(-C "$PWD/runs" jax_cache)  # -C is relative to the last -C
   [ ${#dirs[@]} -gt 0 ] || return 0
   tar czf "$file" "${dirs[@]}"
   if [ "$(stat -c %s "$file")" -gt "$max" ]; then
-    echo "device cache: $(stat -c %s "$file") bytes, over DEVICE_CACHE_MB=${DEVICE_CACHE_MB:-10}: not packed"; rm -f "$file"
+    echo "device cache: $(stat -c %s "$file") bytes, over DEVICE_CACHE_MB=${DEVICE_CACHE_MB:-16}: not packed"; rm -f "$file"
   fi
 }
 
