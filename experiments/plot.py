@@ -2,7 +2,8 @@
 
     python experiments/plot.py fig5 [CONFIG]              GCW weight per head (Fig. 5) -> results/figures/fig5_gcw
     python experiments/plot.py ablation CONFIG           SR/CE per sweep point -> results/ablations/<name>* (or
-                                                         results_dir/<name>*, e.g. results/ablations_paper/)
+                                                         results_dir/<name>*, e.g. results/ablations_paper/);
+                                                         --points P ... only these (e.g. one seed of two)
     python experiments/plot.py dataset CONFIG            dataset overview -> results/figures/dataset_overview
     python experiments/plot.py training CONFIG           Fig. 6 and a per-epoch summary of every point that has
                                                          metrics (finished or not) -> results/<name>/
@@ -36,12 +37,23 @@ from research.runs import check_config, trained_on  # noqa: E402
 from research.sweep import seed_groups, sweep_configs, write_table  # noqa: E402
 
 
+def chosen_points(points: list, names: list[str] | None, config: str) -> list:
+    """The sweep's (name, config) pairs named in `names`, in that order (all of them, in sweep order, for None)."""
+    if not names:
+        return points
+    by_name = dict(points)
+    unknown = [name for name in names if name not in by_name]
+    if unknown:
+        sys.exit(f"error: {config} has no point {', '.join(unknown)} (its points: {', '.join(by_name)})")
+    return [(name, by_name[name]) for name in names]
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("figure", choices=["fig5", "ablation", "dataset", "training", "samples"])
     p.add_argument("config", nargs="?", default=None)
     p.add_argument("overrides", nargs="*")
-    p.add_argument("--points", nargs="+", default=None, help="samples: only these points, in this order")
+    p.add_argument("--points", nargs="+", default=None, help="ablation, samples: only these points, in this order")
     p.add_argument("--out", default=None, help="samples: write OUT.{png,pdf,md} (default results/<name>/error_vs_samples)")
     p.add_argument("--bench", default=None, metavar="ONLINE.json",
                    help="samples: bench_online.py's rows, for a panel against GPU minutes (each run at the online "
@@ -55,7 +67,7 @@ def main() -> None:
         print(figures.gcw_weights(config.model, pathlib.Path("results/figures/fig5_gcw"), source))
     elif args.figure == "ablation":
         base = load_config(args.config, args.overrides)
-        points = sweep_configs(args.config, args.overrides)
+        points = chosen_points(sweep_configs(args.config, args.overrides), args.points, args.config)
         rows, offline, trials = [], {}, {}
         for name, config in points:
             done = point_dir(config) / "eval_done.json"
@@ -93,10 +105,7 @@ def main() -> None:
     elif args.figure == "samples":
         base = load_config(args.config, args.overrides)
         points = dict(sweep_configs(args.config, args.overrides))
-        named = args.points or []
-        unknown = [name for name in named if name not in points]
-        if unknown:
-            sys.exit(f"error: {args.config} has no point {', '.join(unknown)} (its points: {', '.join(points)})")
+        named = [name for name, _ in chosen_points(list(points.items()), args.points, args.config)] if args.points else []
         runs = {name: pathlib.Path(points[name].run_root) / points[name].name / "metrics.jsonl"
                 for name in named or points}
         missing = [name for name in named if not runs[name].exists()]

@@ -258,6 +258,22 @@ def test_ablation_figure_from_the_points_files(tiny_sweep, tmp_path):
     assert png.exists() and png.with_suffix(".pdf").exists()
 
 
+def test_the_ablation_figure_draws_the_named_points_only(tiny_sweep, tmp_path):
+    """`plot.py ablation --points`: one point of two (e.g. the seed that has run) in the table; a misspelt name is
+    refused with the sweep's names."""
+    config, overrides, _ = tiny_sweep
+    script = pathlib.Path(__file__).resolve().parent.parent / "experiments" / "plot.py"
+    run = lambda *args: subprocess.run([sys.executable, str(script), "ablation", str(config), *args],  # noqa: E731
+                                       capture_output=True, text=True, timeout=600)
+    kept = [o for o in overrides if not o.startswith("results_dir=")]
+    done = run(*kept, f"results_dir={tmp_path}", "--points", "det_sph")
+    assert done.returncode == 0, done.stderr
+    points = {line.split(",")[0] for line in (tmp_path / "tiny_summary.csv").read_text().splitlines()[1:]}
+    assert points == {"det_sph"} and (tmp_path / "tiny.png").is_file()
+    refused = run(*kept, f"results_dir={tmp_path}", "--points", "det_mhp")
+    assert refused.returncode == 1 and "has no point det_mhp (its points: det_mph, det_sph)" in refused.stderr
+
+
 def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_path, monkeypatch):
     config = tmp_path / "twins.yaml"
     config.write_text("name: twins\nsweep:\n  base: []\n  same: []\n  again: []\n  other: [train.lr=0.002]\n")
@@ -298,6 +314,19 @@ def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
     (_, point_config), = sweep_configs(config, only=[point])
     assert dataset_key(point_config) == data_key
     assert stage_key(point_config, "eval") == eval_key
+
+
+@pytest.mark.parametrize("ablation, point", [("heads", "heads4"), ("alpha1", "alpha1_1.6"), ("alpha_others", "alpha_1.0"),
+                                             ("gain", "mph_inverse_mu"), ("loss_k", "k3")])
+def test_the_paper_ablations_share_their_unablated_point(ablation, point):
+    """Each paper-scale ablation's unablated point is paper_ablation.yaml exactly (one training serves all five,
+    adopted as a twin), on paper.yaml's validation file; its other points differ from it."""
+    (_, base), = sweep_configs("configs/paper_ablation.yaml")
+    (_, paper), = sweep_configs("configs/paper.yaml", only=["det_mph"])
+    points = dict(sweep_configs(f"configs/paper_ablation_{ablation}.yaml"))
+    assert stage_key(points[point], "eval") == stage_key(base, "eval") != stage_key(paper, "eval")
+    assert dataset_key(points[point]) == dataset_key(paper)
+    assert all(stage_key(c, "train") != stage_key(base, "train") for name, c in points.items() if name != point)
 
 
 def test_each_entry_changes_only_the_keys_of_the_stages_it_affects():

@@ -1,0 +1,26 @@
+# Ablation at paper scale: number of perception heads (1, 2, 4, 6), two seeds each (the paper's central claim: more
+# heads, each weighting its own distance band, estimate the close range better). Bands the paper's way, as
+# ablation_heads.yaml's: Head2..Hn geometric up to 128 mm, Head1 the complement [0, first edge); alpha 1.6 for Head1,
+# 1 for the others. Seed 1 changes the network's initialisation, the stream of fresh groups and the validation file.
+#   SERIAL=1 bash experiments/gpu/campaign.sh start configs/paper_ablation_heads.yaml heads4 heads1 heads2 heads6
+#   (a session), then the same for heads4_s1 heads1_s1 heads2_s1 heads6_s1 (their validation file first, ~2 min);
+#   then back here python experiments/sweep.py configs/paper_ablation_heads.yaml run_root=results/ablations_paper/runs
+#   (it adopts the finished points, trains nothing) and python experiments/plot.py ablation
+#   configs/paper_ablation_heads.yaml run_root=results/ablations_paper/runs results_dir=results/ablations_paper (the
+#   seeds pooled, each seed drawn hollow).
+# Machine: one H100 or H200. Time: ~4 x 5 min a seed (paper_ablation.yaml's header).
+# Expected result: not yet run. At the CPU scale (results/ablations/ablation_heads.*) one or two heads did not learn
+#   the close range and four and six did (test error |d| < 16 mm 7.2 / 8.2 / 5.1 / 5.1 mm).
+base: paper_ablation.yaml
+name: paper_ablation_heads
+sweep:
+  heads4: []
+  heads1: ["model.head_mu=[0.064]", "model.head_sigma=[0.064]", "model.head_alpha=[1.6]"]
+  heads2: ["model.head_mu=[0.032,0.096]", "model.head_sigma=[0.032,0.032]", "model.head_alpha=[1.6,1.0]"]
+  heads6: ["model.head_mu=[0.002,0.006,0.012,0.024,0.048,0.096]", "model.head_sigma=[0.002,0.002,0.004,0.008,0.016,0.032]",
+           "model.head_alpha=[1.6,1.0,1.0,1.0,1.0,1.0]"]
+  heads4_s1: [seed=1]
+  heads1_s1: [seed=1, "model.head_mu=[0.064]", "model.head_sigma=[0.064]", "model.head_alpha=[1.6]"]
+  heads2_s1: [seed=1, "model.head_mu=[0.032,0.096]", "model.head_sigma=[0.032,0.032]", "model.head_alpha=[1.6,1.0]"]
+  heads6_s1: [seed=1, "model.head_mu=[0.002,0.006,0.012,0.024,0.048,0.096]",
+              "model.head_sigma=[0.002,0.002,0.004,0.008,0.016,0.032]", "model.head_alpha=[1.6,1.0,1.0,1.0,1.0,1.0]"]
