@@ -218,3 +218,27 @@ def test_collect_keeps_trajectories_gzipped_and_the_readers_take_them(tmp_path):
     kept = tmp_path / "runs" / "demo-det_mph" / "eval" / "trajectories.csv"
     assert not kept.exists() and kept.with_name("trajectories.csv.gz").is_file()
     assert stats.csv_file(kept).is_file() and stats.read_csv(kept) == stats.read_csv(run_dir / "trajectories.csv")
+
+
+def test_collect_routes_each_configs_runs_to_its_own_run_root(tmp_path):
+    """A campaign over two configs comes back as one archive: --route puts each config's run directories where
+    its results are made; the campaign's own logs and unrouted runs go to --run-root."""
+    import tarfile
+
+    made = tmp_path / "made"
+    for name in ("campaign/logs", "paper-det_sph/eval", "paper_ablation_heads-heads1/eval"):
+        (made / name).mkdir(parents=True)
+        (made / name / "x.txt").write_text(name)
+    (made / "paper_ablation_heads-heads1.lock").write_text("")
+    archive = tmp_path / "campaign.tar.gz"
+    with tarfile.open(archive, "w:gz") as tar:
+        for name in ("campaign", "paper-det_sph", "paper_ablation_heads-heads1", "paper_ablation_heads-heads1.lock"):
+            tar.add(made / name, arcname=name)
+    done = run("gpu/collect.py", archive, "--run-root", tmp_path / "paper",
+               "--route", f"paper_ablation_heads={tmp_path / 'ablations'}")
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in (tmp_path / "paper").iterdir()) == ["campaign", "paper-det_sph"]
+    assert sorted(p.name for p in (tmp_path / "ablations").iterdir()) == ["paper_ablation_heads-heads1",
+                                                                          "paper_ablation_heads-heads1.lock"]
+    refused = run("gpu/collect.py", archive, "--route", "paper_ablation_heads")
+    assert refused.returncode == 1 and "write CONFIG=DIR" in refused.stderr

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # GPU benchmarks of the data generator and the network (experiments/benchmarks/), one device call:
 #
-#   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/bench_run.sh",
-#       carry=[".device/stage5", ".gl"], timeout_s=600)
+#   run(command="bash .device/stageN/stage.sh && bash experiments/gpu/bench_run.sh",
+#       carry=[".device/stageN", ".gl"], timeout_s=600)
 #
 # after staging (see experiments/gpu/paper_run.sh). Writes $OUT/bench_train.md (train-step samples/s and
 # batch-1 latency of the paper's DET-MPH at 240x320 and 480x640; TRAIN_RUNS, default "240x320:32:20

@@ -3,10 +3,10 @@
 #
 #   [BENCH_ROWS="SCALE:BATCH:REUSE:GROUPS ..." [BENCH_OVERRIDES="key=value ..."]] [BENCH_GENERATE="ARGS"] \
 #       [UNTIL=train] [SERIAL=1] [OVERRIDES="key=value ..."] \
-#       bash experiments/gpu/campaign.sh start CONFIG POINT [POINT ...]
-#       begins the campaign (setsid) and returns at once (UNTIL=train: no closed loop; SERIAL=1: one training at a
-#       time, in the order given, so that each finished point comes back even if the machine goes; OVERRIDES: for
-#       every point)
+#       bash experiments/gpu/campaign.sh start CONFIG POINT [POINT ...] [CONFIG POINT [POINT ...] ...]
+#       begins the campaign (setsid) and returns at once: the configs one after the other, each with its points
+#       (UNTIL=train: no closed loop; SERIAL=1: one training at a time, in the order given, so that what finished comes
+#       back with each wait even if the machine is taken back; OVERRIDES: for every point)
 #   bash experiments/gpu/campaign.sh wait S
 #       waits up to S seconds (or until the campaign ends), prints its log, packs everything so far into $OUT
 #
@@ -17,71 +17,88 @@
 # the online benchmark alone on the card if BENCH_ROWS is set (bench_online.py CONFIG $BENCH_OVERRIDES --rows
 # $BENCH_ROWS, e.g. BENCH_OVERRIDES="scene.fovea.size=192 scene.fovea.scale=1.0" for a fovea point's network); then
 # every point's training side by side (or one after the other), each point's closed loop as soon as it is trained.
-# Stages resume as paper_run.sh's do (runs/ stays while the machine is held). The machine goes back 30 s after a call ends, so
-# after staging (../shared/device/README.md) the calls follow each other at once, each within 30 s of the last:
+# Stages resume as paper_run.sh's do (runs/ stays while the machine is held). The machine goes back 30 s after a
+# call ends, so after staging (../shared/device/README.md; the last stage N of `.device/STAGES` rides with the start)
+# the calls follow each other at once, each within 30 s of the last:
 #
-#   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/campaign.sh start configs/paper.yaml det_mph
-#       && bash experiments/gpu/campaign.sh wait 560", carry=[".device/stage5", ".gl", ".device_cache"], timeout_s=600)
+#   run(command="bash .device/stageN/stage.sh && bash experiments/gpu/campaign.sh start configs/paper.yaml det_mph
+#       && bash experiments/gpu/campaign.sh wait 560", carry=[".device/stageN", ".gl", ".device_cache"], timeout_s=600)
 #   run(command="bash experiments/gpu/campaign.sh wait 580", timeout_s=600)      (again until "campaign done")
 #
 # Each wait returns campaign.tar.gz (per point: config, metrics.jsonl, logs, provenance, finished trials; no
 # checkpoints or datasets, which do not fit the trip back), online_train.{json,md} once the benchmark has run,
 # generate.md once the generator's stages have, gpu.txt, and once the campaign is done device_cache.tar.gz (the
 # compiled Warp kernels and XLA executables, when under DEVICE_CACHE_MB, default 16). Back here:
-#   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT
+#   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT [--route CONFIG=DIR]
 # which also keeps device_cache.tar.gz in .device_cache/; carried with the last stage
-# (carry=[".device/stage5", ".gl", ".device_cache"]), env.sh unpacks it there, and a fresh machine compiles less.
+# (carry=[".device/stageN", ".gl", ".device_cache"]), env.sh unpacks it there, and a fresh machine compiles less.
 set -uo pipefail
 home=runs/campaign; mkdir -p "$home/logs"
 
-drive() {  # drive CONFIG POINT ...
-  local config=$1; shift
+drive() {  # drive CONFIG POINT ... [CONFIG POINT ...]
   source experiments/gpu/env.sh
   nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader > "$home/gpu.txt"
   python3 -c "import jax; print('jax', jax.__version__, jax.devices())" >> "$home/gpu.txt"
-  point() {  # point NAME UNTIL: one point up to one stage, logged
+  local config="" first=1
+  point() {  # point NAME UNTIL: one point of $config up to one stage, logged
+    local log; log="$home/logs/$(basename "$config" .yaml)-$1-$2.txt"
     python3 experiments/gpu/run_points.py "$config" run_root=runs ${OVERRIDES:-} --only "$1" --until "$2" --out "$home" 2>&1 \
-      | tr '\r' '\n' | grep --line-buffered -v -E "[0-9.]+k?/[0-9.]+k? \[[0-9:]+<" > "$home/logs/$1-$2.txt"
+      | tr '\r' '\n' | grep --line-buffered -v -E "[0-9.]+k?/[0-9.]+k? \[[0-9:]+<" > "$log"
     local rc=${PIPESTATUS[0]}
-    echo "[campaign] $1 until $2: exit $rc at $(date +%T)"
+    echo "[campaign] $(basename "$config" .yaml) $1 until $2: exit $rc at $(date +%T)"
     return "$rc"
   }
   closed_loop() { [ "${UNTIL:-eval}" = train ] || point "$1" eval; }  # closed_loop NAME: after its training
-  echo "[campaign] $config $* from $(date +%T)"
-  point "$1" data
-  if [ -n "${BENCH_GENERATE:-}" ] && [ ! -f "$home/generate.md" ]; then
-    IFS='|' read -r -a variants <<< "$BENCH_GENERATE"
-    for i in "${!variants[@]}"; do
-      read -r -a args <<< "${variants[$i]}"
-      timeout 240 python3 experiments/benchmarks/bench_generate.py "$config" data.workers=1 "${args[@]}" \
-        --no-write --out "$home/generate_$i.md" > "$home/logs/generate_$i.txt" 2>&1
-      echo "[campaign] generator stages (${variants[$i]}): exit $? at $(date +%T)"
-    done
-    cat "$home"/generate_*.md > "$home/generate.md"
-  fi
-  if [ -n "${BENCH_ROWS:-}" ] && { [ ! -f "$home/online_train.json" ] || [ -f "$home/bench.partial" ]; }; then
-    touch "$home/bench.partial"
-    read -r -a rows <<< "$BENCH_ROWS"
-    timeout 420 python3 experiments/benchmarks/bench_online.py "$config" ${BENCH_OVERRIDES:-} --rounds 2 --steps 30 \
-      --rows "${rows[@]}" --out "$home/online_train" > "$home/logs/bench.txt" 2>&1 && rm -f "$home/bench.partial"
-    echo "[campaign] benchmark: exit $? at $(date +%T)"
-  fi
-  if [ -n "${SERIAL:-}" ]; then  # one training at a time, each point's closed loop beside the next one's training
-    for p in "$@"; do if point "$p" train; then closed_loop "$p" & fi; done
-  else
-    for p in "$@"; do (point "$p" train && closed_loop "$p") & done
-  fi
+  benchmarks() {  # the generator's stages and the online benchmark, alone on the card, after the first dataset
+    if [ -n "${BENCH_GENERATE:-}" ] && [ ! -f "$home/generate.md" ]; then
+      IFS='|' read -r -a variants <<< "$BENCH_GENERATE"
+      for i in "${!variants[@]}"; do
+        read -r -a args <<< "${variants[$i]}"
+        timeout 240 python3 experiments/benchmarks/bench_generate.py "$config" data.workers=1 "${args[@]}" \
+          --no-write --out "$home/generate_$i.md" > "$home/logs/generate_$i.txt" 2>&1
+        echo "[campaign] generator stages (${variants[$i]}): exit $? at $(date +%T)"
+      done
+      cat "$home"/generate_*.md > "$home/generate.md"
+    fi
+    if [ -n "${BENCH_ROWS:-}" ] && { [ ! -f "$home/online_train.json" ] || [ -f "$home/bench.partial" ]; }; then
+      touch "$home/bench.partial"
+      read -r -a rows <<< "$BENCH_ROWS"
+      timeout 420 python3 experiments/benchmarks/bench_online.py "$config" ${BENCH_OVERRIDES:-} --rounds 2 --steps 30 \
+        --rows "${rows[@]}" --out "$home/online_train" > "$home/logs/bench.txt" 2>&1 && rm -f "$home/bench.partial"
+      echo "[campaign] benchmark: exit $? at $(date +%T)"
+    fi
+  }
+  points() {  # points POINT ...: the points of $config, side by side (SERIAL: one training after the other)
+    if [ -n "$first" ]; then point "$1" data; benchmarks; first=""; fi
+    if [ -n "${SERIAL:-}" ]; then  # each point's closed loop beside the next one's training
+      for p in "$@"; do if point "$p" train; then closed_loop "$p" & fi; done
+    else
+      for p in "$@"; do (point "$p" train && closed_loop "$p") & done
+      wait
+    fi
+  }
+  echo "[campaign] $* from $(date +%T)"
+  local group=()
+  for arg in "$@"; do
+    if [[ $arg == *.yaml ]]; then
+      [ -n "$config" ] && points "${group[@]}"
+      config=$arg; group=()
+    else
+      group+=("$arg")
+    fi
+  done
+  points "${group[@]}"
   wait
   echo "[campaign] done $(date +%T)"
   touch "$home/done"
 }
 
 pack() {
-  local name; name=$(cat "$home/name")
+  local names; names=$(cat "$home/names")  # the configs' names, one a line
   cp "$home/gpu.txt" "$OUT/" 2>/dev/null
   cp "$home"/online_train.json "$home"/online_train.md "$home"/generate.md "$OUT/" 2>/dev/null
   tar czf "$OUT/campaign.tar.gz" --exclude=checkpoints --exclude='*.h5' --exclude='*.gif' --exclude='*.tar.gz' \
-    --exclude=pid -C runs campaign $(cd runs && ls -d "$name"-* 2>/dev/null)
+    --exclude=pid -C runs campaign $(cd runs && for name in $names; do ls -d "$name"-* 2>/dev/null; done)
   [ -f "$home/done" ] && pack_device_cache
   ls -la "$OUT"
 }
@@ -99,12 +116,21 @@ pack_device_cache() {  # the compile caches for the next fresh machine, when sma
 
 case "${1:-}" in
   start)
-    config=${2:?usage: campaign.sh start CONFIG POINT [POINT ...]}; shift 2
-    [ $# -ge 1 ] || { echo "campaign.sh: name at least one point of $config" >&2; exit 2; }
+    shift
+    [[ ${1:-} == *.yaml ]] || { echo "usage: campaign.sh start CONFIG POINT [POINT ...] [CONFIG POINT ...]" >&2; exit 2; }
+    previous=""
+    for arg in "$@" end.yaml; do  # every config names at least one point, and exists
+      if [[ $arg == *.yaml ]]; then
+        [[ $previous == *.yaml ]] && { echo "campaign.sh: name at least one point of $previous" >&2; exit 2; }
+        [ "$arg" = end.yaml ] || [ -f "$arg" ] || { echo "campaign.sh: no config $arg" >&2; exit 2; }
+      fi
+      previous=$arg
+    done
     if [ -f "$home/pid" ] && kill -0 "$(cat "$home/pid")" 2>/dev/null; then echo "campaign already running"; exit 0; fi
-    rm -f "$home/done"; basename "$config" .yaml > "$home/name"
-    setsid nohup bash "$0" drive "$config" "$@" > "$home/driver.log" 2>&1 < /dev/null & echo $! > "$home/pid"
-    echo "campaign started (pid $(cat "$home/pid")): $config $*" ;;
+    rm -f "$home/done"
+    for arg in "$@"; do [[ $arg == *.yaml ]] && basename "$arg" .yaml; done > "$home/names"
+    setsid nohup bash "$0" drive "$@" > "$home/driver.log" 2>&1 < /dev/null & echo $! > "$home/pid"
+    echo "campaign started (pid $(cat "$home/pid")): $*" ;;
   drive) shift; drive "$@" ;;
   wait)
     limit=$(( $(date +%s) + ${2:?usage: campaign.sh wait SECONDS} ))
@@ -112,5 +138,5 @@ case "${1:-}" in
     cat "$home/driver.log"; for f in "$home"/logs/*.txt; do echo "== $f"; tail -n 3 "$f"; done
     [ -f "$home/done" ] && echo "campaign done" || echo "campaign running"
     pack ;;
-  *) echo "usage: campaign.sh start CONFIG POINT [POINT ...] | wait SECONDS" >&2; exit 2 ;;
+  *) echo "usage: campaign.sh start CONFIG POINT [POINT ...] [CONFIG POINT ...] | wait SECONDS" >&2; exit 2 ;;
 esac

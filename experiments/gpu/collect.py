@@ -1,14 +1,16 @@
 """Unpack what GPU calls brought back (`<config name>.tar.gz` from run_points.py) into the run root.
 
-    python experiments/gpu/collect.py FILE.tar.gz [...] [--run-root runs]
+    python experiments/gpu/collect.py FILE.tar.gz [...] [--run-root runs] [--route CONFIG=DIR ...]
     python experiments/gpu/collect.py --bench bench_train.md bench_generate.md [--tag h200]   (tables of bench_run.sh)
     python experiments/gpu/collect.py --bench A.md B.md --combine bench_generate_device --tag h200   (one file, A then B)
 
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
 results/paper/ from these files (it trains and evaluates nothing again). The trajectories (trajectories.csv, 2-6 MB
 a point) are kept gzipped (trajectories.csv.gz, a third the size; the readers take either): results travel with
-every device call, which carries at most 64 MiB. A device_cache.tar.gz beside an archive (campaign.sh's compile
-caches) is kept as .device_cache/device_cache.tar.gz, for the next machine's last stage call.
+every device call, which carries at most 64 MiB. --route sends the run directories of a config (CONFIG-<point>/) to
+their own run root, for a campaign over several configs (e.g. paper_ablation_heads=results/ablations_paper/runs).
+A device_cache.tar.gz beside an archive (campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz,
+for the next machine's last stage call.
 """
 
 import argparse
@@ -28,6 +30,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("archives", nargs="+")
     p.add_argument("--run-root", default="runs")
+    p.add_argument("--route", nargs="+", default=[], metavar="CONFIG=DIR",
+                   help="the run directories CONFIG-<point>/ go to DIR instead of --run-root")
     p.add_argument("--bench", action="store_true", help="the files are benchmark tables: copy them to results/bench/")
     p.add_argument("--tag", default="", help="with --bench: gpu_<name>_<tag>.md, beside the tables of other cards")
     p.add_argument("--combine", default="", help="with --bench: write all the tables, in order, to gpu_<this>_<tag>.md")
@@ -45,17 +49,44 @@ def main() -> None:
         for target, parts in texts.items():
             target.write_text("\n".join(parts))
         return
-    root = pathlib.Path(args.run_root)
-    root.mkdir(parents=True, exist_ok=True)
+    routes = parse_routes(args.route)
     for archive in args.archives:
         with tarfile.open(archive) as tar:
-            tar.extractall(root, filter="data")
-            names = tar.getnames()
-        for name in names:
-            if pathlib.Path(name).name == "trajectories.csv":
-                compress(root / name)
-        print(f"{archive} -> {root}")
+            members = tar.getmembers()
+            for root, chosen in destinations(members, pathlib.Path(args.run_root), routes).items():
+                root.mkdir(parents=True, exist_ok=True)
+                tar.extractall(root, members=chosen, filter="data")
+                for member in chosen:
+                    if pathlib.Path(member.name).name == "trajectories.csv":
+                        compress(root / member.name)
+                print(f"{archive} -> {root}")
         keep_device_cache(pathlib.Path(archive).with_name(DEVICE_CACHE.name))
+
+
+def parse_routes(routes: list[str]) -> dict[str, pathlib.Path]:
+    """--route's CONFIG=DIR pairs as {config name: run root}."""
+    parsed = {}
+    for route in routes:
+        name, sep, folder = route.partition("=")
+        if not (sep and name and folder):
+            raise SystemExit(f"error: --route {route!r}: write CONFIG=DIR, "
+                             "e.g. paper_ablation_heads=results/ablations_paper/runs")
+        parsed[name] = pathlib.Path(folder)
+    return parsed
+
+
+def destinations(members: list[tarfile.TarInfo], run_root: pathlib.Path,
+                 routes: dict[str, pathlib.Path]) -> dict[pathlib.Path, list[tarfile.TarInfo]]:
+    """The archive's members by the run root each goes to: a run directory CONFIG-<point>/ (or its lock file) to
+    its config's route, everything else (campaign/, unrouted configs' runs) to `run_root`."""
+    def root_of(member: tarfile.TarInfo) -> pathlib.Path:
+        top = pathlib.PurePosixPath(member.name).parts[0]
+        return next((folder for name, folder in routes.items() if top.startswith(f"{name}-")), run_root)
+
+    chosen: dict[pathlib.Path, list[tarfile.TarInfo]] = {}
+    for member in members:
+        chosen.setdefault(root_of(member), []).append(member)
+    return chosen
 
 
 def compress(path: pathlib.Path) -> None:

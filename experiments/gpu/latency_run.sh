@@ -5,8 +5,8 @@
 # (experiments/benchmarks/profile_inference.py), one device call after staging (see
 # experiments/gpu/paper_run.sh):
 #
-#   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/latency_run.sh",
-#       carry=[".device/stage5", ".gl"], timeout_s=300)
+#   run(command="bash .device/stageN/stage.sh && bash experiments/gpu/latency_run.sh",
+#       carry=[".device/stageN", ".gl"], timeout_s=300)
 #
 # Writes $OUT/bench_latency.md; back here `python experiments/gpu/collect.py --bench
 # /work/.device/<call>/bench_latency.md` files it as results/bench/gpu_bench_latency.md. BUDGET_S (default

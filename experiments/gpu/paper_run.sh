@@ -13,22 +13,23 @@
 # (train.checkpoint_every epochs), so a call that runs out of time is continued by the next call on the
 # same warm machine: everything lives under runs/ in the device's copy of the repo, which stays between
 # calls. Stage the packages first (../shared/device/README.md): `bash ../shared/device/pack.sh
-# omegaconf==2.4.0 && bash experiments/gpu/restage.sh` here (the stages re-split to fit beside the tree), then device calls `bash .device/stageN/stage.sh` for N = 1..4 (carry
-# .device/stageN), each within 30 s of the last (a fresh machine needs all five stages again); then two
+# omegaconf==2.4.0 && bash experiments/gpu/restage.sh` here (the stages re-split to fit beside the tree), then
+# device calls `bash .device/stageK/stage.sh` for every stage K but the last, N (carry .device/stageK), each within
+# 30 s of the last (a fresh machine needs every stage again); then two
 # calls, each within 30 s of the last (the config's header gives the times; `campaign.sh` runs the same stages
 # as one background job that several calls watch, which loses no time between calls):
 #
-#   run(command="bash .device/stage5/stage.sh && BUDGET_S=570 bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp",
-#       carry=[".device/stage5", ".gl"], timeout_s=600)
-#   run(command="bash .device/stage5/stage.sh && BUDGET_S=130 bash experiments/gpu/paper_run.sh train det_mph det_sph
+#   run(command="bash .device/stageN/stage.sh && BUDGET_S=570 bash experiments/gpu/paper_run.sh train det_mph det_sph resnet_mlp",
+#       carry=[".device/stageN", ".gl"], timeout_s=600)
+#   run(command="bash .device/stageN/stage.sh && BUDGET_S=130 bash experiments/gpu/paper_run.sh train det_mph det_sph
 #       resnet_mlp; BUDGET_S=440 bash experiments/gpu/paper_run.sh eval det_mph det_sph resnet_mlp",
-#       carry=[".device/stage5", ".gl"], timeout_s=600)     (the first part finishes any training left over)
+#       carry=[".device/stageN", ".gl"], timeout_s=600)     (the first part finishes any training left over)
 #
 # or, when machines are being taken back between calls, one model per call (data, train, eval; ~11 min at
 # 40 epochs, so a second `all` call on the same warm machine finishes it: trainings resume):
 #
-#   run(command="bash .device/stage5/stage.sh && BUDGET_S=540 bash experiments/gpu/paper_run.sh all det_mph",
-#       carry=[".device/stage5", ".gl"], timeout_s=600)
+#   run(command="bash .device/stageN/stage.sh && BUDGET_S=540 bash experiments/gpu/paper_run.sh all det_mph",
+#       carry=[".device/stageN", ".gl"], timeout_s=600)
 #
 # An evaluation cut short goes on from its finished lockstep batches when the next call on the same warm machine
 # runs it again (a fresh machine starts it over); the call returns those trials in partial-<point>.tar.gz, for

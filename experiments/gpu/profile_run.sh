@@ -2,8 +2,8 @@
 # GPU profiles of the data generator and the network, one device call after staging (see
 # experiments/gpu/paper_run.sh):
 #
-#   run(command="bash .device/stage5/stage.sh && bash experiments/gpu/profile_run.sh",
-#       carry=[".device/stage5", ".gl"], timeout_s=600)
+#   run(command="bash .device/stageN/stage.sh && bash experiments/gpu/profile_run.sh",
+#       carry=[".device/stageN", ".gl"], timeout_s=600)
 #
 # PARTS (default "dispatch inference device") picks, in order:
 #   dispatch  -> $OUT/bench_dispatch.md: experiments/benchmarks/bench_dispatch.py (the host's cost of passing
