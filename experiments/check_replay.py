@@ -12,6 +12,7 @@ import argparse
 import pathlib
 import sys
 
+from research import files
 from research.config import load_config
 from research.evaluate import stats
 from research.evaluate.stopping import StopRule, replay
@@ -26,7 +27,7 @@ def main() -> None:
     try:
         config = load_config(evaluation / "config.yaml")
         c = config.control
-        rows, _ = replay(stats.read_rows([recording / "trials.csv"]), stats.read_csv(recording / "trajectories.csv"),
+        rows, _ = replay(stats.read_rows([recording / "trials.csv"]), files.read_csv(recording / "trajectories.csv"),
                          StopRule(c.converge_threshold, c.converge_ticks, c.converge_on), config.eval)
         ran = stats.read_rows([evaluation / "trials.csv"])
     except FileNotFoundError as err:

@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from research import cli  # noqa: E402
 from research.evaluate import estimation_error  # noqa: E402
-from research.evaluate.stats import csv_file, read_csv  # noqa: E402
+from research.files import csv_file, read_csv  # noqa: E402
 from research.pipeline import point_dir  # noqa: E402
 from research.sim import world  # noqa: E402
 from research.sweep import sweep_configs  # noqa: E402

@@ -18,7 +18,7 @@ import pathlib
 import shlex
 import sys
 
-from research import cli
+from research import cli, files
 from research.evaluate import stats
 from research.evaluate.runner import finished_batches
 from research.evaluate.stopping import StopRule, sweep
@@ -32,7 +32,7 @@ def read_eval(folder: pathlib.Path, label: str | None) -> tuple[list[dict], list
         print(f"note: {folder} has no trials.csv: the finished batches in {folder / 'partial'}", file=sys.stderr)
         trials, traces = finished_batches(folder / "partial")
     else:
-        trials, traces = stats.read_rows([folder / "trials.csv"]), stats.read_csv(folder / "trajectories.csv")
+        trials, traces = stats.read_rows([folder / "trials.csv"]), files.read_csv(folder / "trajectories.csv")
     if label is not None:
         trials = [{**r, "model": label} for r in trials]
         traces = [{**r, "model": label} for r in traces]

@@ -1,9 +1,12 @@
-"""Writing a results file so that it is never left half-written: the text goes to `<path>.tmp`, then replaces
+"""Results files. Writing one so that it is never left half-written: the text goes to `<path>.tmp`, then replaces
 `path` in one rename (a full disk or a killed job leaves the old file, or none, and at worst a stray .tmp). A
-write that fails is one `WriteError` naming the file and the operating system's reason."""
+write that fails is one `WriteError` naming the file and the operating system's reason. Reading a CSV file from
+its plain or its gzip copy (results commit their large CSV files, the trajectories, compressed)."""
 
 from __future__ import annotations
 
+import csv
+import gzip
 import os
 import pathlib
 import re
@@ -37,3 +40,25 @@ def write_text(path: str | os.PathLike, text: str) -> pathlib.Path:
         raise WriteError(f"writing {path} failed ({os_reason(err)}): {kept}") from None
     temporary.replace(path)
     return path
+
+
+def csv_file(path: str | os.PathLike) -> pathlib.Path:
+    """`path`, or its gzip copy `<path>.gz` where only that exists (`experiments/gpu/collect.py` compresses the
+    trajectories it brings back)."""
+    path = pathlib.Path(path)
+    packed = path.with_name(path.name + ".gz")
+    return packed if not path.exists() and packed.exists() else path
+
+
+def plain_bytes(path: str | os.PathLike) -> bytes:
+    """The bytes of `path` or, where only that exists, the decompressed bytes of its `.gz` copy: the same for
+    either copy of one file."""
+    found = csv_file(path)
+    return gzip.decompress(found.read_bytes()) if found.suffix == ".gz" else found.read_bytes()
+
+
+def read_csv(path: str | os.PathLike) -> list[dict]:
+    """The rows of a CSV file (a trajectories.csv, a summary), values as text; `path` or its `.gz` copy."""
+    path = csv_file(path)
+    with (gzip.open(path, "rt", newline="") if path.suffix == ".gz" else path.open(newline="")) as f:
+        return list(csv.DictReader(f))

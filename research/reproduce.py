@@ -119,7 +119,7 @@ def check_same_rule(table: pathlib.Path, rule: dict) -> None:
     without `converge_on` was made before that key existed, under 'every'.)"""
     if not table.is_file():
         return
-    earlier = next(iter(stats.read_csv(table)), None)
+    earlier = next(iter(files.read_csv(table)), None)
     if earlier is None:
         return
     ran = {"converge_threshold_mm": float(earlier["converge_threshold_mm"]),
@@ -208,7 +208,7 @@ def point_errors(config: Config) -> estimation_error.ModelErrors:
     """`estimation_error.model_errors` of one evaluated point, from its eval directory's CSV files."""
     eval_dir = point_dir(config) / "eval"
     return estimation_error.model_errors(
-        *(stats.read_csv(eval_dir / f"{name}.csv") for name in ("predictions", "trajectories", "trials")))
+        *(files.read_csv(eval_dir / f"{name}.csv") for name in ("predictions", "trajectories", "trials")))
 
 
 def _paper(s: dict) -> tuple[int, float, float] | None:

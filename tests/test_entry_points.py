@@ -203,6 +203,7 @@ def test_collect_keeps_trajectories_gzipped_and_the_readers_take_them(tmp_path):
     with every device call), and every reader finds them under the plain name."""
     import tarfile
 
+    from research import files
     from research.evaluate import stats
 
     rows = [{"model": "det_mph", "screw": 8, "seed": s, "time_s": 0.1 * s, "true_x_mm": 1.5} for s in range(3)]
@@ -217,7 +218,7 @@ def test_collect_keeps_trajectories_gzipped_and_the_readers_take_them(tmp_path):
     assert done.returncode == 0, done.stderr
     kept = tmp_path / "runs" / "demo-det_mph" / "eval" / "trajectories.csv"
     assert not kept.exists() and kept.with_name("trajectories.csv.gz").is_file()
-    assert stats.csv_file(kept).is_file() and stats.read_csv(kept) == stats.read_csv(run_dir / "trajectories.csv")
+    assert files.csv_file(kept).is_file() and files.read_csv(kept) == files.read_csv(run_dir / "trajectories.csv")
 
 
 def test_collect_routes_each_configs_runs_to_its_own_run_root(tmp_path):

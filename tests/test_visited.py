@@ -1,6 +1,7 @@
 """A DAgger-like dataset: a share of the points goes where a closed loop went (`data.visited`), labelled by the
 same kinematics; the other points keep their draws; bad trajectories files are refused naming the key."""
 
+import gzip
 import pathlib
 
 import numpy as np
@@ -10,6 +11,7 @@ from research.config import ConfigError, load_config
 from research.data.generate import generate
 from research.data.dataset import Dataset
 from research.data.plan import CANDIDATES, Plan
+from research.data import visited
 from research.data.schema import is_benchmark
 from research.pipeline import dataset_key
 
@@ -71,6 +73,11 @@ def test_the_dataset_key_follows_the_files_contents_not_its_path(tmp_path):
     key = lambda path: dataset_key(load_config(overrides=[*TINY, f"data.visited={path}",  # noqa: E731
                                                           "data.visited_fraction=0.5"]))
     assert key(a) == key(b) != key(c)
+    packed = tmp_path / "d.csv.gz"  # results keep trajectories gzipped: named by the plain name, read the same
+    packed.write_bytes(gzip.compress(pathlib.Path(a).read_bytes()))
+    assert key(tmp_path / "d.csv") == key(a)
+    assert all((visited.load(str(tmp_path / "d.csv"), (4, 6, 8), 0.2)[s] == visited.load(a, (4, 6, 8), 0.2)[s]).all()
+               for s in (4, 6, 8))
 
 
 def test_bad_trajectories_are_refused_naming_the_key(tmp_path):

@@ -5,29 +5,29 @@ and over the head, below its top plane) labelled by the same kinematics as every
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import pathlib
 from collections.abc import Sequence
 
 import numpy as np
 
+from research import files
 from research._validate import ConfigError
 
 COLUMNS = ("screw", "true_x_mm", "true_y_mm", "true_z_mm")  # of research.evaluate's trajectories.csv
 
 
 def fingerprint(path: str) -> str:
-    """SHA-1 of the file's bytes ('' for no file): what a dataset made from it depends on, not its path."""
-    return hashlib.sha1(_existing(path).read_bytes()).hexdigest() if path else ""
+    """SHA-1 of the file's bytes, decompressed for its `.gz` copy ('' for no file): what a dataset made from it
+    depends on, not its path or how it is stored."""
+    return hashlib.sha1(files.plain_bytes(_existing(path))).hexdigest() if path else ""
 
 
 def load(path: str, screws: Sequence[int], max_distance: float) -> dict[int, np.ndarray]:
     """Per screw size of `screws`, the true offsets (N, 3) m (tip minus slot centre, torso frame) of the
     trajectory rows of that size no farther than `max_distance` m. Refuses, naming data.visited, a file
     without the columns or without such a row for one of the sizes."""
-    with _existing(path).open(newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = files.read_csv(_existing(path))
     missing = [c for c in COLUMNS if not rows or c not in rows[0]]
     if missing:
         raise ConfigError(f"config key 'data.visited': {path} has no rows with columns {missing} "
@@ -44,7 +44,9 @@ def load(path: str, screws: Sequence[int], max_distance: float) -> dict[int, np.
 
 
 def _existing(path: str) -> pathlib.Path:
-    file = pathlib.Path(path)
+    """`path`, or its `.gz` copy where only that exists; refused, naming data.visited, where neither does."""
+    file = files.csv_file(path)
     if not file.is_file():
-        raise ConfigError(f"config key 'data.visited': no such file {path} (an evaluation's eval/trajectories.csv)")
+        raise ConfigError(f"config key 'data.visited': no such file {path} (an evaluation's eval/trajectories.csv, "
+                          "or its .gz copy)")
     return file

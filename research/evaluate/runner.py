@@ -245,5 +245,5 @@ def finished_batches(partial: pathlib.Path, worker: int | str = "*") -> tuple[li
     rows = [{**r, "seed": int(r["seed"])}
             for r in stats.read_rows(sorted(partial.glob(f"trials_worker{worker}.csv")))]
     traces = [{**r, "screw": int(r["screw"]), "seed": int(r["seed"])}
-              for path in sorted(partial.glob(f"trajectories_worker{worker}.csv")) for r in stats.read_csv(path)]
+              for path in sorted(partial.glob(f"trajectories_worker{worker}.csv")) for r in files.read_csv(path)]
     return rows, traces

@@ -9,7 +9,6 @@ in its own column.
 from __future__ import annotations
 
 import csv
-import gzip
 import io
 import math
 import pathlib
@@ -191,21 +190,6 @@ def _typed_trial(row: dict, where: str) -> dict:
     except ValueError as err:
         raise TrialsFileError(f"{where}: {err}") from None
     return row
-
-
-def csv_file(path: str | pathlib.Path) -> pathlib.Path:
-    """`path`, or its gzip copy `<path>.gz` where only that exists (results commit their large CSV files, the
-    trajectories, compressed: `experiments/gpu/collect.py`)."""
-    path = pathlib.Path(path)
-    packed = path.with_name(path.name + ".gz")
-    return packed if not path.exists() and packed.exists() else path
-
-
-def read_csv(path: str | pathlib.Path) -> list[dict]:
-    """The rows of a CSV file (a trajectories.csv, a summary), values as text; `path` or its `.gz` copy."""
-    path = csv_file(path)
-    with (gzip.open(path, "rt", newline="") if path.suffix == ".gz" else path.open(newline="")) as f:
-        return list(csv.DictReader(f))
 
 
 def to_csv(rows: Sequence[dict]) -> str:

@@ -19,7 +19,8 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator, NullLocator
 
-from research.evaluate.stats import csv_file, read_csv, summarize, wilson_interval
+from research.evaluate.stats import summarize, wilson_interval
+from research.files import csv_file, read_csv
 from research.model.config import ModelConfig
 from research.plots.style import HEAD_COLOURS, MODEL_LABELS, figure, model_colours, quartile_bars, save
 from research.train.plateau import plateau
