@@ -26,6 +26,15 @@ if until != "data":
     (run / f"{until}_done.json").write_text("{}")
 """
 
+# robustness.py's stand-in: logs its call, writes its report where --out says.
+ROBUSTNESS = """import pathlib, sys
+run, out = sys.argv[sys.argv.index("--run") + 1], pathlib.Path(sys.argv[sys.argv.index("--out") + 1])
+with open("calls.txt", "a") as f:
+    f.write(f"{pathlib.Path(run).name} robustness {' '.join(a for a in sys.argv if a.startswith('eval.'))}\\n")
+out.mkdir(parents=True, exist_ok=True)
+(out / (pathlib.Path(run).name + ".md")).write_text("report")
+"""
+
 
 @pytest.fixture
 def tree(tmp_path):
@@ -35,6 +44,7 @@ def tree(tmp_path):
     shutil.copy(ROOT / "experiments" / "gpu" / "campaign.sh", gpu)
     (gpu / "env.sh").write_text("")
     (gpu / "run_points.py").write_text(RUN_POINTS)
+    (tmp_path / "experiments" / "robustness.py").write_text(ROBUSTNESS)
     (tmp_path / "configs").mkdir()
     for name in ("a", "b"):
         (tmp_path / "configs" / f"{name}.yaml").write_text(f"name: {name}\n")
@@ -78,3 +88,21 @@ def test_a_config_without_points_or_a_missing_config_is_refused_before_anything_
         refused = campaign(tree, "start", *args)
         assert refused.returncode == 2 and message in refused.stderr, (args, refused.stderr)
     assert not (tree / "calls.txt").exists() and not (tree / "runs" / "campaign" / "pid").exists()
+
+
+def test_the_robustness_suite_follows_each_closed_loop_and_comes_back_in_the_campaigns_folder(tree):
+    started = campaign(tree, "start", "configs/a.yaml", "p1", "broken", SERIAL="1", ROBUSTNESS="configs/suite.yaml",
+                       ROBUSTNESS_OVERRIDES="eval.trials=30")
+    assert started.returncode == 0, started.stderr
+    assert "campaign done" in campaign(tree, "wait", "60").stdout
+    calls = (tree / "calls.txt").read_text().split("\n")[:-1]
+    assert calls.index("a-p1 robustness eval.trials=30") > calls.index("a p1 eval")
+    assert not any(c.startswith("a-broken robustness") for c in calls)
+    with tarfile.open(tree / "out" / "campaign.tar.gz") as archive:
+        assert "campaign/robustness/a-p1.md" in archive.getnames()
+
+
+def test_until_train_with_the_suite_runs_the_suite_on_the_trained_network_without_the_closed_loop(tree):
+    assert campaign(tree, "start", "configs/a.yaml", "p1", UNTIL="train", ROBUSTNESS="configs/suite.yaml").returncode == 0
+    assert "campaign done" in campaign(tree, "wait", "60").stdout
+    assert (tree / "calls.txt").read_text().split("\n")[:-1] == ["a p1 data", "a p1 train", "a-p1 robustness "]
