@@ -10,7 +10,7 @@
 # experiments/gpu/campaign.sh start configs/paper.yaml det_mph (~9 min training, then the 2310 trials, ~15 min expected
 # from the closed loop's 0.4 s a trial on an H100; untried). Back here, after collect.py, copy the campaign's
 # robustness/paper-det_mph_trials.csv to results/robustness/ and re-make the report from it: python
-# experiments/robustness.py configs/robustness.yaml --run results/paper/runs/paper-det_mph eval.trials=30
+# experiments/robustness.py configs/robustness.yaml eval.trials=30 --run results/paper/runs/paper-det_mph
 # --from-trials results/robustness/paper-det_mph_trials.csv --name paper-det_mph.
 base: cpu_default.yaml            # the world, servo and trials of the networks (and of the oracle)
 robustness:

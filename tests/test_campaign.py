@@ -29,6 +29,8 @@ if until != "data":
 # robustness.py's stand-in: logs its call, writes its report where --out says.
 ROBUSTNESS = """import pathlib, sys
 run, out = sys.argv[sys.argv.index("--run") + 1], pathlib.Path(sys.argv[sys.argv.index("--out") + 1])
+if any("=" in a for a in sys.argv[sys.argv.index("--run"):]):
+    sys.exit("robustness.py: error: unrecognized arguments")  # as argparse: overrides go before the options
 with open("calls.txt", "a") as f:
     f.write(f"{pathlib.Path(run).name} robustness {' '.join(a for a in sys.argv if a.startswith('eval.'))}\\n")
 out.mkdir(parents=True, exist_ok=True)

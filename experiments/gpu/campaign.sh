@@ -7,8 +7,8 @@
 #       begins the campaign (setsid) and returns at once: the configs one after the other, each with its points
 #       (UNTIL=train: no closed loop; SERIAL=1: one training at a time, in the order given, so that what finished comes
 #       back with each wait even if the machine is taken back; OVERRIDES: for every point; ROBUSTNESS: after each
-#       point's closed loop (or, with UNTIL=train, its training), experiments/robustness.py SUITE.yaml --run
-#       runs/<config>-<point> $ROBUSTNESS_OVERRIDES, e.g. "eval.trials=30", its report, figure and trials in
+#       point's closed loop (or, with UNTIL=train, its training), experiments/robustness.py SUITE.yaml
+#       $ROBUSTNESS_OVERRIDES --run runs/<config>-<point>, e.g. "eval.trials=30", its report, figure and trials in
 #       runs/campaign/robustness/; back here `robustness.py SUITE.yaml --run RUN_DIR --from-trials` re-makes them)
 #   bash experiments/gpu/campaign.sh wait S
 #       waits up to S seconds (or until the campaign ends), prints its log, packs everything so far into $OUT
@@ -54,7 +54,7 @@ drive() {  # drive CONFIG POINT ... [CONFIG POINT ...]
   robustness_suite() {  # robustness_suite NAME: the suite's trials on the point's network, after its closed loop
     [ -n "${ROBUSTNESS:-}" ] || return 0
     local name; name=$(basename "$config" .yaml)
-    python3 experiments/robustness.py "$ROBUSTNESS" --run "runs/$name-$1" ${ROBUSTNESS_OVERRIDES:-} \
+    python3 experiments/robustness.py "$ROBUSTNESS" ${ROBUSTNESS_OVERRIDES:-} --run "runs/$name-$1" \
       --out "$home/robustness" > "$home/logs/$name-$1-robustness.txt" 2>&1
     echo "[campaign] $name $1 robustness: exit $? at $(date +%T)"
   }
