@@ -111,19 +111,15 @@ def run_point(config: Config, force: bool = False, until: str = "eval") -> dict:
     summary = None if force else stage_done(config, "eval")
     if trained and (summary or until == "train"):
         return summary or trained  # finished (possibly on another machine): the dataset is not needed again
-    if not (force or trained) and until != "data":
-        adopted = _adopt_finished_twin(config, until)
-        if adopted:
-            return adopted  # a twin finished this very work: no dataset needed either
-    data = ensure_dataset(config)
     if until == "data":
-        return {"dataset": str(data)}
-    if not trained:
+        return {"dataset": str(ensure_dataset(config))}
+    if not trained:  # a finished twin is adopted, here and below, without the dataset (made only to run a stage)
         _clear_stale_training(config, force)
         twin = None if force else finished_twin(config, "train")
         if twin:
             trained = adopt(config, "train", twin)
         else:
+            data = ensure_dataset(config)
             run = train(config, data)
             trained = {"run_dir": str(run), "dataset": str(data)}
             mark_done(config, "train", trained)
@@ -134,22 +130,13 @@ def run_point(config: Config, force: bool = False, until: str = "eval") -> dict:
     if twin:
         return adopt(config, "eval", twin)
     if not summary:
+        data = ensure_dataset(config)
         out = point_dir(config) / "eval"
         summary = evaluate(config, point_dir(config), out)
         summary["offline"] = offline_errors(config, data, out / "predictions.csv")
         mark_done(config, "eval", summary)
         summary = stage_done(config, "eval")
     return summary
-
-
-def _adopt_finished_twin(config: Config, until: str) -> dict | None:
-    """Where twins finished every stage up to `until` ("train" or "eval"), adopt them and return the last
-    summary; None (nothing adopted) where one of them is missing."""
-    stages = ("train",) if until == "train" else ("train", "eval")
-    twins = [finished_twin(config, stage) for stage in stages]
-    if not all(twins):
-        return None
-    return [adopt(config, stage, twin) for stage, twin in zip(stages, twins)][-1]
 
 
 def finished_twin(config: Config, stage: str) -> pathlib.Path | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import pathlib
 from typing import Sequence
 
@@ -15,16 +16,6 @@ from matplotlib.ticker import FuncFormatter, NullFormatter  # noqa: E402
 COLUMN_WIDTH = 3.5  # inches, one IEEE column
 PALETTE = {"det_mph": "#1b6ca8", "det_sph": "#e3872d", "resnet_mlp": "#5c9e3f", "oracle": "#7f7f7f"}
 HEAD_COLOURS = ["#1b6ca8", "#e3872d", "#5c9e3f", "#b2403a", "#8c6bb1", "#7f7f7f"]
-
-
-def model_colours(models: Sequence[str]) -> dict[str, str]:
-    """One colour per model of a figure: the palette's for the named networks; for other labels (two trainings of
-    one network, e.g. `--labels fovea192 fovea192_nobench`) the head colours that no named model of the figure takes,
-    in order."""
-    names = list(dict.fromkeys(models))
-    free = [c for c in HEAD_COLOURS if c not in {PALETTE[m] for m in names if m in PALETTE}]
-    others = iter(free * (len(names) // max(len(free), 1) + 1))
-    return {m: PALETTE[m] if m in PALETTE else next(others) for m in names}
 MODEL_LABELS = {"det_mph": "DET-MPH", "det_sph": "DET-SPH", "resnet_mlp": "ResNet18+MLP", "oracle": "oracle"}
 
 plt.rcParams.update({
@@ -32,6 +23,15 @@ plt.rcParams.update({
     "xtick.labelsize": 7, "ytick.labelsize": 7, "lines.linewidth": 1.2, "axes.grid": True,
     "grid.alpha": 0.3, "savefig.dpi": 200, "figure.dpi": 100,
 })
+
+
+def model_colours(models: Sequence[str]) -> dict[str, str]:
+    """One colour per model of a figure: the palette's for the named networks; for other labels (two trainings of
+    one network, e.g. `--labels fovea192 fovea192_nobench`) the head colours that no named model of the figure takes,
+    in turn."""
+    names = list(dict.fromkeys(models))
+    others = itertools.cycle([c for c in HEAD_COLOURS if c not in {PALETTE[m] for m in names if m in PALETTE}])
+    return {m: PALETTE[m] if m in PALETTE else next(others) for m in names}
 
 
 def figure(height: float = 2.4, width: float = COLUMN_WIDTH, ncols: int = 1, nrows: int = 1):
