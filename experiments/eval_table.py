@@ -5,8 +5,9 @@ screw) from trial rows, each re-judged under the current rule with the config's 
         [--labels A B ...] [--out results/tables/table2]
 
 Writes OUT.csv and OUT.md and prints the Markdown; with several models, the first is tested against each other
-one per screw (two-sided Fisher exact test, and the exact McNemar test on the seeds both ran), and
-OUT_paired.csv holds the paired comparison (SR difference, discordant seeds, McNemar p). --labels names the
+one per screw (two-sided Fisher exact test, the exact McNemar test on the seeds both ran, and the Wilcoxon
+signed-rank test of their paired CEs), and OUT_paired.csv holds the paired comparison (SR difference, discordant
+seeds, McNemar p, median CE difference, Wilcoxon p). --labels names the
 model of each trials file (default: its rows' own `model`), e.g. two trainings of one model.
 """
 

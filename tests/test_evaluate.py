@@ -127,9 +127,10 @@ def test_table_columns_and_curve():
     table = stats.table_markdown(summary, stats.comparison_columns("det_mph")).splitlines()
     assert [c.strip() for c in table[0].strip("|").split("|")] == [
         "model", "screw", "trials", "SR [95% CI]", "converged", "timeout", "safety stop", "strict SR", "CE (mm)",
-        "CE median (mm)", "p vs det_mph (Fisher)", "p vs det_mph (McNemar, paired)"]
+        "CE median (mm)", "p vs det_mph (Fisher)", "p vs det_mph (McNemar, paired)",
+        "p vs det_mph (CE, Wilcoxon paired)"]
     assert table[2].startswith("| base | M4 | 10 | 20% [") and "| 8 | 1 | 1 | 10% |" in table[2]
-    assert table[3].endswith("| - | - |")  # the reference is not tested against itself
+    assert table[3].endswith("| - | - | - |")  # the reference is not tested against itself
     # SR at a radial tolerance: the converged trials within it (the timeout at 0.8 mm counts at no tolerance)
     np.testing.assert_allclose(stats.success_curve(summary_rows()[:10], np.array([0.0, 0.35, 0.75, 1.0])),
                                [0.1, 0.4, 0.8, 0.8])
@@ -338,12 +339,26 @@ def test_a_nan_estimate_stops_the_trial_and_fails_it():
 
 
 def test_paired_comparison_counts_discordant_seeds():
-    rows = [{"model": m, "screw": 4, "seed": k, "success": ok}
+    rows = [{"model": m, "screw": 4, "seed": k, "success": ok, "ce_mm": 1.0}
             for k in range(10) for m, ok in (("a", True), ("b", k < 2))]
     (cmp,) = stats.paired_comparison(rows, "a", "b")
     assert cmp["pairs"] == 10 and cmp["only_a"] == 8 and cmp["only_b"] == 0 and cmp["sr_diff"] == 0.8
     assert cmp["p_mcnemar"] == pytest.approx(2 / 2**8)
     assert stats.mcnemar_exact(3, 3) == 1.0
+    assert cmp["ce_median_diff_mm"] == 0.0 and cmp["p_wilcoxon_ce"] == 1.0  # every pair ties
+
+
+def test_paired_ce_test_sees_a_shift_the_srs_cannot():
+    """Both models succeed on every seed (McNemar p 1), but a ends 0.1-0.3 mm closer on all 12 seeds: the
+    signed-rank test's exact two-sided p is 2 / 2^12 (all ranks on one side); on a mixed case, where a is
+    closer on 6 seeds and farther by as much on 6, it is 1."""
+    rows = [{"model": m, "screw": 6, "seed": k, "success": True, "ce_mm": 0.8 + (0 if m == "a" else 0.1 + 0.2 * k / 11)}
+            for k in range(12) for m in ("a", "b")]
+    (cmp,) = stats.paired_comparison(rows, "a", "b")
+    assert cmp["p_mcnemar"] == 1.0 and cmp["ce_median_diff_mm"] == pytest.approx(-0.2)
+    assert cmp["p_wilcoxon_ce"] == pytest.approx(2 / 2**12)
+    mixed = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]) * np.array([[1], [-1]])
+    assert stats.wilcoxon_signed_rank(mixed.ravel()) == pytest.approx(1.0)
 
 
 def test_a_stopped_evaluation_goes_on_from_its_finished_batches(tmp_path):

@@ -70,36 +70,41 @@ def fisher_exact(wins_a: int, n_a: int, wins_b: int, n_b: int) -> float:
 
 def against(summary: Sequence[dict], rows: Sequence[dict], reference: str) -> list[dict]:
     """`summary` rows with a comparison to model `reference` on the same screw: `reference`, `p_fisher` (two-sided
-    Fisher exact test of the two SRs) and `p_mcnemar` (exact McNemar test over the seeds both ran: the trials
-    are paired). Empty for the reference's own rows and where the reference has no trials on that screw."""
+    Fisher exact test of the two SRs), `p_mcnemar` (exact McNemar test over the seeds both ran: the trials are
+    paired) and `p_wilcoxon_ce` (Wilcoxon signed-rank test of the paired CEs: where both SRs are near 100% it
+    still tells how close the trials ended). Empty for the reference's own rows and where the reference has no
+    trials on that screw."""
     ref = {s["screw"]: s for s in summary if s["model"] == reference}
     out = []
     for s in summary:
         r = ref.get(s["screw"]) if s["model"] != reference else None
         if r is None:
-            out.append({**s, "reference": "", "p_fisher": "", "p_mcnemar": ""})
+            out.append({**s, "reference": "", "p_fisher": "", "p_mcnemar": "", "p_wilcoxon_ce": ""})
             continue
-        paired = {c["screw"]: c["p_mcnemar"] for c in paired_comparison(rows, reference, s["model"])}
+        paired = {c["screw"]: c for c in paired_comparison(rows, reference, s["model"])}.get(s["screw"], {})
         out.append({**s, "reference": reference,
                     "p_fisher": fisher_exact(r["successes"], r["trials"], s["successes"], s["trials"]),
-                    "p_mcnemar": paired.get(s["screw"], "")})
+                    "p_mcnemar": paired.get("p_mcnemar", ""), "p_wilcoxon_ce": paired.get("p_wilcoxon_ce", "")})
     return out
 
 
 def paired_comparison(rows: Sequence[dict], model_a: str, model_b: str) -> list[dict]:
-    """Per screw, SR of `model_a` minus `model_b` over the seeds both ran (paired trials), with the exact
-    two-sided McNemar p-value from the discordant pairs (a succeeded where b failed, and vice versa)."""
+    """Per screw, over the seeds both ran (paired trials): SR of `model_a` minus `model_b` with the exact two-sided
+    McNemar p-value from the discordant pairs (a succeeded where b failed, and vice versa), and the median of the
+    paired CE differences a - b (mm) with the two-sided Wilcoxon signed-rank p-value."""
     out = []
     for screw in sorted({int(r["screw"]) for r in rows}):
-        a = {r["seed"]: bool(r["success"]) for r in rows if r["model"] == model_a and int(r["screw"]) == screw}
-        b = {r["seed"]: bool(r["success"]) for r in rows if r["model"] == model_b and int(r["screw"]) == screw}
+        a = {r["seed"]: r for r in rows if r["model"] == model_a and int(r["screw"]) == screw}
+        b = {r["seed"]: r for r in rows if r["model"] == model_b and int(r["screw"]) == screw}
         seeds = sorted(a.keys() & b.keys())
         if not seeds:
             continue
-        only_a = sum(a[s] and not b[s] for s in seeds)
-        only_b = sum(b[s] and not a[s] for s in seeds)
+        only_a = sum(bool(a[s]["success"]) and not bool(b[s]["success"]) for s in seeds)
+        only_b = sum(bool(b[s]["success"]) and not bool(a[s]["success"]) for s in seeds)
+        ce_diff = np.array([float(a[s]["ce_mm"]) - float(b[s]["ce_mm"]) for s in seeds])
         out.append({"screw": f"M{screw}", "pairs": len(seeds), "sr_diff": (only_a - only_b) / len(seeds),
-                    "only_a": only_a, "only_b": only_b, "p_mcnemar": mcnemar_exact(only_a, only_b)})
+                    "only_a": only_a, "only_b": only_b, "p_mcnemar": mcnemar_exact(only_a, only_b),
+                    "ce_median_diff_mm": float(np.median(ce_diff)), "p_wilcoxon_ce": wilcoxon_signed_rank(ce_diff)})
     return out
 
 
@@ -110,6 +115,15 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
         return 1.0
     tail = sum(math.comb(n, k) for k in range(min(only_a, only_b) + 1)) / 2**n
     return min(1.0, 2 * tail)
+
+
+def wilcoxon_signed_rank(differences: np.ndarray) -> float:
+    """Two-sided Wilcoxon signed-rank p-value that paired differences centre on zero (ties at zero dropped; 1.0
+    where every pair ties)."""
+    differences = np.asarray(differences, dtype=float)
+    if not np.any(differences):
+        return 1.0
+    return float(scipy_stats.wilcoxon(differences).pvalue)
 
 
 def success_curve(rows: Iterable[dict], tolerances_mm: np.ndarray) -> np.ndarray:
@@ -218,7 +232,8 @@ MEASURED: list[Column] = [
 def comparison_columns(reference: str) -> list[Column]:
     """The p-value columns of `against(..., reference)` rows ('-' where there is no comparison)."""
     cell = (lambda key: lambda s: "-" if s[key] == "" else f"{s[key]:.2g}")
-    return [(f"p vs {reference} (Fisher)", cell("p_fisher")), (f"p vs {reference} (McNemar, paired)", cell("p_mcnemar"))]
+    return [(f"p vs {reference} (Fisher)", cell("p_fisher")), (f"p vs {reference} (McNemar, paired)", cell("p_mcnemar")),
+            (f"p vs {reference} (CE, Wilcoxon paired)", cell("p_wilcoxon_ce"))]
 
 
 def table_markdown(summary: Sequence[dict], columns: Sequence[Column] = (), before: Sequence[Column] = ()) -> str:
