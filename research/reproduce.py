@@ -38,6 +38,7 @@ from research.sweep import sweep_configs
 
 REFERENCE = "det_mph"  # the paper's model: each baseline's SR is tested against it
 TABLES = "Table II (table2.md, table2.csv), sr_tolerance and engagement"  # README.md's line on who made them
+NOTES = "## What the numbers say"  # README.md's section written by people: kept when the rest is rewritten
 
 
 def results_dir(config: Config) -> pathlib.Path:
@@ -62,7 +63,9 @@ def reproduce(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bo
     command = "python experiments/reproduce.py " + " ".join(shlex.quote(a) for a in args)
     write_results(base, points, out, command)
     left_out = [name for name in read_sweep(path) if only and name not in only]
-    files.write_text(out / "README.md", manifest(base, points, command, time.perf_counter() - start, left_out))
+    readme = out / "README.md"
+    notes = kept_notes(readme.read_text() if readme.exists() else "")
+    files.write_text(readme, manifest(base, points, command, time.perf_counter() - start, left_out) + notes)
     return out
 
 
@@ -81,10 +84,18 @@ def remake_tables(path: str | pathlib.Path, overrides: Sequence[str] = ()) -> pa
     check_same_rule(out / "table2.csv", stopping_rule(points))
     write_tables(stats.read_rows([trials]), base, points, out, command)
     readme = out / "README.md"
-    lines = readme.read_text().splitlines() if readme.exists() else [f"# {base.name}: how these files were made", ""]
-    lines = [line for line in lines if not line.startswith(TABLES)] + [tables_line(command)]
-    files.write_text(readme, "\n".join(lines) + "\n")
+    text = readme.read_text() if readme.exists() else f"# {base.name}: how these files were made\n\n"
+    notes = kept_notes(text)
+    lines = [line for line in text[:len(text) - len(notes)].splitlines() if not line.startswith(TABLES)]
+    files.write_text(readme, "\n".join([*lines, tables_line(command)]) + "\n" + notes)
     return out
+
+
+def kept_notes(readme: str) -> str:
+    """README.md's section `NOTES` and what follows it (the reading of the numbers, written by people), with a
+    blank line before it; empty where there is none."""
+    at = readme.find(f"\n{NOTES}\n")
+    return "\n" + readme[at + 1:] if at >= 0 else ""
 
 
 def check_one_point_per_model(points: list[tuple[str, Config]]) -> None:
@@ -241,9 +252,10 @@ def table2_markdown(summary: list[dict], command: str, rule: dict) -> str:
              "`research/evaluate/engagement.py`); a timeout or a safety stop is a failure.", "",
              "SR: 95% Wilson interval. converged / timeout / safety stop: how the trials ended (counts). Strict SR: "
              "converged and the blade fits the slot without touching an edge. CE: true tip-to-slot-centre distance "
-             f"where each trial ended (all trials), mean ± std, and its median. p: two-sided tests of {REFERENCE}'s SR "
-             "against this model's on the same screw: Fisher exact, and the exact McNemar test over the paired seeds (every "
-             "model ran the same trials). sr_tolerance.png: SR against a radial lateral tolerance.", "",
+             f"where each trial ended (all trials), mean ± std, and its median. p: two-sided tests of {REFERENCE} "
+             "against this model on the same screw: of the SRs, Fisher exact and the exact McNemar test over the "
+             "paired seeds (every model ran the same trials); of the CEs, the Wilcoxon signed-rank test over the "
+             "paired seeds. sr_tolerance.png: SR against a radial lateral tolerance.", "",
              stats.table_markdown(summary, [*stats.comparison_columns(REFERENCE), *PAPER_COLUMNS]).rstrip()]
     return "\n".join(lines) + "\n"
 

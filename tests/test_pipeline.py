@@ -17,7 +17,7 @@ import pytest
 
 from research.config import ConfigError, load_config
 from research.pipeline import dataset_key, dataset_path, point_dir, run_point, stage_done, stage_key
-from research.reproduce import TABLES, remake_tables, reproduce
+from research.reproduce import NOTES, TABLES, remake_tables, reproduce
 from research.sweep import run_sweep, sweep_configs
 from tiny_run import SCALE
 
@@ -85,6 +85,8 @@ def test_tables_are_remade_from_trials_alone_under_the_current_rule(tiny_sweep, 
         writer.writeheader()
         writer.writerows(rows)
     (results / "sr_tolerance.png").unlink()
+    notes = f"{NOTES}\n\nDET-MPH leads on M4.\n"  # written by people: kept, and kept last
+    (results / "README.md").write_text((results / "README.md").read_text() + "\n" + notes)
     monkeypatch.setattr("research.pipeline.ensure_dataset", lambda *a, **k: pytest.fail("ran a point"))
     remake_tables(config, [*overrides, f"results_dir={results}"])
     assert read(results / "trials.csv")[0]["success"] == "False"
@@ -94,10 +96,24 @@ def test_tables_are_remade_from_trials_alone_under_the_current_rule(tiny_sweep, 
     readme = (results / "README.md").read_text()
     assert readme.count(TABLES) == 1 and "--tables-only` from trials.csv" in readme
     assert readme.startswith("# tiny: how these files were made")  # the rest of the manifest stays
+    assert readme.endswith("--tables-only` from trials.csv.\n\n" + notes)
     before = (results / "table2.md").read_text()
     with pytest.raises(ConfigError, match="another stopping rule.*control.converge_on=every"):
         remake_tables(config, [*overrides, f"results_dir={results}", "control.converge_on=median"])
     assert (results / "table2.md").read_text() == before  # nothing rewritten
+
+
+def test_reproducing_again_keeps_the_written_reading_of_the_numbers(tiny_sweep, tmp_path, monkeypatch):
+    """README.md's manifest is rewritten by every run; its section NOTES, written by people, stays after it."""
+    config, overrides, out = tiny_sweep
+    results = tmp_path / "results"
+    shutil.copytree(out, results)
+    notes = f"{NOTES}\n\nDET-SPH ties on M6 (`table2.md`).\n"
+    (results / "README.md").write_text("# tiny: an older manifest\n\n" + notes)
+    monkeypatch.setattr("research.pipeline.ensure_dataset", lambda *a, **k: pytest.fail("ran a point"))
+    reproduce(config, [*overrides, f"results_dir={results}"])
+    readme = (results / "README.md").read_text()
+    assert "an older manifest" not in readme and readme.count(NOTES) == 1 and readme.endswith("\n\n" + notes)
 
 
 def test_the_estimation_error_script_labels_each_evaluated_point_by_name(tiny_sweep, tmp_path):
@@ -314,6 +330,21 @@ def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
     (_, point_config), = sweep_configs(config, only=[point])
     assert dataset_key(point_config) == data_key
     assert stage_key(point_config, "eval") == eval_key
+
+
+COMMITTED_RUNS = sorted(d for d in pathlib.Path(__file__).resolve().parent.parent.glob("results/*/runs/*-*")
+                        if (d / "eval_done.json").is_file() and not d.is_symlink())
+
+
+@pytest.mark.parametrize("run", COMMITTED_RUNS, ids=lambda d: d.name)
+def test_committed_gpu_runs_match_their_configs_today(run):
+    """Every run directory committed under results/*/runs/ (CONFIG-POINT, brought back from a GPU) was made with
+    the config its name names, as that config is now: otherwise its tables describe a recipe the repo no longer
+    has, and `reproduce.py` would train the point anew instead of adopting it."""
+    config_name, _, point = run.name.partition("-")
+    root = pathlib.Path(__file__).resolve().parent.parent
+    (_, config), = sweep_configs(root / "configs" / f"{config_name}.yaml", only=[point])
+    assert json.loads((run / "eval_done.json").read_text())["config_key"] == stage_key(config, "eval")
 
 
 @pytest.mark.parametrize("ablation, point", [("heads", "heads4"), ("alpha1", "alpha1_1.6"), ("alpha_others", "alpha_1.0"),
