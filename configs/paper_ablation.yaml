@@ -8,10 +8,11 @@
 #   heads1 heads2 heads6, then ... wait 580 until "campaign done" (one training at a time: what finished comes back
 #   with each wait even if the machine is taken back). Back here: collect.py --run-root results/ablations_paper/runs,
 #   then plot.py ablation CONFIG run_root=results/ablations_paper/runs results_dir=results/ablations_paper.
-# Machine: one H100 or H200. Time (H100, from results/paper_fovea/'s log: 95 s for the first epoch with its
-#   compiles, 17.5 s for each further one): a point ~4-4.5 min training, its 90 trials ~1 min beside the next training.
-# Expected result: not yet run. The full-length recipe (25 epochs) reaches val error |d| < 16 mm 0.47 mm and SR
-#   96 / 98 / 98% (results/paper_fovea/); at epoch 10 of those 25 its val error was 0.92 mm.
+# Machine: one H100 or H200. Time (H100): a point 285 s training, its 90 trials 132 s beside the next training; the
+#   validation file ~2 min first (once per seed).
+# Expected result: val error |d| < 16 mm 0.62 mm, SR 87 / 93 / 100% (M4 / M6 / M8, 30 trials; CE median 0.75 / 0.96 /
+#   0.78 mm; results/ablations_paper/runs/paper_ablation_heads-heads4). The full-length recipe (25 epochs) reaches
+#   0.47 mm and 96 / 98 / 98% (results/paper/).
 base: paper.yaml
 name: paper_ablation
 model:

@@ -9,7 +9,8 @@
 #   configs/paper_ablation_heads.yaml run_root=results/ablations_paper/runs results_dir=results/ablations_paper (the
 #   seeds pooled, each seed drawn hollow).
 # Machine: one H100 or H200. Time: ~4 x 5 min a seed (paper_ablation.yaml's header).
-# Expected result: not yet run. At the CPU scale (results/ablations/ablation_heads.*) one or two heads did not learn
+# Expected result: heads4 (paper_ablation.yaml itself) SR 87 / 93 / 100% (M4 / M6 / M8, 30 trials), val error
+#   |d| < 16 mm 0.62 mm; the others not yet run. At the CPU scale (results/ablations/ablation_heads.*) one or two heads did not learn
 #   the close range and four and six did (test error |d| < 16 mm 7.2 / 8.2 / 5.1 / 5.1 mm).
 base: paper_ablation.yaml
 name: paper_ablation_heads
