@@ -130,6 +130,27 @@ def test_the_estimation_error_script_labels_each_evaluated_point_by_name(tiny_sw
     assert empty.returncode == 1 and "no point of" in empty.stderr and "det_mph, det_sph" in empty.stderr
 
 
+def test_the_start_views_script_places_each_start_again_and_lists_every_failed_one(tiny_sweep, tmp_path):
+    """start_views.py: the slot's place in both views at each trial's start (inside the evaluation's view margin,
+    so every border distance is at least VIEW_MARGIN), and one row per start that any model failed."""
+    from research.sim.placement import VIEW_MARGIN
+
+    config, overrides, out = tiny_sweep
+    script = pathlib.Path(__file__).resolve().parent.parent / "experiments" / "start_views.py"
+    done = subprocess.run([sys.executable, str(script), str(config), *overrides, "--out", str(tmp_path / "v.md")],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    lines = (tmp_path / "v.md").read_text().splitlines()
+    quantiles = [line for line in lines if line.startswith("| M") and "of" not in line]
+    assert quantiles and all(float(q) >= VIEW_MARGIN for line in quantiles
+                             for cell in line.strip("|").split("|")[2:] for q in cell.split("/"))
+    rows = read(out / "trials.csv")
+    failed = {(r["screw"], r["seed"]) for r in rows if r["success"] != "True"}
+    listed = {(line.split("|")[1].strip()[1:], line.split("|")[2].strip()) for line in lines
+              if line.startswith("| M") and " of " in line}
+    assert listed == failed
+
+
 def test_points_with_different_stopping_rules_fail_before_any_work(tmp_path):
     config = tmp_path / "rules.yaml"
     config.write_text("name: rules\nsweep:\n  a: []\n  b: [model.name=det_sph, control.converge_ticks=3]\n")
