@@ -3,17 +3,21 @@
 #
 #   [BENCH_ROWS="SCALE:BATCH:REUSE:GROUPS ..." [BENCH_OVERRIDES="key=value ..."]] [BENCH_GENERATE="ARGS"] \
 #       [UNTIL=train] [SERIAL=1] [OVERRIDES="key=value ..."] [ROBUSTNESS=SUITE.yaml [ROBUSTNESS_OVERRIDES="..."]] \
+#       [NETWORKS=1 | NETWORKS="CONFIG-POINT ..."] \
 #       bash experiments/gpu/campaign.sh start CONFIG POINT [POINT ...] [CONFIG POINT [POINT ...] ...]
 #       begins the campaign (setsid) and returns at once: the configs one after the other, each with its points
 #       (UNTIL=train: no closed loop; SERIAL=1: one training at a time, in the order given, so that what finished comes
 #       back with each wait even if the machine is taken back; OVERRIDES: for every point; ROBUSTNESS: after each
 #       point's closed loop (or, with UNTIL=train, its training), experiments/robustness.py SUITE.yaml
 #       $ROBUSTNESS_OVERRIDES --run runs/<config>-<point>, e.g. "eval.trials=30", its report, figure and trials in
-#       runs/campaign/robustness/; back here `robustness.py SUITE.yaml --run RUN_DIR --from-trials` re-makes them)
+#       runs/campaign/robustness/; back here `robustness.py SUITE.yaml --run RUN_DIR --from-trials` re-makes them;
+#       NETWORKS=1: each trained network comes back too, as a file in 15 MiB parts, see below; NETWORKS="paper-det_mph":
+#       only those runs' networks)
 #   bash experiments/gpu/campaign.sh wait S
 #       waits up to S seconds (or until the campaign ends), prints its log, packs everything so far into $OUT
 #
-# The campaign, in order: the first point's dataset (the validation file of all of them, where they share it);
+# The campaign, in order: the first point's dataset (the validation file of all of them, where they share it; not
+# for a first point already trained, e.g. one brought up by experiments/gpu/stage_networks.py);
 # the generator stage by stage alone on the card if BENCH_GENERATE is set (bench_generate.py CONFIG data.workers=1
 # --no-write ARGS for each '|'-separated ARGS, e.g. "data.batch_groups=240 --groups 240 --scales 0.5 | data.ik_batch=48
 # data.batch_groups=240 --groups 240 --scales 0.5", the tables one after the other in generate.md);
@@ -33,7 +37,11 @@
 # generate.md once the generator's stages have, gpu.txt, and once the campaign is done device_cache.tar.gz (the
 # compiled Warp kernels and XLA executables, when under DEVICE_CACHE_MB, default 16). Back here:
 #   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT [--route CONFIG=DIR]
-# which also keeps device_cache.tar.gz in .device_cache/; carried with the last stage
+# With NETWORKS=1 each wait also returns the parts of the trained networks not yet sent (experiments/network_file.py's
+# file of a run's best checkpoint, split into 15 MiB parts with a .sha256 naming their count; DET-MPH's 116 MiB are
+# eight parts), as many as fit beside the rest (8 files, 60 MiB a call): `campaign.sh wait 1` calls bring the rest at
+# once, and `RESEND=1 campaign.sh wait 1` sends every part again. collect.py puts the network back into its run
+# directory. Back here collect.py also keeps device_cache.tar.gz in .device_cache/; carried with the last stage
 # (carry=[".device/stageN", ".gl", ".device_cache"]), env.sh unpacks it there, and a fresh machine compiles less.
 set -uo pipefail
 home=runs/campaign; mkdir -p "$home/logs"
@@ -61,6 +69,19 @@ drive() {  # drive CONFIG POINT ... [CONFIG POINT ...]
   closed_loop() {  # closed_loop NAME: after its training, its closed loop (unless UNTIL=train), then the suite
     { [ "${UNTIL:-eval}" = train ] || point "$1" eval; } && robustness_suite "$1"
   }
+  keep_network() {  # keep_network NAME: with NETWORKS, the trained network as a file in parts, for the trip back
+    local run; run=$(basename "$config" .yaml)-$1
+    [ "${NETWORKS:-}" = 1 ] || [[ " ${NETWORKS:-} " == *" $run "* ]] || return 0
+    local file=$home/networks/$run.npz; mkdir -p "$home/networks"
+    JAX_PLATFORMS=cpu python3 experiments/network_file.py export "runs/$run" "$file" > "$home/logs/$run-network.txt" 2>&1
+    local rc=$?
+    if [ "$rc" = 0 ]; then
+      split -b 15M -d -a 2 "$file" "$file.part"
+      echo "$(sha256sum < "$file" | cut -d ' ' -f 1)  $(basename "$file")  $(ls "$file".part* | wc -l)" > "$file.sha256"
+      rm -f "$file"
+    fi
+    echo "[campaign] $run network: exit $rc at $(date +%T)"
+  }
   benchmarks() {  # the generator's stages and the online benchmark, alone on the card, after the first dataset
     if [ -n "${BENCH_GENERATE:-}" ] && [ ! -f "$home/generate.md" ]; then
       IFS='|' read -r -a variants <<< "$BENCH_GENERATE"
@@ -81,11 +102,14 @@ drive() {  # drive CONFIG POINT ... [CONFIG POINT ...]
     fi
   }
   points() {  # points POINT ...: the points of $config, side by side (SERIAL: one training after the other)
-    if [ -n "$first" ]; then point "$1" data; benchmarks; first=""; fi
+    if [ -n "$first" ]; then  # the validation file, unless the first point came up trained (stage_networks.py)
+      [ -f "runs/$(basename "$config" .yaml)-$1/train_done.json" ] || point "$1" data
+      benchmarks; first=""
+    fi
     if [ -n "${SERIAL:-}" ]; then  # each point's closed loop beside the next one's training
-      for p in "$@"; do if point "$p" train; then closed_loop "$p" & fi; done
+      for p in "$@"; do if point "$p" train; then { keep_network "$p"; closed_loop "$p"; } & fi; done
     else
-      for p in "$@"; do (point "$p" train && closed_loop "$p") & done
+      for p in "$@"; do (point "$p" train && keep_network "$p" && closed_loop "$p") & done
       wait
     fi
   }
@@ -109,10 +133,25 @@ pack() {
   local names; names=$(cat "$home/names")  # the configs' names, one a line
   cp "$home/gpu.txt" "$OUT/" 2>/dev/null
   cp "$home"/online_train.json "$home"/online_train.md "$home"/generate.md "$OUT/" 2>/dev/null
-  tar czf "$OUT/campaign.tar.gz" --exclude=checkpoints --exclude='*.h5' --exclude='*.gif' --exclude='*.tar.gz' \
+  tar czf "$OUT/campaign.tar.gz" --exclude=checkpoints --exclude=campaign/networks --exclude='*.h5' --exclude='*.gif' --exclude='*.tar.gz' \
     --exclude=pid -C runs campaign $(cd runs && for name in $names; do ls -d "$name"-* 2>/dev/null; done)
   [ -f "$home/done" ] && pack_device_cache
+  send_networks
   ls -la "$OUT"
+}
+
+send_networks() {  # the network parts not yet sent, while this call's files stay within the trip back's limits
+  local dir=$home/networks f used
+  [ -d "$dir" ] || return 0
+  [ -n "${RESEND:-}" ] && rm -f "$dir/sent"
+  touch "$dir/sent"
+  for f in "$dir"/*.sha256 "$dir"/*.part[0-9]*; do
+    [ -f "$f" ] && ! grep -qxF "$(basename "$f")" "$dir/sent" || continue
+    used=$(du -cb "$OUT" | tail -n 1 | cut -f 1)
+    (( $(ls "$OUT" | wc -l) < 8 && used + $(stat -c %s "$f") <= 60 * 1024 * 1024 )) || break
+    cp "$f" "$OUT/" && basename "$f" >> "$dir/sent"
+  done
+  echo "networks: $(wc -l < "$dir/sent") of $(ls "$dir" | grep -c -v '^sent$') files sent"
 }
 
 pack_device_cache() {  # the compile caches for the next fresh machine, when small enough to carry

@@ -10,11 +10,15 @@ a point) are kept gzipped (trajectories.csv.gz, a third the size; the readers ta
 every device call, which carries at most 64 MiB. --route sends the run directories of a config (CONFIG-<point>/) to
 their own run root, for a campaign over several configs (e.g. paper_ablation_heads=results/ablations_paper/runs).
 A device_cache.tar.gz beside an archive (campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz,
-for the next machine's last stage call.
+for the next machine's last stage call. Network parts beside an archive (campaign.sh's NETWORKS=1: RUN.npz.partNN
+and RUN.npz.sha256) are kept in --networks (.networks/) until every part of a network is there; it is then checked against its
+checksum, kept whole there as RUN.npz (for experiments/gpu/stage_networks.py) and put back as the best checkpoint
+of its run directory (collected from an archive first) under its run root: evaluable here.
 """
 
 import argparse
 import gzip
+import hashlib
 import pathlib
 import re
 import shutil
@@ -34,6 +38,8 @@ def main() -> None:
                    help="the run directories CONFIG-<point>/ go to DIR instead of --run-root")
     p.add_argument("--bench", action="store_true", help="the files are benchmark tables: copy them to results/bench/")
     p.add_argument("--tag", default="", help="with --bench: gpu_<name>_<tag>.md, beside the tables of other cards")
+    p.add_argument("--networks", default=".networks", type=pathlib.Path,
+                   help="where network parts wait until each network is whole, and the whole files stay")
     p.add_argument("--combine", default="", help="with --bench: write all the tables, in order, to gpu_<this>_<tag>.md")
     args = p.parse_args()
     if args.bench:
@@ -61,6 +67,8 @@ def main() -> None:
                         compress(root / member.name)
                 print(f"{archive} -> {root}")
         keep_device_cache(pathlib.Path(archive).with_name(DEVICE_CACHE.name))
+        keep_network_parts(pathlib.Path(archive).parent, args.networks)
+    restore_networks(args.networks, pathlib.Path(args.run_root), routes)
 
 
 def parse_routes(routes: list[str]) -> dict[str, pathlib.Path]:
@@ -79,14 +87,56 @@ def destinations(members: list[tarfile.TarInfo], run_root: pathlib.Path,
                  routes: dict[str, pathlib.Path]) -> dict[pathlib.Path, list[tarfile.TarInfo]]:
     """The archive's members by the run root each goes to: a run directory CONFIG-<point>/ (or its lock file) to
     its config's route, everything else (campaign/, unrouted configs' runs) to `run_root`."""
-    def root_of(member: tarfile.TarInfo) -> pathlib.Path:
-        top = pathlib.PurePosixPath(member.name).parts[0]
-        return next((folder for name, folder in routes.items() if top.startswith(f"{name}-")), run_root)
-
     chosen: dict[pathlib.Path, list[tarfile.TarInfo]] = {}
     for member in members:
-        chosen.setdefault(root_of(member), []).append(member)
+        chosen.setdefault(root_of(pathlib.PurePosixPath(member.name).parts[0], run_root, routes), []).append(member)
     return chosen
+
+
+def root_of(top: str, run_root: pathlib.Path, routes: dict[str, pathlib.Path]) -> pathlib.Path:
+    """The run root of a run directory (or lock file) named `top` (CONFIG-<point>...): its config's route, else
+    `run_root`."""
+    return next((folder for name, folder in routes.items() if top.startswith(f"{name}-")), run_root)
+
+
+def keep_network_parts(folder: pathlib.Path, networks: pathlib.Path) -> None:
+    """Copy the network parts and checksums in `folder` (a device call's files) into `networks`."""
+    for part in sorted(folder.glob("*.npz.sha256")) + sorted(folder.glob("*.npz.part[0-9]*")):
+        networks.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(part, networks / part.name)
+
+
+def restore_networks(networks: pathlib.Path, run_root: pathlib.Path, routes: dict[str, pathlib.Path]) -> None:
+    """Each network in `networks` whose parts are all there: joined, checked against its checksum, kept whole, its
+    parts removed; then each whole network not yet in its run directory goes in as its best checkpoint."""
+    for sums in sorted(networks.glob("*.npz.sha256")):
+        digest, name, count = sums.read_text().split()
+        whole, parts = networks / name, sorted(networks.glob(f"{name}.part[0-9]*"))
+        if not whole.is_file() and len(parts) < int(count):
+            print(f"network {name}: {len(parts)} of {count} parts here; the next waits bring the rest")
+            continue
+        if not whole.is_file():
+            joined = b"".join(part.read_bytes() for part in parts)
+            if hashlib.sha256(joined).hexdigest() != digest:
+                print(f"network {name}: its {count} parts do not match their checksum: send them again "
+                      "(RESEND=1 bash experiments/gpu/campaign.sh wait 1)")
+                continue
+            whole.write_bytes(joined)
+            for part in parts:
+                part.unlink()
+        run_dir = root_of(name, run_root, routes) / name.removesuffix(".npz")
+        if (run_dir / "checkpoints" / "best").is_dir():
+            continue
+        if not (run_dir / "config.yaml").is_file():
+            print(f"network {name}: no run directory {run_dir} to put it in (collect its campaign.tar.gz)")
+            continue
+        from research.env import configure
+
+        configure()
+        from research.train.portable import import_network
+
+        meta = import_network(whole, run_dir)
+        print(f"network {whole} -> {run_dir}/checkpoints/best (epoch {meta['epoch']})")
 
 
 def compress(path: pathlib.Path) -> None:

@@ -124,6 +124,23 @@ def read_meta(run_dir: pathlib.Path, which: str = "best") -> dict:
     return dict(got["meta"])
 
 
+def save_best(run_dir: pathlib.Path, params: Any, meta: dict) -> None:
+    """Write `params` as the best checkpoint of `run_dir` for epoch `meta['epoch']` (a network brought from
+    elsewhere: `research.train.portable`); `CheckpointError` if the run already holds one."""
+    if (pathlib.Path(run_dir) / "checkpoints" / "best").is_dir():
+        raise CheckpointError(f"{run_dir} already holds a best checkpoint ({run_dir}/checkpoints/best): delete it "
+                              "first to replace it")
+    manager = _manager(pathlib.Path(run_dir), "best")
+    try:
+        manager.save(meta["epoch"], args=ocp.args.Composite(params=ocp.args.StandardSave(params),
+                                                            meta=ocp.args.JsonSave(meta)))
+        manager.wait_until_finished()
+    except Exception as err:  # orbax and tensorstore raise their own kinds; the cause stays chained
+        raise CheckpointError(f"saving the best checkpoint of {run_dir} failed ({os_reason(err)})") from err
+    finally:
+        manager.close()
+
+
 def restore_params(run_dir: pathlib.Path, params: Any, which: str = "best") -> tuple[Any, dict]:
     """(params, meta) of a run's `which` ('best' or 'latest') checkpoint, shaped like `params`."""
     epoch = _saved_epoch(run_dir, which)

@@ -20,7 +20,7 @@ import jax
 import numpy as np
 from flax import nnx
 
-from research.config import load_config
+from research.config import Config, load_config
 from research.loss import decode, decode_heads, head_spec
 from research.model import registry
 from research.train.checkpoints import restore_params
@@ -54,6 +54,14 @@ def jit_forward(graphdef: nnx.GraphDef, params: nnx.State, spec, fuse: bool = Fa
     return functools.partial(jax.jit(forward), tuple(leaves))
 
 
+def network_shapes(config: Config) -> tuple[nnx.GraphDef, nnx.State]:
+    """The graph of `config`'s network and its parameters' shapes and dtypes (no weights): the target that a
+    checkpoint's parameters are restored into. The parameters do not depend on the image size."""
+    model_cfg = dataclasses.replace(config.model, pretrained_backbone="")  # weights come from the checkpoint
+    fovea = config.scene.fovea.size > 0
+    return nnx.split(nnx.eval_shape(lambda: registry.build(model_cfg, (64, 64), registry.init_rngs(0), fovea=fovea)))
+
+
 class Predictor:
     """A trained network, its heads and its jitted forward pass."""
 
@@ -76,12 +84,10 @@ class Predictor:
         if not config_path.is_file():
             raise FileNotFoundError(f"not a training run directory (no config.yaml): {run_dir}")
         config = load_config(config_path)
-        model_cfg = dataclasses.replace(config.model, pretrained_backbone="")  # weights come next
-        fovea = config.scene.fovea.size
-        shapes = nnx.eval_shape(lambda: registry.build(model_cfg, (64, 64), registry.init_rngs(0), fovea=fovea > 0))
-        graphdef, abstract_params = nnx.split(shapes)
+        graphdef, abstract_params = network_shapes(config)
         params, meta = restore_params(run_dir, abstract_params, which)
-        return cls(run_dir, which, graphdef, params, head_spec(model_cfg), {**meta, "fovea_size": fovea})
+        return cls(run_dir, which, graphdef, params, head_spec(config.model),
+                   {**meta, "fovea_size": config.scene.fovea.size})
 
     def __reduce__(self):
         return (Predictor.load, (str(self.run_dir), self.which))
