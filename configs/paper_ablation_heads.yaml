@@ -10,18 +10,14 @@
 #   seeds pooled, each seed drawn hollow).
 # Machine: one H100 or H200. Time: ~4 x 5 min a seed (paper_ablation.yaml's header).
 # Expected result: heads4 (paper_ablation.yaml itself) SR 87 / 93 / 100% (M4 / M6 / M8, 30 trials), val error
-#   |d| < 16 mm 0.62 mm; the others not yet run. At the CPU scale (results/ablations/ablation_heads.*) one or two heads did not learn
-#   the close range and four and six did (test error |d| < 16 mm 7.2 / 8.2 / 5.1 / 5.1 mm).
+#   |d| < 16 mm 0.62 mm; the others not yet run. At the CPU scale (results/ablations/ablation_heads.*) one or two
+#   heads did not learn the close range and four and six did (test error |d| < 16 mm 7.2 / 8.2 / 5.1 / 5.1 mm).
 base: paper_ablation.yaml
 name: paper_ablation_heads
+sweep_seeds: [1]              # every point again at seed 1: heads4_s1, heads1_s1, ...
 sweep:
   heads4: []
   heads1: ["model.head_mu=[0.064]", "model.head_sigma=[0.064]", "model.head_alpha=[1.6]"]
   heads2: ["model.head_mu=[0.032,0.096]", "model.head_sigma=[0.032,0.032]", "model.head_alpha=[1.6,1.0]"]
   heads6: ["model.head_mu=[0.002,0.006,0.012,0.024,0.048,0.096]", "model.head_sigma=[0.002,0.002,0.004,0.008,0.016,0.032]",
            "model.head_alpha=[1.6,1.0,1.0,1.0,1.0,1.0]"]
-  heads4_s1: [seed=1]
-  heads1_s1: [seed=1, "model.head_mu=[0.064]", "model.head_sigma=[0.064]", "model.head_alpha=[1.6]"]
-  heads2_s1: [seed=1, "model.head_mu=[0.032,0.096]", "model.head_sigma=[0.032,0.032]", "model.head_alpha=[1.6,1.0]"]
-  heads6_s1: [seed=1, "model.head_mu=[0.002,0.006,0.012,0.024,0.048,0.096]",
-              "model.head_sigma=[0.002,0.002,0.004,0.008,0.016,0.032]", "model.head_alpha=[1.6,1.0,1.0,1.0,1.0,1.0]"]

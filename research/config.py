@@ -4,7 +4,8 @@ A run's config is the dataclass `Config` below, composed of one section per modu
 (scene, data, model, train, control, eval). Each section's dataclass lives beside the code it
 configures. A config file (YAML) overrides any subset; a file may name other files under `base:`
 that are merged first; command-line `dotted.key=value` overrides are merged last. A file may also
-hold a `sweep:` mapping from point name to a list of dotted overrides (see `research.sweep`), and a
+hold a `sweep:` mapping from point name to a list of dotted overrides (see `research.sweep`), with
+`sweep_seeds:` (a list of seeds) repeating every point P at each seed k as P_s<k>, and a
 `robustness:` mapping from condition name to levels (see `research.evaluate.robustness`).
 
 Errors (a misspelt key, a wrong type, an out-of-range value) raise `ConfigError` naming the key,
@@ -72,7 +73,7 @@ def _require_finite(section: Any, prefix: str = "") -> None:
             require(not isinstance(number, float) or math.isfinite(number), key, f"must be finite, got {value}")
 
 
-RESERVED_FILE_KEYS = ("base", "sweep", "robustness")  # robustness: research.evaluate.robustness.read_suite
+RESERVED_FILE_KEYS = ("base", "sweep", "sweep_seeds", "robustness")  # robustness: research.evaluate.robustness.read_suite
 
 
 def _read_file(path: pathlib.Path, seen: tuple[pathlib.Path, ...] = ()) -> DictConfig:
@@ -103,7 +104,8 @@ def _read_file(path: pathlib.Path, seen: tuple[pathlib.Path, ...] = ()) -> DictC
 
 
 def read_sweep(path: str | pathlib.Path) -> dict[str, list[str]]:
-    """The `sweep:` mapping of a config file (point name -> dotted overrides); {} if it has none."""
+    """The `sweep:` mapping of a config file (point name -> dotted overrides), then for each seed k of its
+    `sweep_seeds:` every point again as P_s<k> with `seed=k` first; {} if it has none."""
     raw = OmegaConf.load(pathlib.Path(path))
     sweep = raw.get("sweep") if isinstance(raw, DictConfig) else None
     if sweep is None:
@@ -114,7 +116,15 @@ def read_sweep(path: str | pathlib.Path) -> dict[str, list[str]]:
     for point, overrides in points.items():
         if not isinstance(overrides, list) or not all(isinstance(o, str) and "=" in o for o in overrides):
             raise ConfigError(f"sweep point '{point}' in {path} must be a list of 'key=value' strings")
-    return points
+    seeds = raw.get("sweep_seeds", [])
+    seeds = OmegaConf.to_container(seeds) if isinstance(seeds, ListConfig) else seeds
+    if not isinstance(seeds, list) or not all(isinstance(k, int) and not isinstance(k, bool) for k in seeds):
+        raise ConfigError(f"'sweep_seeds' in {path} must be a list of integer seeds, got {seeds!r}")
+    repeated = {f"{point}_s{k}": [f"seed={k}", *overrides] for k in seeds for point, overrides in points.items()}
+    clash = sorted(repeated.keys() & points.keys())
+    if clash:
+        raise ConfigError(f"sweep points {clash} in {path} are also named by 'sweep_seeds': rename them")
+    return {**points, **repeated}
 
 
 def _omegaconf_error(err: OmegaConfBaseException) -> ConfigError:

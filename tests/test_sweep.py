@@ -3,6 +3,7 @@ network twice. (A sweep stopped part way and finished by a second call: tests/te
 
 import pytest
 
+from research.config import ConfigError
 from research.pipeline import stage_key
 from research.sweep import run_sweep, seed_groups, sweep_configs, waves
 
@@ -43,3 +44,21 @@ def test_the_seeds_of_one_setting_form_one_group_and_other_settings_their_own(tm
                       "  heads1_s1: [model.name=det_sph, seed=1]\n  heads4_s1: [seed=1]\n  lr: [train.lr=0.002]\n")
     groups = seed_groups(sweep_configs(config, [f"run_root={tmp_path}"]))
     assert groups == {"heads1": ["heads1", "heads1_s1"], "heads4": ["heads4", "heads4_s1"], "lr": ["lr"]}
+
+
+def test_sweep_seeds_repeat_every_point_at_each_seed_after_the_points(tmp_path):
+    """`sweep_seeds: [1, 2]` makes P_s1 and P_s2 of every point P, each P's config at that seed, in the order
+    points, then seed 1's copies, then seed 2's; a bad list or a name it would repeat is refused."""
+    config = tmp_path / "s.yaml"
+    config.write_text("name: s\nsweep_seeds: [1, 2]\nsweep:\n  a: []\n  b: [model.name=det_sph]\n")
+    points = sweep_configs(config)
+    assert [n for n, _ in points] == ["a", "b", "a_s1", "b_s1", "a_s2", "b_s2"]
+    configs = dict(points)
+    assert (configs["b_s2"].seed, configs["b_s2"].model.name, configs["a_s1"].seed) == (2, "det_sph", 1)
+    assert configs["a_s1"].name == "s-a_s1" and seed_groups(points)["a"] == ["a", "a_s1", "a_s2"]
+    for bad, message in (("sweep_seeds: 1", "must be a list of integer seeds"),
+                         ("sweep_seeds: [x]", "must be a list of integer seeds"),
+                         ("sweep_seeds: [1]\nsweep:\n  a: []\n  a_s1: []", "also named by 'sweep_seeds'")):
+        config.write_text(f"name: s\n{bad}\n" + ("" if "sweep:" in bad else "sweep:\n  a: []\n"))
+        with pytest.raises(ConfigError, match=message):
+            sweep_configs(config)
