@@ -73,7 +73,7 @@ drive() {  # drive CONFIG POINT ... [CONFIG POINT ...]
     local run; run=$(basename "$config" .yaml)-$1
     [ "${NETWORKS:-}" = 1 ] || [[ " ${NETWORKS:-} " == *" $run "* ]] || return 0
     local file=$home/networks/$run.npz; mkdir -p "$home/networks"
-    JAX_PLATFORMS=cpu python3 experiments/network_file.py export "runs/$run" "$file" > "$home/logs/$run-network.txt" 2>&1
+    python3 experiments/network_file.py export "runs/$run" "$file" > "$home/logs/$run-network.txt" 2>&1
     local rc=$?
     if [ "$rc" = 0 ]; then
       split -b 15M -d -a 2 "$file" "$file.part"

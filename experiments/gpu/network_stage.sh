@@ -26,5 +26,5 @@ for network in "$S"/payload/*.npz; do
   run=$(basename "$network" .npz)
   if [ -d "runs/$run/checkpoints/best" ]; then echo "networks: runs/$run holds its network already"; continue; fi
   mkdir -p "runs/$run" && cp -f "$S/payload/$run"/* "runs/$run/"
-  JAX_PLATFORMS=cpu python3 experiments/network_file.py import "$network" "runs/$run"
+  python3 experiments/network_file.py import "$network" "runs/$run"
 done
