@@ -71,15 +71,16 @@ def border_distance(uv: tuple[float, float]) -> float:
 
 def markdown(rows: list[dict], views: dict[tuple[int, int], dict[str, tuple[float, float]]], command: str) -> str:
     cams = list(world.CAMERAS)
+    by_screw = {(screw, c): sorted(border_distance(v[c]) for (s, _), v in views.items() if s == screw)
+                for screw in {s for s, _ in views} for c in cams}  # each screw's starts, nearest the border first
     lines = ["# Where the slot started in each network view, and the trials that failed", "",
              f"Made by `{command}` from trials.csv beside it. Border distance: the slot centre's smallest distance to "
              "an image border at the trial's start, as a fraction of the view's width or height.", "",
              "| screw | starts | " + " | ".join(f"{c}: border distance 5% / 50% / 95%" for c in cams) + " |",
              "|---|---|" + "---|" * len(cams)]
     for screw in sorted({s for s, _ in views}):
-        dist = {c: np.array([border_distance(v[c]) for (s, _), v in views.items() if s == screw]) for c in cams}
-        cells = [" / ".join(f"{q:.3f}" for q in np.percentile(dist[c], [5, 50, 95])) for c in cams]
-        lines.append(f"| M{screw} | {len(dist[cams[0]])} | " + " | ".join(cells) + " |")
+        cells = [" / ".join(f"{q:.3f}" for q in np.percentile(by_screw[(screw, c)], [5, 50, 95])) for c in cams]
+        lines.append(f"| M{screw} | {len(by_screw[(screw, cams[0])])} | " + " | ".join(cells) + " |")
     lines += ["", "Failed trials (a row per start that any model failed):", "",
               "| screw | seed | failed by (reason) | " + " | ".join(f"{c}: u, v / border distance (rank)" for c in cams)
               + " |", "|---|---|---|" + "---|" * len(cams)]
@@ -89,9 +90,8 @@ def markdown(rows: list[dict], views: dict[tuple[int, int], dict[str, tuple[floa
                         if (int(r["screw"]), int(r["seed"])) == (screw, seed) and not r["success"])
         cells = []
         for c in cams:
-            same = sorted(border_distance(v[c]) for (s, _), v in views.items() if s == screw)
             u, v = views[(screw, seed)][c]
-            d = border_distance((u, v))
+            d, same = border_distance((u, v)), by_screw[(screw, c)]
             cells.append(f"{u:.2f}, {v:.2f} / {d:.3f} ({same.index(d) + 1} of {len(same)})")
         lines.append(f"| M{screw} | {seed} | {who} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

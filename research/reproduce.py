@@ -64,7 +64,7 @@ def reproduce(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bo
     write_results(base, points, out, command)
     left_out = [name for name in read_sweep(path) if only and name not in only]
     readme = out / "README.md"
-    notes = kept_notes(readme.read_text() if readme.exists() else "")
+    _, notes = split_notes(readme.read_text() if readme.exists() else "")
     files.write_text(readme, manifest(base, points, command, time.perf_counter() - start, left_out) + notes)
     return out
 
@@ -84,18 +84,17 @@ def remake_tables(path: str | pathlib.Path, overrides: Sequence[str] = ()) -> pa
     check_same_rule(out / "table2.csv", stopping_rule(points))
     write_tables(stats.read_rows([trials]), base, points, out, command)
     readme = out / "README.md"
-    text = readme.read_text() if readme.exists() else f"# {base.name}: how these files were made\n\n"
-    notes = kept_notes(text)
-    lines = [line for line in text[:len(text) - len(notes)].splitlines() if not line.startswith(TABLES)]
+    made, notes = split_notes(readme.read_text() if readme.exists() else f"# {base.name}: how these files were made\n")
+    lines = [line for line in made.splitlines() if not line.startswith(TABLES)]
     files.write_text(readme, "\n".join([*lines, tables_line(command)]) + "\n" + notes)
     return out
 
 
-def kept_notes(readme: str) -> str:
-    """README.md's section `NOTES` and what follows it (the reading of the numbers, written by people), with a
-    blank line before it; empty where there is none."""
+def split_notes(readme: str) -> tuple[str, str]:
+    """README.md as (the manifest, its section `NOTES` and what follows it with a blank line before it): the
+    manifest is rewritten, the reading of the numbers (written by people) kept; notes '' where there is none."""
     at = readme.find(f"\n{NOTES}\n")
-    return "\n" + readme[at + 1:] if at >= 0 else ""
+    return (readme[:at + 1], "\n" + readme[at + 1:]) if at >= 0 else (readme, "")
 
 
 def check_one_point_per_model(points: list[tuple[str, Config]]) -> None:
