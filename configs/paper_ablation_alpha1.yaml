@@ -1,8 +1,8 @@
 # Ablation at paper scale: the GCW decay alpha of Head1 (paper: 1.6), the other heads at 1.
 #   SERIAL=1 bash experiments/gpu/campaign.sh start configs/paper_ablation_alpha1.yaml alpha1_1.0 alpha1_2.5
 #   (alpha1_1.6 is paper_ablation.yaml's DET-MPH, trained with the heads), then back here python experiments/sweep.py
-#   configs/paper_ablation_alpha1.yaml run_root=results/ablations_paper/runs (it adopts the finished points, trains
-#   nothing) and python experiments/plot.py ablation configs/paper_ablation_alpha1.yaml
+#   configs/paper_ablation_alpha1.yaml run_root=results/ablations_paper/runs --collect (it adopts the finished
+#   points, runs nothing) and python experiments/plot.py ablation configs/paper_ablation_alpha1.yaml
 #   run_root=results/ablations_paper/runs results_dir=results/ablations_paper
 # Machine: one H100 or H200. Time: ~2 x 5 min (alpha1_1.6 is paper_ablation.yaml's DET-MPH: adopted once trained).
 # Expected result: not yet run. At the CPU scale (results/ablations/ablation_alpha1.*) 5.0 / 5.1 / 5.3 mm test error

@@ -2,8 +2,9 @@
 # (paper) against one shared gain of 20 1/m for every head.
 #   SERIAL=1 bash experiments/gpu/campaign.sh start configs/paper_ablation_gain.yaml mph_shared20 sph_gain20
 #   sph_gain10 sph_gain40 (mph_inverse_mu is paper_ablation.yaml's DET-MPH, trained with the heads), then back here
-#   python experiments/sweep.py configs/paper_ablation_gain.yaml run_root=results/ablations_paper/runs (it adopts the
-#   finished points, trains nothing) and python experiments/plot.py ablation configs/paper_ablation_gain.yaml
+#   python experiments/sweep.py configs/paper_ablation_gain.yaml run_root=results/ablations_paper/runs --collect (it
+#   adopts the finished points, runs nothing) and python experiments/plot.py ablation
+#   configs/paper_ablation_gain.yaml
 #   run_root=results/ablations_paper/runs results_dir=results/ablations_paper
 # Machine: one H100 or H200. Time: ~4 x 5 min (the unablated point: adopted).
 # Expected result: not yet run. At the CPU scale (results/ablations/ablation_gain.*) per-head gains beat one shared

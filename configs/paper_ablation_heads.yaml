@@ -4,10 +4,10 @@
 # 1 for the others. Seed 1 changes the network's initialisation, the stream of fresh groups and the validation file.
 #   SERIAL=1 bash experiments/gpu/campaign.sh start configs/paper_ablation_heads.yaml heads4 heads1 heads2 heads6
 #   (a session), then the same for heads4_s1 heads1_s1 heads2_s1 heads6_s1 (their validation file first, ~2 min);
-#   then back here python experiments/sweep.py configs/paper_ablation_heads.yaml run_root=results/ablations_paper/runs
-#   (it adopts the finished points, trains nothing) and python experiments/plot.py ablation
-#   configs/paper_ablation_heads.yaml run_root=results/ablations_paper/runs results_dir=results/ablations_paper (the
-#   seeds pooled, each seed drawn hollow).
+#   then back here python experiments/sweep.py configs/paper_ablation_heads.yaml
+#   run_root=results/ablations_paper/runs --collect (it adopts the finished points, runs nothing) and python
+#   experiments/plot.py ablation configs/paper_ablation_heads.yaml run_root=results/ablations_paper/runs
+#   results_dir=results/ablations_paper (the seeds pooled, each seed drawn hollow; --points P ... for some).
 # Machine: one H100 or H200. Time: ~4 x 5 min a seed (paper_ablation.yaml's header).
 # Expected result: heads4 (paper_ablation.yaml itself) SR 87 / 93 / 100% (M4 / M6 / M8, 30 trials), val error
 #   |d| < 16 mm 0.62 mm; the others not yet run. At the CPU scale (results/ablations/ablation_heads.*) one or two

@@ -72,7 +72,8 @@ def main() -> None:
         for name, config in points:
             done = point_dir(config) / "eval_done.json"
             if not done.exists():
-                sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first")
+                sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first "
+                         f"(or `sweep.py {args.config} --collect` to adopt finished twins), or leave it out with --points")
             summary = json.loads(done.read_text())
             trials[name] = stats.read_rows([point_dir(config) / "eval" / "trials.csv"])
             rows += [{"point": name, **r, **{f"offline_{k}": v for k, v in summary.get("offline", {}).items()}}

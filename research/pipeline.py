@@ -139,6 +139,21 @@ def run_point(config: Config, force: bool = False, until: str = "eval") -> dict:
     return summary
 
 
+def adopt_finished(config: Config) -> dict | None:
+    """The evaluation summary of a point that finished here, or that finishes by adopting twins' training and
+    evaluation as `run_point` would; None where a stage would have to run (nothing is run or made)."""
+    trained, summary = stage_done(config, "train"), stage_done(config, "eval")
+    if trained and summary:
+        return summary
+    train_twin = None if trained else finished_twin(config, "train")
+    eval_twin = finished_twin(config, "eval")
+    if not eval_twin or not (trained or train_twin):
+        return None
+    if train_twin:
+        adopt(config, "train", train_twin)
+    return adopt(config, "eval", eval_twin)
+
+
 def finished_twin(config: Config, stage: str) -> pathlib.Path | None:
     """Another point under the same run root that finished `stage` with this very config (same stage key):
     ablation sweeps repeat their base point under several names, and it need not be trained twice."""

@@ -7,7 +7,7 @@ sweep that was stopped is finished by running it again. Points run one after the
 `parallel` at a time in fresh processes: then the datasets are made first (points share them, and one file
 is written by one process), and points that would train the same network wait for the first of them.
 A point that fails does not stop the others; the rows of every finished point's evaluation summary are
-collected into one table.
+collected into one table. `collect_sweep` only collects: it adopts finished twins and runs nothing.
 """
 
 from __future__ import annotations
@@ -54,9 +54,11 @@ def seed_groups(points: Sequence[tuple[str, Config]]) -> dict[str, list[str]]:
 
 @dataclass
 class SweepResult:
-    """What a sweep left: one row per finished point and screw, and the points that failed (name: error)."""
+    """What a sweep left: one row per finished point and screw, the points that failed (name: error) and, when
+    only collected, the points not yet run."""
     rows: list[dict] = field(default_factory=list)
     failed: dict[str, str] = field(default_factory=dict)
+    missing: list[str] = field(default_factory=list)
 
 
 def run_sweep(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bool = False,
@@ -74,6 +76,22 @@ def run_sweep(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bo
         summary, error = outcomes[name]
         if error:
             result.failed[name] = error
+        else:
+            result.rows += [{"point": name, **row} for row in summary.get("summary", [])]
+    return result
+
+
+def collect_sweep(path: str | pathlib.Path, overrides: Sequence[str] = (), only: Sequence[str] = ()) -> SweepResult:
+    """The rows of every point (or `only`) that finished, here or through twins it adopts; runs and makes nothing,
+    so points trained elsewhere (a GPU's, collected into the run root) become a table without a CPU training of
+    the ones still missing, which it lists."""
+    from research.pipeline import adopt_finished
+
+    result = SweepResult()
+    for name, config in sweep_configs(path, overrides, only):
+        summary = adopt_finished(config)
+        if summary is None:
+            result.missing.append(name)
         else:
             result.rows += [{"point": name, **row} for row in summary.get("summary", [])]
     return result

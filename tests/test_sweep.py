@@ -62,3 +62,27 @@ def test_sweep_seeds_repeat_every_point_at_each_seed_after_the_points(tmp_path):
         config.write_text(f"name: s\n{bad}\n" + ("" if "sweep:" in bad else "sweep:\n  a: []\n"))
         with pytest.raises(ConfigError, match=message):
             sweep_configs(config)
+
+
+def test_collecting_a_sweep_adopts_finished_twins_and_runs_nothing(tmp_path, monkeypatch):
+    """Points trained elsewhere become a table: a point whose twin finished is adopted, one with no finished
+    twin is listed as missing, and nothing is trained, evaluated or generated."""
+    from research.pipeline import mark_done, point_dir, stage_done
+    from research.sweep import collect_sweep
+
+    config = tmp_path / "heads.yaml"
+    config.write_text("name: heads\nsweep:\n  base: []\n  same: []\n  other: [train.lr=0.002]\n")
+    configs = dict(sweep_configs(config, [f"run_root={tmp_path}"]))
+    mark_done(configs["base"], "train", {"run_dir": str(point_dir(configs["base"]))})
+    mark_done(configs["base"], "eval", {"summary": [{"screw": "M6", "sr": 0.9}]})
+
+    def no_running(*args, **kwargs):
+        raise AssertionError("collecting ran a stage")
+
+    for name in ("research.pipeline.run_point", "research.pipeline.ensure_dataset"):
+        monkeypatch.setattr(name, no_running)
+    result = collect_sweep(config, [f"run_root={tmp_path}"])
+    assert result.rows == [{"point": "base", "screw": "M6", "sr": 0.9}, {"point": "same", "screw": "M6", "sr": 0.9}]
+    assert result.missing == ["other"] and not result.failed
+    assert stage_done(configs["same"], "eval")["adopted_from"] == str(point_dir(configs["base"]))
+    assert not point_dir(configs["other"]).exists() and not (tmp_path / "datasets").exists()
