@@ -3,6 +3,7 @@ traceback on request), and `generate.py` neither mixes nor silently discards an 
 
 import json
 import pathlib
+import shutil
 import subprocess
 import sys
 
@@ -219,6 +220,28 @@ def test_collect_keeps_trajectories_gzipped_and_the_readers_take_them(tmp_path):
     kept = tmp_path / "runs" / "demo-det_mph" / "eval" / "trajectories.csv"
     assert not kept.exists() and kept.with_name("trajectories.csv.gz").is_file()
     assert files.csv_file(kept).is_file() and files.read_csv(kept) == files.read_csv(run_dir / "trajectories.csv")
+
+
+def test_a_finished_evaluation_collected_after_a_running_one_leaves_no_partial_rows(tmp_path):
+    """A wait packed a closed loop while it ran (eval/partial/ rows), the next packed it finished: after both are
+    collected the run directory holds the finished evaluation only, as on the device."""
+    import tarfile
+
+    made = tmp_path / "made" / "demo-det_mph"
+    (made / "eval" / "partial").mkdir(parents=True)
+    (made / "eval" / "partial" / "trials_worker0.csv").write_text("seed\n1\n")
+    archives = [tmp_path / "first.tar.gz", tmp_path / "second.tar.gz"]
+    with tarfile.open(archives[0], "w:gz") as tar:
+        tar.add(made, arcname="demo-det_mph")
+    shutil.rmtree(made / "eval" / "partial")  # the closed loop finishes: its rows move into trials.csv
+    (made / "eval" / "trials.csv").write_text("seed\n1\n")
+    (made / "eval_done.json").write_text("{}")
+    with tarfile.open(archives[1], "w:gz") as tar:
+        tar.add(made, arcname="demo-det_mph")
+    for archive in archives:
+        assert run("gpu/collect.py", archive, "--run-root", tmp_path / "runs").returncode == 0
+    kept = tmp_path / "runs" / "demo-det_mph"
+    assert (kept / "eval" / "trials.csv").is_file() and not (kept / "eval" / "partial").exists()
 
 
 def test_collect_routes_each_configs_runs_to_its_own_run_root(tmp_path):

@@ -7,7 +7,8 @@
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
 results/paper/ from these files (it trains and evaluates nothing again). The trajectories (trajectories.csv, 2-6 MB
 a point) are kept gzipped (trajectories.csv.gz, a third the size; the readers take either): results travel with
-every device call, which carries at most 64 MiB. --route sends the run directories of a config (CONFIG-<point>/) to
+every device call, which carries at most 64 MiB. A finished evaluation replaces the eval/partial/ rows an
+earlier call brought while it ran. --route sends the run directories of a config (CONFIG-<point>/) to
 their own run root, for a campaign over several configs (e.g. paper_ablation_heads=results/ablations_paper/runs).
 A device_cache.tar.gz beside an archive (campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz,
 for the next machine's last stage call. Network parts beside an archive (campaign.sh's NETWORKS=1: RUN.npz.partNN
@@ -65,6 +66,7 @@ def main() -> None:
                 for member in chosen:
                     if pathlib.Path(member.name).name == "trajectories.csv":
                         compress(root / member.name)
+                drop_stale_partials(root, chosen)
                 print(f"{archive} -> {root}")
         keep_device_cache(pathlib.Path(archive).with_name(DEVICE_CACHE.name))
         keep_network_parts(pathlib.Path(archive).parent, args.networks)
@@ -97,6 +99,17 @@ def root_of(top: str, run_root: pathlib.Path, routes: dict[str, pathlib.Path]) -
     """The run root of a run directory (or lock file) named `top` (CONFIG-<point>...): its config's route, else
     `run_root`."""
     return next((folder for name, folder in routes.items() if top.startswith(f"{name}-")), run_root)
+
+
+def drop_stale_partials(root: pathlib.Path, members: list[tarfile.TarInfo]) -> None:
+    """Remove eval/partial/ (the per-worker rows of a closed loop still running when an earlier call packed it)
+    from each run directory under `root` whose finished evaluation (eval_done.json) this archive brings."""
+    for member in members:
+        path = pathlib.PurePosixPath(member.name)
+        if len(path.parts) == 2 and path.name == "eval_done.json":
+            stale = root / path.parts[0] / "eval" / "partial"
+            if stale.is_dir() and not any(m.name.startswith(f"{path.parts[0]}/eval/partial/") for m in members):
+                shutil.rmtree(stale)
 
 
 def keep_network_parts(folder: pathlib.Path, networks: pathlib.Path) -> None:
