@@ -179,3 +179,36 @@ def test_the_suite_trials_a_sweeps_trained_network_and_keys_its_rows_on_the_chec
     file = next(p for p in sorted((run / "checkpoints" / "best").rglob("*")) if p.is_file())
     file.write_bytes(file.read_bytes() + b"\n")  # other bytes, as a retraining leaves
     assert model.fingerprint() != before
+
+
+class CountedOracle:
+    """An estimator factory (picklable, so worker processes can build it) that notes the process of each build."""
+
+    def __init__(self, log: pathlib.Path) -> None:
+        self.log = log
+
+    def __call__(self, worker: int):
+        import os
+
+        from research.evaluate.estimators import OracleEstimator
+
+        with open(self.log, "a") as f:
+            f.write(f"{os.getpid()}\n")
+        return OracleEstimator()
+
+
+def test_levels_share_worker_processes_that_build_the_estimator_once_and_change_no_trial(tmp_path):
+    """The suite's levels run in one set of worker processes (runner.trial_workers): over three calls each
+    process builds the estimator once, and the trials equal those of the same call run in this process."""
+    from research.evaluate.runner import trial_workers
+
+    config = load_config(overrides=[*TINY, "eval.trials=2", "eval.workers=2", "control.time_limit=0.6"])
+    specs = trial_specs(config.eval, [6])
+    log = tmp_path / "builds.txt"
+    with trial_workers(config) as pool:
+        pooled = [run_trials(config, CountedOracle(log), "o", specs, pool=pool)[0] for _ in range(3)]
+    builds = log.read_text().split()
+    assert 1 <= len(builds) <= 2 and len(set(builds)) == len(builds)  # at most one build per process
+    one_process = load_config(overrides=[*TINY, "eval.trials=2", "control.time_limit=0.6"])
+    alone, _ = run_trials(one_process, CountedOracle(tmp_path / "alone.txt"), "o", specs)
+    assert all(rows == alone for rows in pooled)

@@ -80,7 +80,9 @@ class Estimator(Protocol):
                  true_offset: np.ndarray, fovea: dict | None = None) -> Estimate: ...
 
 
-EstimatorFactory = Callable[[int], Estimator]  # called once per worker process with the worker's index
+# Called once per worker process with the worker's index; the estimators it returns answer alike whatever the index
+# and keep no state between calls (research.evaluate.runner.worker_estimator reuses one over shares and calls).
+EstimatorFactory = Callable[[int], Estimator]
 
 
 class OracleEstimator:

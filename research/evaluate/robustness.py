@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import pathlib
 import shutil
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -31,7 +32,7 @@ from research.config import Config, ConfigError, replace, to_yaml
 from research.control.config import STOPPING_RULE
 from research.evaluate import stats
 from research.evaluate.conditions import CONDITIONS, NOMINAL, Level
-from research.evaluate.runner import estimator_factory, model_label, run_trials
+from research.evaluate.runner import estimator_factory, model_label, run_trials, trial_workers
 from research.evaluate.trial import rejudge, trial_specs
 
 SUITE_KEY = "robustness"  # the key of a config file that holds the suite (`research.config` leaves it out)
@@ -76,8 +77,9 @@ def level_config(model: Model, level: Level) -> Config:
     return replace(model.config, list(level.overrides))
 
 
-def run_level(model: Model, level: Level, log=print) -> list[dict]:
-    """`model`'s trial rows under `level` (each with `condition` and `level` first), run or read back."""
+def run_level(model: Model, level: Level, log=print, pool: ProcessPoolExecutor | None = None) -> list[dict]:
+    """`model`'s trial rows under `level` (each with `condition` and `level` first), run (in `pool`'s processes,
+    `runner.trial_workers`, if given) or read back."""
     config = level_config(model, level)
     factory = estimator_factory(config, model.run_dir)  # checks the network before any trial
     key = hashlib.sha1("\n".join([to_yaml(config), repr(level.transform), model.label, model.fingerprint()])
@@ -91,7 +93,7 @@ def run_level(model: Model, level: Level, log=print) -> list[dict]:
         log(f"[robustness] {model.label} {level.condition} {level.label}: "
             f"{config.eval.trials} trials x {len(config.scene.screws)} screws")
         specs = trial_specs(config.eval, list(config.scene.screws))
-        trials, _ = run_trials(config, factory, model.label, specs, folder / "partial", level.transform)
+        trials, _ = run_trials(config, factory, model.label, specs, folder / "partial", level.transform, pool)
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "config.yaml").write_text(to_yaml(config))
         (folder / "level.txt").write_text(f"{level.condition}: {level.label}\noverrides: {list(level.overrides)}\n"
@@ -104,26 +106,35 @@ def run_level(model: Model, level: Level, log=print) -> list[dict]:
 
 
 def run_suite(models: Sequence[Model], levels: Sequence[Level], log=print, earlier: Sequence[dict] = ()) -> list[dict]:
-    """Every model's rows under every level (`levels` starts with the nominal one), model by model. A level whose
-    rows `earlier` (an earlier suite's <name>_trials.csv, `stats.read_rows`) holds for the model is taken from
-    it, if its nominal rows of the model are this run's (`earlier_levels`)."""
+    """Every model's rows under every level (`levels` starts with the nominal one), model by model, each model's
+    levels in one set of worker processes that keep its network. A level whose rows `earlier` (an earlier suite's
+    <name>_trials.csv, `stats.read_rows`) holds for the model is taken from it, if its nominal rows of the model
+    are this run's (`earlier_levels`)."""
     if not levels or levels[0] != NOMINAL:
         raise ValueError("the levels of a suite start with the nominal one (conditions.levels)")
     for model in models:  # every network checked (checkpoint, image size) before any trial
         estimator_factory(model.config, model.run_dir)
     rows = []
     for model in models:
-        nominal = run_level(model, levels[0], log)
-        reused = earlier_levels(earlier, model.label, nominal)
-        rows += nominal
-        for level in levels[1:]:
-            if (level.condition, level.label) in reused:
-                log(f"[robustness] {model.label} {level.condition} {level.label}: rows of the earlier trials")
-                kept = rejudge([{k: v for k, v in r.items() if k not in ("condition", "level")}
-                                for r in reused[level.condition, level.label]], level_config(model, level).eval)
-                rows += [{"condition": level.condition, "level": level.label, **r} for r in kept]
-            else:
-                rows += run_level(model, level, log)
+        with trial_workers(model.config) as pool:
+            rows += model_rows(model, levels, log, earlier, pool)
+    return rows
+
+
+def model_rows(model: Model, levels: Sequence[Level], log, earlier: Sequence[dict],
+               pool: ProcessPoolExecutor | None) -> list[dict]:
+    """One model's rows of `run_suite`, its levels run in `pool`."""
+    nominal = run_level(model, levels[0], log, pool)
+    reused = earlier_levels(earlier, model.label, nominal)
+    rows = list(nominal)
+    for level in levels[1:]:
+        if (level.condition, level.label) in reused:
+            log(f"[robustness] {model.label} {level.condition} {level.label}: rows of the earlier trials")
+            kept = rejudge([{k: v for k, v in r.items() if k not in ("condition", "level")}
+                            for r in reused[level.condition, level.label]], level_config(model, level).eval)
+            rows += [{"condition": level.condition, "level": level.label, **r} for r in kept]
+        else:
+            rows += run_level(model, level, log, pool)
     return rows
 
 

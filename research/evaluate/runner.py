@@ -6,8 +6,8 @@
 estimator factory (a picklable callable of the worker index returning an estimator). With
 `eval.estimator == "oracle"` the true offset (plus `eval.oracle_noise`) is used and `source` ignored.
 
-Trials are split round-robin over `eval.workers` processes; each worker builds its estimator once and
-steps its trials in lockstep batches of `eval.batch`, calling the estimator once per 10 Hz tick on
+Trials are split round-robin over `eval.workers` processes; each worker builds its estimator once (kept over
+several calls in the processes of `trial_workers`) and steps its trials in lockstep batches of `eval.batch`, calling the estimator once per 10 Hz tick on
 the stacked observations. Outputs in `out_dir`: trials.csv (one row per trial), trajectories.csv (one row
 per 10 Hz estimate: estimated and true offset, and for a network every head's confidence and offset),
 summary.csv and table.md (Table II layout), trials.gif, summary.json, config.yaml, provenance.json; with
@@ -17,18 +17,20 @@ are drawn from these files by the jobs (`experiments/evaluate.py`, `research.rep
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
 import multiprocessing
 import os
 import pathlib
+import pickle
 import shutil
 import time
 
 import numpy as np
 from concurrent.futures import ProcessPoolExecutor
-from typing import Sequence
+from typing import Iterator, Sequence
 
 from research import files, locks
 from research.config import Config, ConfigError, load_config, to_yaml
@@ -36,7 +38,7 @@ from research.control.kinematics import Kinematics
 from research.env import configure, die_with_parent
 from research.evaluate import stats, stopping
 from research.evaluate.conditions import WorldTransform
-from research.evaluate.estimators import Estimate, EstimatorFactory, head_columns, make_network, make_oracle
+from research.evaluate.estimators import Estimate, Estimator, EstimatorFactory, head_columns, make_network, make_oracle
 from research.evaluate.lockstep import run_lockstep
 from research.evaluate.media import record_gif
 from research.evaluate.plant import setup_trial, trial_world
@@ -155,8 +157,8 @@ def model_label(config: Config) -> str:
 
 
 def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
-               partial: pathlib.Path | None = None, transform: WorldTransform | None = None
-               ) -> tuple[list[dict], list[dict]]:
+               partial: pathlib.Path | None = None, transform: WorldTransform | None = None,
+               pool: ProcessPoolExecutor | None = None) -> tuple[list[dict], list[dict]]:
     """All trial rows, in `specs` order, and the 10 Hz trajectory rows of every trial (screw, seed, time,
     estimated and true offset in mm, torso frame, then `estimators.head_columns`: the chosen head, every head's
     confidence and offset, empty for the oracle; then `stop_<field>` for `trial.STOP_FIELDS`: the trial row's
@@ -164,18 +166,39 @@ def run_trials(config: Config, factory: EstimatorFactory, label: str, specs: Seq
     over `eval.workers` processes when more than one. With `partial`, each worker keeps
     `partial/trials_worker<w>.csv` and `trajectories_worker<w>.csv` up to date after every lockstep batch, so that
     a run stopped early leaves the trials it finished (`experiments/eval_table.py` and `stop_rules.py` read them).
-    `transform` (an evaluation condition's, `research.evaluate.conditions`) changes every trial's world."""
+    `transform` (an evaluation condition's, `research.evaluate.conditions`) changes every trial's world.
+    `pool` (`trial_workers`) runs the shares in processes that outlive this call, keeping their estimators."""
     workers = min(config.eval.workers, len(specs))
     shares = [list(specs[w::workers]) for w in range(workers)]
-    if workers == 1:
+    arguments = ([config] * workers, [factory] * workers, [label] * workers, shares, range(workers),
+                 [partial] * workers, [transform] * workers)
+    if pool is not None:
+        done = list(pool.map(run_share, *arguments))
+    elif workers == 1:
         done = [run_share(config, factory, label, shares[0], 0, partial, transform)]
     else:
-        spawn = multiprocessing.get_context("spawn")  # never fork a process that may hold jax or GL state
-        with ProcessPoolExecutor(workers, mp_context=spawn, initializer=_worker_environment) as pool:
-            done = list(pool.map(run_share, [config] * workers, [factory] * workers, [label] * workers, shares,
-                                 range(workers), [partial] * workers, [transform] * workers))
+        with _worker_processes(workers, _worker_environment) as own:
+            done = list(own.map(run_share, *arguments))
     by_spec = {(r["screw"], r["seed"]): r for share, _ in done for r in share}
     return [by_spec[(s.screw, s.seed)] for s in specs], [t for _, share in done for t in share]
+
+
+@contextlib.contextmanager
+def trial_workers(config: Config) -> Iterator[ProcessPoolExecutor | None]:
+    """`eval.workers` processes that several `run_trials` calls share (`pool=`), such as the robustness suite's
+    levels: each process builds an estimator once per factory and keeps it, so that a level costs its trials
+    rather than the workers' start-up (importing jax, loading and compiling the network, about 100 s of a 90-trial
+    evaluation on the GPU machine). None for one worker: `run_trials` then runs in this process."""
+    if config.eval.workers == 1:
+        yield None
+        return
+    with _worker_processes(config.eval.workers, _kept_estimator_environment) as pool:
+        yield pool
+
+
+def _worker_processes(count: int, initializer) -> ProcessPoolExecutor:
+    spawn = multiprocessing.get_context("spawn")  # never fork a process that may hold jax or GL state
+    return ProcessPoolExecutor(count, mp_context=spawn, initializer=initializer)
 
 
 def _worker_environment() -> None:
@@ -184,6 +207,28 @@ def _worker_environment() -> None:
     configure()
     die_with_parent()
     os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
+
+
+_KEPT: dict[bytes, Estimator] | None = None  # in a `trial_workers` process: its estimators, by pickled factory
+
+
+def _kept_estimator_environment() -> None:
+    """`_worker_environment`, in a process that keeps the estimators it builds (`worker_estimator`)."""
+    global _KEPT
+    _worker_environment()
+    _KEPT = {}
+
+
+def worker_estimator(factory: EstimatorFactory, worker: int) -> Estimator:
+    """`factory(worker)`, or in a `trial_workers` process the estimator it built from this factory before. Any
+    process may run any share: a factory's estimators answer alike whatever the worker index
+    (`estimators.EstimatorFactory`), and none keeps state between calls."""
+    if _KEPT is None:
+        return factory(worker)
+    key = pickle.dumps(factory)
+    if key not in _KEPT:
+        _KEPT[key] = factory(worker)
+    return _KEPT[key]
 
 
 def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequence[TrialSpec],
@@ -196,7 +241,7 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
     rows, traces = finished_batches(partial, worker) if partial is not None else ([], [])
     done = {(r["screw"], r["seed"]) for r in rows}
     specs = [s for s in specs if (s.screw, s.seed) not in done]
-    estimator = factory(worker)
+    estimator = worker_estimator(factory, worker)
     scene = trial_world(config, transform)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
     views = plant_views(config, scene.model, config.eval.batch) if estimator.uses_images and specs else None
