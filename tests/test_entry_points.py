@@ -201,25 +201,35 @@ def test_a_disk_that_refuses_writes_stops_generate_in_one_line_and_nothing_is_ma
 
 def test_collect_keeps_trajectories_gzipped_and_the_readers_take_them(tmp_path):
     """What a GPU call brings back lands in the run root with its trajectories compressed (the results travel
-    with every device call), and every reader finds them under the plain name."""
+    with every device call), and every reader finds them under the plain name. An evaluation's decimals are
+    kept to 6 significant digits, signs too; names, integers and empty fields, and a recording's trajectories
+    (which stopping rules are replayed on), come back exactly."""
     import tarfile
 
     from research import files
     from research.evaluate import stats
 
-    rows = [{"model": "det_mph", "screw": 8, "seed": s, "time_s": 0.1 * s, "true_x_mm": 1.5} for s in range(3)]
-    run_dir = tmp_path / "made" / "demo-det_mph" / "eval"
-    run_dir.mkdir(parents=True)
-    (run_dir / "trajectories.csv").write_text(stats.to_csv(rows))
+    rows = [{"model": "det_mph", "screw": 8, "seed": s, "time_s": 0.1 * s, "true_x_mm": 1.5 + s / 3,
+             "confidence_h1": 2.8e-08 * s, "true_z_mm": -3.1e-05 * s, "stop_ce_mm": "" if s else 0.123456} for s in range(3)]
+    made = tmp_path / "made" / "demo-det_mph"
+    for folder in ("eval", "eval/recording"):
+        (made / folder).mkdir(parents=True)
+        (made / folder / "trajectories.csv").write_text(stats.to_csv(rows))
     archive = tmp_path / "out" / "campaign.tar.gz"
     archive.parent.mkdir()
     with tarfile.open(archive, "w:gz") as tar:
-        tar.add(tmp_path / "made" / "demo-det_mph", arcname="demo-det_mph")
+        tar.add(made, arcname="demo-det_mph")
     done = run("gpu/collect.py", archive, "--run-root", tmp_path / "runs")
     assert done.returncode == 0, done.stderr
     kept = tmp_path / "runs" / "demo-det_mph" / "eval" / "trajectories.csv"
-    assert not kept.exists() and kept.with_name("trajectories.csv.gz").is_file()
-    assert files.csv_file(kept).is_file() and files.read_csv(kept) == files.read_csv(run_dir / "trajectories.csv")
+    assert not kept.exists() and kept.with_name("trajectories.csv.gz").is_file() and files.csv_file(kept).is_file()
+    original = files.read_csv(made / "eval" / "trajectories.csv")
+    for back, sent in zip(files.read_csv(kept), original, strict=True):
+        assert [back[k] for k in ("model", "screw", "seed")] == [sent[k] for k in ("model", "screw", "seed")]
+        for key in ("time_s", "true_x_mm", "true_z_mm", "confidence_h1", "stop_ce_mm"):
+            assert (back[key] == sent[key] == "") or abs(float(back[key]) - float(sent[key])) <= 5e-6 * abs(
+                float(sent[key])) and (float(back[key]) < 0) == (float(sent[key]) < 0)
+    assert files.read_csv(kept.parent / "recording" / "trajectories.csv") == original
 
 
 def test_a_finished_evaluation_collected_after_a_running_one_leaves_no_partial_rows(tmp_path):

@@ -6,10 +6,10 @@
 
 Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every point finished and writes
 results/paper/ from these files (it trains and evaluates nothing again). The trajectories (trajectories.csv, 2-6 MB
-a point) are kept gzipped (trajectories.csv.gz, a third the size; the readers take either): results travel with
-every device call, which carries at most 64 MiB. A finished evaluation replaces the eval/partial/ rows an
-earlier call brought while it ran. --route sends the run directories of a config (CONFIG-<point>/) to
-their own run root, for a campaign over several configs (e.g. paper_ablation_heads=results/ablations_paper/runs).
+a point) are kept gzipped (trajectories.csv.gz; the readers take either), an evaluation's with 6 significant digits
+(`rounded_csv`: a fifth of the size in all): results travel with every device call, which carries at most 64 MiB.
+A finished evaluation replaces the eval/partial/ rows an earlier call brought while it ran. --route sends the run
+directories of a config (CONFIG-<point>/) to their own run root, for a campaign over several configs (e.g. paper_ablation_heads=results/ablations_paper/runs).
 A device_cache.tar.gz beside an archive (campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz,
 for the next machine's last stage call. Network parts beside an archive (campaign.sh's NETWORKS=1: RUN.npz.partNN
 and RUN.npz.sha256) are kept in --networks (.networks/) until every part of a network is there; it is then checked against its
@@ -18,8 +18,10 @@ of its run directory (collected from an archive first) under its run root: evalu
 """
 
 import argparse
+import csv
 import gzip
 import hashlib
+import io
 import pathlib
 import re
 import shutil
@@ -64,8 +66,9 @@ def main() -> None:
                 root.mkdir(parents=True, exist_ok=True)
                 tar.extractall(root, members=chosen, filter="data")
                 for member in chosen:
-                    if pathlib.Path(member.name).name == "trajectories.csv":
-                        compress(root / member.name)
+                    path = pathlib.PurePosixPath(member.name)
+                    if path.name == "trajectories.csv":
+                        compress(root / member.name, rounded=path.parent.name == "eval")
                 drop_stale_partials(root, chosen)
                 print(f"{archive} -> {root}")
         keep_device_cache(pathlib.Path(archive).with_name(DEVICE_CACHE.name))
@@ -152,11 +155,32 @@ def restore_networks(networks: pathlib.Path, run_root: pathlib.Path, routes: dic
         print(f"network {whole} -> {run_dir}/checkpoints/best (epoch {meta['epoch']})")
 
 
-def compress(path: pathlib.Path) -> None:
-    """Replace `path` with `<path>.gz` (no timestamp inside: the same file gives the same bytes)."""
+def compress(path: pathlib.Path, rounded: bool = False) -> None:
+    """Replace `path` with `<path>.gz` (no timestamp inside: the same file gives the same bytes), its decimal
+    values first written to `SIGNIFICANT` digits if `rounded`."""
+    text = path.read_text()
     packed = path.with_name(path.name + ".gz")
-    packed.write_bytes(gzip.compress(path.read_bytes(), mtime=0))
+    packed.write_bytes(gzip.compress((rounded_csv(text) if rounded else text).encode(), mtime=0))
     path.unlink()
+
+
+SIGNIFICANT = 6  # an evaluation's trajectories: 0.1 um at 100 mm, finer nearer the slot; signs kept
+
+
+def rounded_csv(text: str) -> str:
+    """CSV text with every field that is a decimal number (a '.' or an exponent in it) written to SIGNIFICANT
+    digits; names, integers and empty fields as they were. Gzipped, an evaluation's trajectories shrink to under
+    half: the digits past these are noise to every table made from them, and each call carries at most 64 MiB."""
+    def field(value: str) -> str:
+        if not any(c in value for c in ".eE") or not value.lstrip("-")[:1].isdigit():
+            return value
+        try:
+            return f"{float(value):.{SIGNIFICANT}g}"
+        except ValueError:
+            return value
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerows([field(v) for v in row] for row in csv.reader(io.StringIO(text)))
+    return out.getvalue()
 
 
 def keep_device_cache(found: pathlib.Path) -> None:
