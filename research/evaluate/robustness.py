@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import pathlib
 import shutil
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Sequence
@@ -93,7 +94,10 @@ def run_level(model: Model, level: Level, log=print, pool: ProcessPoolExecutor |
         log(f"[robustness] {model.label} {level.condition} {level.label}: "
             f"{config.eval.trials} trials x {len(config.scene.screws)} screws")
         specs = trial_specs(config.eval, list(config.scene.screws))
+        start = time.perf_counter()
         trials, _ = run_trials(config, factory, model.label, specs, folder / "partial", level.transform, pool)
+        log(f"[robustness] {model.label} {level.condition} {level.label}: {len(trials)} trials in "
+            f"{time.perf_counter() - start:.0f} s")
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "config.yaml").write_text(to_yaml(config))
         (folder / "level.txt").write_text(f"{level.condition}: {level.label}\noverrides: {list(level.overrides)}\n"
