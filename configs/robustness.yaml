@@ -10,12 +10,13 @@
 # after .device's stages (python experiments/gpu/stage_networks.py results/paper_rerun/runs/paper-det_mph, one call
 # per .netstage/stageK), then UNTIL=train ROBUSTNESS=configs/robustness.yaml ROBUSTNESS_OVERRIDES=eval.trials=30
 # bash experiments/gpu/campaign.sh start configs/paper.yaml det_mph (no training, no validation file: 2310 trials
-# over 26 levels in one set of 15 worker processes that keep the network; untried: an evaluation of 90 or 300
-# trials takes ~110 s on an H100, most of it the workers' start-up, paid once here). Back here, after collect.py,
+# over 26 levels in one set of 15 worker processes that keep the network: 18 min on an H100). Back here, after collect.py,
 # copy the campaign's robustness/paper-det_mph_trials.csv to results/robustness/ and re-make the report from it:
 # python experiments/robustness.py configs/robustness.yaml eval.trials=30 --run
 # results/paper_rerun/runs/paper-det_mph --from-trials results/robustness/paper-det_mph_trials.csv --name
 # paper-det_mph.
+# Expected result at paper scale (results/robustness/paper-det_mph.md, H100, 18 min): nominal 98%; light x0.25 / x3 /
+# turned 60 deg 51 / 57 / 50%; every other level 90-98%.
 base: cpu_default.yaml            # the world, servo and trials of the networks (and of the oracle)
 robustness:
   light_intensity: [0.25, 0.4, 2, 3]      # factor on the drawn lights (training: 0.6-1.3 x nominal)
