@@ -17,6 +17,7 @@ from research import files
 from research.config import Config, to_yaml
 from research.data import visited
 from research.data.config import ALL_SPLITS, SPEED_ONLY
+from research.sim.config import LightingConfig
 
 DONE = {"train": "train_done.json", "eval": "eval_done.json"}
 # Config entries that change how fast or how often things are done, not what a stage produces.
@@ -34,9 +35,11 @@ def _key(fields: dict) -> str:
 
 def _hashed(config: Config, section: str) -> dict:
     """The entries of one config section that determine a stage's result (all but `NOT_HASHED`, `train.online`
-    unless the training is online, `scene.fovea` unless it has a size, and `data.splits` while it names them all)."""
+    unless the training is online, `scene.fovea` unless it has a size, `scene.lighting` unless it differs from
+    the default ranges, and `data.splits` while it names them all)."""
     skip = (*NOT_HASHED.get(section, ()), *(("online",) if section == "train" and config.train.source == "file" else ()),
             *(("fovea",) if section == "scene" and config.scene.fovea.size == 0 else ()),
+            *(("lighting",) if section == "scene" and config.scene.lighting == LightingConfig() else ()),
             *(("splits",) if section == "data" and tuple(config.data.splits) == ALL_SPLITS else ()))
     return {k: v for k, v in vars(getattr(config, section)).items() if k not in skip}
 

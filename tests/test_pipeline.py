@@ -353,6 +353,13 @@ def test_committed_configs_keep_their_keys(config, point, data_key, eval_key):
     assert stage_key(point_config, "eval") == eval_key
 
 
+def test_lighting_ranges_enter_the_keys_only_when_changed():
+    """The default lighting ranges, given or not, keep the committed keys; widened ones make another dataset."""
+    default = load_config("configs/paper.yaml")
+    assert dataset_key(load_config("configs/paper.yaml", ["scene.lighting.gain=[0.6,1.3]"])) == dataset_key(default)
+    assert dataset_key(load_config("configs/paper.yaml", ["scene.lighting.direction_jitter=1.2"])) != dataset_key(default)
+
+
 COMMITTED_RUNS = sorted(d for d in pathlib.Path(__file__).resolve().parent.parent.glob("results/*/runs/*-*")
                         if (d / "eval_done.json").is_file() and not d.is_symlink())
 

@@ -6,8 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from research._validate import ConfigError
+from research.evaluate import conditions
 from research.sim import randomize, render, world
-from research.sim.config import SceneConfig
+from research.sim.config import LightingConfig, SceneConfig
 
 
 @pytest.fixture(scope="module")
@@ -96,3 +98,40 @@ def test_unknown_screw_is_a_clear_error():
     with pytest.raises(ValueError, match="M5"):
         randomize.sample_group(SceneConfig(), np.random.default_rng(0), 5)
 
+
+
+def _light_draws(lighting: LightingConfig, count: int = 400):
+    """The (key light) gains on the diffuse colour and turn angles (deg) of `count` groups' drawn lights."""
+    cfg = SceneConfig(lighting=lighting)
+    rng = np.random.default_rng(0)
+    nominal = np.asarray(world.LIGHTS["key"]["dir"], float)
+    nominal /= np.linalg.norm(nominal)
+    gains, turns = [], []
+    for _ in range(count):
+        group = randomize.sample_group(cfg, rng, 4)
+        gains.append(group.light_diffuse[0].mean() / np.mean(world.LIGHTS["key"]["diffuse"]))
+        turns.append(np.degrees(np.arccos(np.clip(group.light_dir[0] @ nominal, -1, 1))))
+    return np.array(gains), np.array(turns)
+
+
+def test_lighting_ranges_widen_the_drawn_lights():
+    """The default ranges keep the drawn lights where every committed network saw them (gain 0.6-1.3 times a
+    tint of 1 +- 0.1, turns up to 37 deg); wide ones reach the robustness suite's x0.25 and 60 deg, and no
+    further than their bounds."""
+    gains, turns = _light_draws(LightingConfig())
+    assert gains.min() >= 0.6 * 0.9 - 1e-9 and gains.max() <= 1.3 * 1.1 + 1e-9
+    assert turns.max() <= np.degrees(conditions.training_light_turn()) + 1e-6
+    wide = LightingConfig(gain=[0.15, 4.0], gain_draw="log_uniform", direction_jitter=1.2)
+    gains, turns = _light_draws(wide)
+    assert gains.min() < 0.25 and (gains >= 1.0 / 0.7 - 1e-9).any()  # darker than any default draw; saturated
+    assert abs(np.median(np.log(np.minimum(gains, 1 / 0.7)))) < 0.5  # log-uniform: as often darker as brighter
+    assert turns.max() > 50 and turns.max() <= np.degrees(conditions.training_light_turn(1.2)) + 1e-6
+
+
+@pytest.mark.parametrize("override, message", [
+    (dict(gain=[1.3, 0.6]), "0 < low <= high"), (dict(gain=[0.0, 1.0]), "0 < low <= high"),
+    (dict(gain_draw="gaussian"), "log_uniform"), (dict(direction_jitter=-0.1), ">= 0"), (dict(tint=1.0), r"\[0, 1\)"),
+])
+def test_bad_lighting_ranges_are_named(override, message):
+    with pytest.raises(ConfigError, match=f"scene.lighting.*{message}"):
+        SceneConfig(lighting=LightingConfig(**override))

@@ -34,6 +34,7 @@ import numpy as np
 from research._validate import ConfigError
 from research.seeding import stream
 from research.sim import randomize, world
+from research.sim.config import LightingConfig
 
 
 class WorldTransform(Protocol):
@@ -255,15 +256,16 @@ def _whole(value: Any, low: int, high: int, unit: str) -> int:
     return int(number)
 
 
-def training_light_turn() -> float:
-    """The largest angle (rad) between a light's nominal direction and one the randomiser can draw (its
-    horizontal components moved by up to `randomize.LIGHT_DIR_JITTER` each)."""
+def training_light_turn(jitter: float = LightingConfig().direction_jitter) -> float:
+    """The largest angle (rad) between a light's nominal direction and one the randomiser can draw with its
+    horizontal components moved by up to `jitter` each (`scene.lighting.direction_jitter`; default: the
+    default's)."""
     worst = 0.0
     for light in world.LIGHTS.values():
         nominal = np.asarray(light["dir"], float)
         for dx in (-1, 1):
             for dy in (-1, 1):
-                drawn = nominal + randomize.LIGHT_DIR_JITTER * np.array([dx, dy, 0.0])
+                drawn = nominal + jitter * np.array([dx, dy, 0.0])
                 worst = max(worst, math.acos(_unit(nominal) @ _unit(drawn)))
     return worst
 
@@ -332,7 +334,8 @@ def _start_distance(name: str, in_view: bool) -> Callable[[Any], Level]:
 CONDITIONS: dict[str, Condition] = {c.name: c for c in (
     Condition("light_intensity", "every light's diffuse and ambient colour, as the trial drew it, times the level "
               "(clipped to 1)",
-              "light intensity (factor on the drawn)", "drawn 0.6-1.3 x nominal", light_intensity),
+              "light intensity (factor on the drawn)",
+              "drawn {:g}-{:g} x nominal".format(*LightingConfig().gain), light_intensity),
     Condition("light_direction", "every light's direction: its nominal one turned by the level about a random axis",
               "light direction turned (deg)", f"up to {math.degrees(training_light_turn()):.0f} deg", light_direction),
     Condition("head_camera_shift", "the head camera moved on its mount by the level, in a random direction",

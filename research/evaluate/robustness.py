@@ -207,7 +207,8 @@ def markdown(summary: Sequence[dict], rows: Sequence[dict], command: str, rule: 
              f"Success: {rule}. SR with its 95% Wilson interval over all trials of the level (the screws pooled); "
              "CE = mean |tip - slot centre| where the trial ended, mm; p = exact McNemar test against the same "
              "model's nominal trials of the same seeds (paired). Each condition acts only on the closed-loop "
-             "trials; the networks were trained on the default world.", "", "## Conditions", "",
+             "trials; 'training saw' gives the default config's ranges (a network trained otherwise, e.g. "
+             "configs/paper_light.yaml, has its own in its run's config.yaml).", "", "## Conditions", "",
              "| condition | what a level changes | training saw |", "|---|---|---|"]
     lines += [f"| {name} | {CONDITIONS[name].about} | {CONDITIONS[name].training} |" for name in conditions]
     head = "| condition | level | screws | trials | " + " | ".join(f"{m} SR [95% CI] | {m} CE (mm) | {m} p"

@@ -29,6 +29,27 @@ class FoveaConfig:
 
 
 @dataclass
+class LightingConfig:
+    """How `scene.randomize_lighting` draws each group's lights (`research.sim.randomize`); the defaults are the
+    range every committed network was trained on. Widen it to train for light the defaults never show (the
+    robustness suite's light_intensity and light_direction conditions)."""
+
+    gain: list[float] = field(default_factory=lambda: [0.6, 1.3])  # factor on each light's diffuse and ambient
+    gain_draw: str = "uniform"  # "uniform" in the factor, or "log_uniform" (as often darker as brighter)
+    direction_jitter: float = 0.5  # each light direction's horizontal components +- this (unit-vector scale)
+    tint: float = 0.1  # per-channel colour factor 1 +- this
+
+    def check(self) -> None:
+        require(len(self.gain) == 2 and 0 < self.gain[0] <= self.gain[1], "scene.lighting.gain",
+                f"must be [low, high] with 0 < low <= high, got {self.gain}")
+        require(self.gain_draw in ("uniform", "log_uniform"), "scene.lighting.gain_draw",
+                f"must be 'uniform' or 'log_uniform', got {self.gain_draw!r}")
+        require(self.direction_jitter >= 0, "scene.lighting.direction_jitter",
+                f"must be >= 0, got {self.direction_jitter}")
+        require(0 <= self.tint < 1, "scene.lighting.tint", f"must be in [0, 1), got {self.tint}")
+
+
+@dataclass
 class SceneConfig:
     """The world: robot, cameras, screws, and what makes the task hard. Lengths in metres, angles in rad."""
 
@@ -62,6 +83,7 @@ class SceneConfig:
     head_pitch_range: float = 0.04  # uniform +- this, rad
     # Appearance.
     randomize_lighting: bool = True
+    lighting: LightingConfig = field(default_factory=LightingConfig)  # the ranges it draws from
     randomize_materials: bool = True
     clutter_objects: int = 4
     camera_noise_std: float = 3.0  # additive Gaussian pixel noise, in 0-255 units (research.sim.render)
@@ -91,4 +113,5 @@ class SceneConfig:
             require(getattr(self, key) >= 0, f"scene.{key}", f"must be >= 0, got {getattr(self, key)}")
         require(self.exposure_range < 1, "scene.exposure_range", f"must be < 1, got {self.exposure_range}")
         require(self.clutter_objects >= 0, "scene.clutter_objects", "must be >= 0")
+        self.lighting.check()
         self.fovea.check(self.image_scale)

@@ -20,14 +20,11 @@ import mujoco
 import numpy as np
 
 from research.sim import world
-from research.sim.config import SceneConfig
+from research.sim.config import LightingConfig, SceneConfig
 
 # Model fields that `apply` changes (the batched MJX model carries these per group).
 FIELDS = ("body_pos", "body_quat", "light_dir", "light_diffuse", "light_ambient", "mat_rgba", "geom_rgba",
           "geom_matid")
-LIGHT_DIR_JITTER = 0.5  # horizontal components of a light direction vary by +- this (unit vector scale)
-LIGHT_GAIN = (0.6, 1.3)  # diffuse intensity factor range
-LIGHT_TINT = 0.1  # per-channel colour factor 1 +- this
 MATERIAL_TINT = (0.75, 1.1)  # per-channel material colour factor range
 CLUTTER_AREA = ((0.25, 0.75), (-0.45, 0.35))  # (x, y) ranges on the bench, m
 CLUTTER_CLEARANCE = 0.13  # clutter stays this far (m, in x-y) from the nominal work point
@@ -133,13 +130,22 @@ def _sample_lights(cfg: SceneConfig, rng: np.random.Generator) -> dict[str, np.n
     diffuse = np.array([light["diffuse"] for light in nominal], float)
     ambient = np.array([light["ambient"] for light in nominal], float)
     if cfg.randomize_lighting:
-        dirs[:, :2] += _uniform(rng, LIGHT_DIR_JITTER, (len(nominal), 2))
-        gain = rng.uniform(*LIGHT_GAIN, size=(len(nominal), 1))
-        tint = 1.0 + _uniform(rng, LIGHT_TINT, (len(nominal), 3))
+        ranges = cfg.lighting
+        dirs[:, :2] += _uniform(rng, ranges.direction_jitter, (len(nominal), 2))
+        gain = light_gain(ranges, rng, (len(nominal), 1))
+        tint = 1.0 + _uniform(rng, ranges.tint, (len(nominal), 3))
         diffuse = np.clip(diffuse * gain * tint, 0.0, 1.0)
-        ambient = np.clip(ambient * rng.uniform(*LIGHT_GAIN, size=(len(nominal), 1)), 0.0, 1.0)
+        ambient = np.clip(ambient * light_gain(ranges, rng, (len(nominal), 1)), 0.0, 1.0)
     return dict(light_dir=dirs / np.linalg.norm(dirs, axis=1, keepdims=True), light_diffuse=diffuse,
                 light_ambient=ambient)
+
+
+def light_gain(ranges: LightingConfig, rng: np.random.Generator, size: tuple[int, ...]) -> np.ndarray:
+    """Factors on the lights' colours, drawn in `ranges.gain` uniformly in the factor or in its logarithm."""
+    low, high = ranges.gain
+    if ranges.gain_draw == "log_uniform":
+        return np.exp(rng.uniform(np.log(low), np.log(high), size=size))
+    return rng.uniform(low, high, size=size)
 
 
 def _sample_materials(cfg: SceneConfig, rng: np.random.Generator) -> dict:
