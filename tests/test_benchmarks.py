@@ -79,3 +79,10 @@ def test_tables_and_random_batches(benchmarks):
     assert batch["head_angles"].shape == (3, 2) and batch["label"].shape == (3, 3) and batch["weight"].sum() == 3
     again = common.random_batch(3, (6, 8), np.random.default_rng(0))
     assert all(np.array_equal(batch[k], again[k]) for k in batch)
+
+
+def test_determinism_flags_are_written_as_xla_reads_them(benchmarks):
+    flags = benchmarks("bench_determinism").xla_flags
+    assert flags("none") == ""
+    assert flags("xla_gpu_deterministic_ops=true") == "--xla_gpu_deterministic_ops=true"
+    assert flags("a=1, b=2") == "--a=1 --b=2"
