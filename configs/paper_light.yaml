@@ -7,8 +7,12 @@
 #   scene.lighting.gain=[0.6,1.3] scene.lighting.gain_draw=uniform scene.lighting.direction_jitter=0.5
 #   --conditions light_intensity light_direction" bash experiments/gpu/campaign.sh start configs/paper_light.yaml
 #   det_mph, then ... wait 580 until "campaign done". The overrides give the trials the default world's lights, so
-#   each level's trials are those of the default network's suite, seed by seed (pair them with
-#   results/robustness/paper-det_mph_trials.csv).
+#   each level's trials are those of the default network's suite, seed by seed. Back here, after collect.py
+#   (--run-root results/paper_light/runs) and copying the campaign's robustness/paper_light-det_mph_trials.csv to
+#   results/robustness/, the two side by side with a paired test per level:
+#   python experiments/robustness.py configs/robustness.yaml eval.trials=30 --run results/paper_rerun/runs/paper-det_mph
+#   --run results/paper_light/runs/paper_light-det_mph --from-trials results/robustness/paper-det_mph_trials.csv
+#   results/robustness/paper_light-det_mph_trials.csv --name paper_light
 # Machine: one H100 or H200. Time (H100): its validation file ~2 min, the training ~10 min, the suite's nominal and
 #   six lighting levels (630 trials) ~6 min.
 # Expected result: not yet run. The question: how much of the lighting levels' 50-88% it recovers, and what the wider

@@ -12,7 +12,9 @@ every point of a sweep config (runs/<name>-<point>/, each trialled under its poi
 <config name>-oracle. A level's trials are kept in the run directory (robustness/): a stopped suite goes on;
 --earlier takes the levels of an earlier report's trials file when its nominal trials are this run's.
 --from-trials FILE runs nothing: the report and the figure are re-made from FILE (a committed <name>_trials.csv),
-the models (for the stopping rule the report states) named as above.
+the models (for the stopping rule the report states) named as above. With one FILE per --run (each a suite of
+one network, e.g. a network trained otherwise beside the default one, trialled in the same worlds), the report
+sets them side by side, each file's trials under its run's label, with a paired test against the first.
 """
 
 from research.env import configure
@@ -46,12 +48,33 @@ def suite_models(args) -> tuple[str, list[robustness.Model]]:
         configs = [load_config(run / "config.yaml", args.overrides) for run in runs]
         names = [model_label(c) for c in configs]
         labels = names if len(set(names)) == len(names) else [run.name for run in runs]
+        if len(set(labels)) < len(labels):
+            raise ConfigError(f"--run: the run directories {[str(r) for r in runs]} share a name; the report labels "
+                              "each network by its model, else by its run directory's name")
         return "+".join(run.name for run in runs), [robustness.Model(label, c, run)
                                                     for label, c, run in zip(labels, configs, runs)]
     config = load_config(args.config, args.overrides)
     if config.eval.estimator != "oracle":
         raise ConfigError("name the networks (--sweep CONFIG or --run RUN_DIR), or give eval.estimator=oracle")
     return f"{config.name}-{model_label(config)}", [robustness.Model(model_label(config), config)]
+
+
+def trials_of(files: list[str], models: list[robustness.Model]) -> list[dict]:
+    """The rows of the trials file, or of one file per model (each of one network, relabelled as its model)."""
+    paths = [pathlib.Path(f) for f in files]
+    if len(paths) == 1:
+        return stats.read_rows(paths)
+    if len(paths) != len(models):
+        raise ConfigError(f"--from-trials: {len(paths)} files for {len(models)} models: give one file, or one per --run")
+    rows = []
+    for path, model in zip(paths, models):
+        mine = stats.read_rows([path])
+        labels = sorted({r["model"] for r in mine})
+        if len(labels) != 1:
+            raise ConfigError(f"--from-trials {path}: holds the trials of {labels or 'no model'}; side by side, each "
+                              "file must hold one network's")
+        rows += [{**r, "model": model.label} for r in mine]
+    return rows
 
 
 def main() -> None:
@@ -64,8 +87,9 @@ def main() -> None:
     p.add_argument("--earlier", default=None,
                    help="an earlier report's <name>_trials.csv: its levels are not run again if its nominal trials "
                         "of the model are this run's (the same network; e.g. after its run directory was lost)")
-    p.add_argument("--from-trials", default=None,
-                   help="a report's <name>_trials.csv: re-make its report and figure from it, running nothing")
+    p.add_argument("--from-trials", nargs="+", default=None,
+                   help="a report's <name>_trials.csv: re-make its report and figure from it, running nothing "
+                        "(or one such file per --run, each of one network: side by side)")
     args = p.parse_args()
     cli.one_line_refusals(args)
     if args.config is None or "=" in args.config:
@@ -76,13 +100,13 @@ def main() -> None:
     rule = robustness.stopping_rule(models)
     command = "python experiments/robustness.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     out = pathlib.Path(args.out)
-    trials = out / f"{name}_trials.csv"
+    trials = [out / f"{name}_trials.csv"]
     if args.from_trials:
         if args.earlier:
             sys.exit("error: --from-trials runs nothing: it takes no --earlier")
-        trials = pathlib.Path(args.from_trials)
-        rows = stats.read_rows([trials])
-        how = "Re-made from the trials file, no trial run"
+        rows = trials_of(args.from_trials, models)
+        trials = [pathlib.Path(f) for f in args.from_trials]
+        how = "Re-made from the trials file" + ("s" if len(trials) > 1 else "") + ", no trial run"
     else:
         start = time.perf_counter()
         rows = robustness.run_suite(models, levels, earlier=stats.read_rows([args.earlier]) if args.earlier else ())
@@ -92,10 +116,10 @@ def main() -> None:
                "earlier runs take no time)")
     out.mkdir(parents=True, exist_ok=True)
     if not args.from_trials:
-        trials.write_text(stats.to_csv(rows))
+        trials[0].write_text(stats.to_csv(rows))
     summary = robustness.summarize(rows)
     text = robustness.markdown(summary, rows, command, rule)
-    text += f"\n{how}. Every trial: `{trials.name}`. Figure: `{name}.png`.\n"
+    text += f"\n{how}. Every trial: {', '.join(f'`{t.name}`' for t in trials)}. Figure: `{name}.png`.\n"
     (out / f"{name}.md").write_text(text)
     print(plot_suite(summary, out / name, source=command))
     print(text)

@@ -2,6 +2,7 @@
 and a condition reaching the views the estimator gets through the evaluation's runner."""
 
 import csv
+import importlib.util
 import pathlib
 import shutil
 import subprocess
@@ -10,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from research.config import load_config
+from research.config import ConfigError, load_config
 from research.evaluate import robustness
 from research.evaluate.conditions import CONDITIONS
 from research.evaluate.estimators import Estimate
@@ -115,6 +116,45 @@ def test_levels_are_pooled_over_screws_and_tested_against_the_paired_nominal_tri
     assert level["p_mcnemar"] == pytest.approx(robustness.stats.mcnemar_exact(0, 4)) == pytest.approx(0.125)
     assert (level["sr_lo"], level["sr_hi"]) == pytest.approx(robustness.stats.wilson_interval(4, 8))
     assert other["p_mcnemar"] == "" and other["screws"] == "M3"
+
+
+def test_two_networks_side_by_side_are_tested_against_the_first_seed_by_seed():
+    """Network b wins the level's seeds 2 and 3 that a loses (both win 0 and 1 on both screws): the paired test
+    against a counts 4 discordant pairs, all for b; a, the first, has no such test; the report shows the column."""
+    def row(model, condition, level, screw, seed, success):
+        return {"model": model, "condition": condition, "level": level, "screw": screw, "seed": seed,
+                "success": success, "success_strict": False, "reason": "converged", "ce_mm": 1.0, "radial_mm": 0.1}
+
+    rows = [row(m, "nominal", "nominal", s, k, True) for m in "ab" for s in (4, 8) for k in range(4)]
+    rows += [row(m, "light_intensity", "x3", s, k, m == "b" or k < 2) for m in "ab" for s in (4, 8) for k in range(4)]
+    summary = robustness.summarize(rows)
+    by = {(s["model"], s["condition"]): s for s in summary}
+    assert by[("a", "light_intensity")]["p_vs_first"] == "" and by[("b", "nominal")]["p_vs_first"] == 1.0
+    assert by[("b", "light_intensity")]["p_vs_first"] == pytest.approx(robustness.stats.mcnemar_exact(4, 0))
+    assert by[("a", "light_intensity")]["p_mcnemar"] == pytest.approx(0.125)
+    text = robustness.markdown(summary, rows, "cmd", "rule")
+    assert "| b p vs a |" in text and "| light_intensity | x3 | M4/M8 | 8 | 50% [" in text
+
+
+def test_side_by_side_trials_files_hold_one_network_each(tmp_path):
+    """--from-trials with one file per --run relabels each file's trials as its run's network; a file of two
+    networks, or a count that does not match the runs, is refused by name."""
+    spec = importlib.util.spec_from_file_location("robustness_job", ROOT / "experiments" / "robustness.py")
+    job = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(job)
+    one = {"condition": "nominal", "level": "nominal", "screw": 4, "seed": 0, "success": True,
+           "success_strict": False, "reason": "converged", "ce_mm": 1.0, "radial_mm": 0.1}
+    files = []
+    for name, models in (("a", ["det_mph"]), ("b", ["det_mph"]), ("ab", ["x", "y"])):
+        files.append(tmp_path / f"{name}.csv")
+        files[-1].write_text(robustness.stats.to_csv([{**one, "model": m} for m in models]))
+    models = [robustness.Model(label, None) for label in ("paper-det_mph", "paper_light-det_mph")]
+    rows = job.trials_of([str(files[0]), str(files[1])], models)
+    assert [r["model"] for r in rows] == ["paper-det_mph", "paper_light-det_mph"]
+    with pytest.raises(ConfigError, match="ab.csv: holds the trials of"):
+        job.trials_of([str(files[0]), str(files[2])], models)
+    with pytest.raises(ConfigError, match="3 files for 2 models"):
+        job.trials_of([str(f) for f in files], models)
 
 
 class MeanBrightness:

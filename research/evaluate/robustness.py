@@ -162,24 +162,35 @@ def _as_text(rows: Sequence[dict]) -> str:
 
 
 def summarize(rows: Sequence[dict]) -> list[dict]:
-    """Per (model, condition, level), in the rows' order, pooled over the screws: `stats.summarize`'s columns
-    and, against the model's nominal trials of the same screws and seeds, the exact McNemar p-value (empty for
-    the nominal rows and where no seed is shared, e.g. an untrained screw size)."""
+    """Per (model, condition, level), in the rows' order, pooled over the screws: `stats.summarize`'s columns;
+    `p_mcnemar`, the exact McNemar p-value against the model's nominal trials of the same screws and seeds
+    (empty for the nominal rows and where no seed is shared, e.g. an untrained screw size); and `p_vs_first`,
+    the same test against the first model's trials of this level, seed by seed (empty for the first model)."""
     groups = list(dict.fromkeys((r["model"], r["condition"], r["level"]) for r in rows))
+    first_model = groups[0][0] if groups else ""
     out = []
     for model, condition, level in groups:
         mine = [r for r in rows if (r["model"], r["condition"], r["level"]) == (model, condition, level)]
         pooled = stats.summarize([{**r, "screw": 0} for r in mine])[0]
-        nominal = {(int(r["screw"]), int(r["seed"])): bool(r["success"]) for r in rows
-                   if r["model"] == model and r["condition"] == NOMINAL.condition}
-        pairs = [(bool(r["success"]), nominal[(int(r["screw"]), int(r["seed"]))]) for r in mine
-                 if (int(r["screw"]), int(r["seed"])) in nominal]
-        p = "" if condition == NOMINAL.condition or not pairs else stats.mcnemar_exact(
-            sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs))
+        nominal = [r for r in rows if r["model"] == model and r["condition"] == NOMINAL.condition]
+        first = [r for r in rows if (r["model"], r["condition"], r["level"]) == (first_model, condition, level)]
         screws = "/".join(f"M{s}" for s in sorted({int(r["screw"]) for r in mine}))
         out.append({"model": model, "condition": condition, "level": level, "screws": screws,
-                    **{k: v for k, v in pooled.items() if k not in ("model", "screw")}, "p_mcnemar": p})
+                    **{k: v for k, v in pooled.items() if k not in ("model", "screw")},
+                    "p_mcnemar": "" if condition == NOMINAL.condition else _paired_p(mine, nominal),
+                    "p_vs_first": "" if model == first_model else _paired_p(mine, first)})
     return out
+
+
+def _paired_p(rows: Sequence[dict], others: Sequence[dict]) -> float | str:
+    """The exact McNemar p-value of `rows`' successes against those of `others` with the same (screw, seed);
+    '' where none is shared."""
+    theirs = {(int(r["screw"]), int(r["seed"])): bool(r["success"]) for r in others}
+    pairs = [(bool(r["success"]), theirs[(int(r["screw"]), int(r["seed"]))]) for r in rows
+             if (int(r["screw"]), int(r["seed"])) in theirs]
+    if not pairs:
+        return ""
+    return stats.mcnemar_exact(sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs))
 
 
 def stopping_rule(models: Sequence[Model]) -> str:
@@ -206,14 +217,18 @@ def markdown(summary: Sequence[dict], rows: Sequence[dict], command: str, rule: 
     lines = [f"# Robustness: {', '.join(models)}", "", f"Made by `{command}`.", "",
              f"Success: {rule}. SR with its 95% Wilson interval over all trials of the level (the screws pooled); "
              "CE = mean |tip - slot centre| where the trial ended, mm; p = exact McNemar test against the same "
-             "model's nominal trials of the same seeds (paired). Each condition acts only on the closed-loop "
+             "model's nominal trials of the same seeds (paired)"
+             + ("; p vs: the same test of a model against the first at the same level, seed by seed" if len(models) > 1
+                else "") + ". Each condition acts only on the closed-loop "
              "trials; 'training saw' gives the default config's ranges (a network trained otherwise, e.g. "
              "configs/paper_light.yaml, has its own in its run's config.yaml).", "", "## Conditions", "",
              "| condition | what a level changes | training saw |", "|---|---|---|"]
     lines += [f"| {name} | {CONDITIONS[name].about} | {CONDITIONS[name].training} |" for name in conditions]
-    head = "| condition | level | screws | trials | " + " | ".join(f"{m} SR [95% CI] | {m} CE (mm) | {m} p"
-                                                                    for m in models) + " |"
-    lines += ["", "## SR and CE per condition and level", "", head, "|" + "---|" * (4 + 3 * len(models))]
+    versus = [f"{m} p vs {models[0]}" for m in models[1:]]  # each later model against the first, seed by seed
+    head = "| condition | level | screws | trials | " + " | ".join(
+        [f"{m} SR [95% CI] | {m} CE (mm) | {m} p" for m in models] + versus) + " |"
+    lines += ["", "## SR and CE per condition and level", "", head,
+              "|" + "---|" * (4 + 3 * len(models) + len(versus))]
     by_key = {(s["model"], s["condition"], s["level"]): s for s in summary}
     for condition, level in dict.fromkeys((s["condition"], s["level"]) for s in summary):
         first = next(s for s in summary if (s["condition"], s["level"]) == (condition, level))
@@ -222,6 +237,9 @@ def markdown(summary: Sequence[dict], rows: Sequence[dict], command: str, rule: 
             s = by_key.get((m, condition, level))
             cells += ["-"] * 3 if s is None else [_sr(s), f"{s['ce_mean_mm']:.2f} ± {s['ce_std_mm']:.2f}",
                                                   "-" if s["p_mcnemar"] == "" else f"{s['p_mcnemar']:.2g}"]
+        for m in models[1:]:
+            s = by_key.get((m, condition, level))
+            cells.append("-" if s is None or s["p_vs_first"] == "" else f"{s['p_vs_first']:.2g}")
         lines.append(f"| {condition} | {level} | {first['screws']} | {first['trials']} | " + " | ".join(cells) + " |")
     per_screw = []
     for condition, level in dict.fromkeys((r["condition"], r["level"]) for r in rows):
