@@ -276,3 +276,28 @@ def test_collect_routes_each_configs_runs_to_its_own_run_root(tmp_path):
                                                                           "paper_ablation_heads-heads1.lock"]
     refused = run("gpu/collect.py", archive, "--route", "paper_ablation_heads")
     assert refused.returncode == 1 and "write CONFIG=DIR" in refused.stderr
+
+
+def test_collecting_another_campaign_keeps_the_earlier_campaigns_folder(tmp_path):
+    """Two waits of one campaign replace its campaign/ folder in place; a second campaign's archive moves the
+    first's aside to campaign.1/ (its driver log and suite reports are not lost)."""
+    import tarfile
+
+    def archive(name: str, command: str, log: str) -> pathlib.Path:
+        made = tmp_path / name / "campaign" / "logs"
+        made.mkdir(parents=True)
+        (made.parent / "driver.log").write_text(f"[campaign] {command} from 17:05:12\n{log}")
+        (made / "run.txt").write_text(log)
+        path = tmp_path / f"{name}.tar.gz"
+        with tarfile.open(path, "w:gz") as tar:
+            tar.add(made.parent, arcname="campaign")
+        return path
+
+    first = [archive("a1", "configs/paper.yaml det_mph", "running"), archive("a2", "configs/paper.yaml det_mph", "done")]
+    second = archive("b", "configs/paper_ablation_heads.yaml heads6", "heads6")
+    for path in (*first, second):
+        assert run("gpu/collect.py", path, "--run-root", tmp_path / "runs").returncode == 0
+    runs = tmp_path / "runs"
+    assert sorted(p.name for p in runs.iterdir()) == ["campaign", "campaign.1"]
+    assert (runs / "campaign.1" / "logs" / "run.txt").read_text() == "done"
+    assert "heads6" in (runs / "campaign" / "driver.log").read_text()

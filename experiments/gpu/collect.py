@@ -8,7 +8,8 @@ Afterwards `python experiments/reproduce.py configs/paper.yaml` finds every poin
 results/paper/ from these files (it trains and evaluates nothing again). The trajectories (trajectories.csv, 2-6 MB
 a point) are kept gzipped (trajectories.csv.gz; the readers take either), an evaluation's with 6 significant digits
 (`rounded_csv`: a fifth of the size in all): results travel with every device call, which carries at most 64 MiB.
-A finished evaluation replaces the eval/partial/ rows an earlier call brought while it ran. --route sends the run
+A finished evaluation replaces the eval/partial/ rows an earlier call brought while it ran; an earlier campaign's
+campaign/ folder (its driver log, logs and suite reports) is kept as campaign.N/ when another campaign's arrives. --route sends the run
 directories of a config (CONFIG-<point>/) to their own run root, for a campaign over several configs (e.g. paper_ablation_heads=results/ablations_paper/runs).
 A device_cache.tar.gz beside an archive (campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz,
 for the next machine's last stage call. Network parts beside an archive (campaign.sh's NETWORKS=1: RUN.npz.partNN
@@ -64,6 +65,7 @@ def main() -> None:
             members = tar.getmembers()
             for root, chosen in destinations(members, pathlib.Path(args.run_root), routes).items():
                 root.mkdir(parents=True, exist_ok=True)
+                keep_earlier_campaign(root, tar, chosen)
                 tar.extractall(root, members=chosen, filter="data")
                 for member in chosen:
                     path = pathlib.PurePosixPath(member.name)
@@ -102,6 +104,24 @@ def root_of(top: str, run_root: pathlib.Path, routes: dict[str, pathlib.Path]) -
     """The run root of a run directory (or lock file) named `top` (CONFIG-<point>...): its config's route, else
     `run_root`."""
     return next((folder for name, folder in routes.items() if top.startswith(f"{name}-")), run_root)
+
+
+def keep_earlier_campaign(root: pathlib.Path, tar: tarfile.TarFile, members: list[tarfile.TarInfo]) -> None:
+    """Move `root`/campaign/ (an earlier campaign's driver log, logs and suite reports) aside to campaign.N/ (the
+    next free N) when this archive brings another campaign's, told by the driver log's first line (the command
+    and its start time); a later call of the same campaign replaces it in place."""
+    log = root / "campaign" / "driver.log"
+    incoming = next((m for m in members if m.name == "campaign/driver.log"), None)
+    if incoming is None or not log.is_file():
+        return
+    first = lambda text: text.splitlines()[0] if text.strip() else ""  # noqa: E731
+    if first(tar.extractfile(incoming).read().decode()) == first(log.read_text()):
+        return
+    n = 1
+    while (root / f"campaign.{n}").exists():
+        n += 1
+    (root / "campaign").rename(root / f"campaign.{n}")
+    print(f"{root / 'campaign'}: an earlier campaign's, kept as {root / f'campaign.{n}'}")
 
 
 def drop_stale_partials(root: pathlib.Path, members: list[tarfile.TarInfo]) -> None:
