@@ -83,6 +83,19 @@ def test_configs_run_one_after_the_other_and_a_failed_training_gets_no_closed_lo
     assert (tree / "runs" / "campaign" / "logs" / "b-q1-eval.txt").exists()  # each log named by config and point
 
 
+def test_a_new_campaign_starts_its_record_empty(tree):
+    """A second campaign on the same machine packs its own logs and suite reports, not the first's (those came
+    back with the first's last wait)."""
+    assert campaign(tree, "start", "configs/a.yaml", "p1", ROBUSTNESS="configs/suite.yaml").returncode == 0
+    assert "campaign done" in campaign(tree, "wait", "60").stdout
+    assert campaign(tree, "start", "configs/b.yaml", "q1").returncode == 0
+    assert "campaign done" in campaign(tree, "wait", "60").stdout
+    with tarfile.open(tree / "out" / "campaign.tar.gz") as archive:
+        names = archive.getnames()
+    assert "campaign/logs/b-q1-train.txt" in names
+    assert not [n for n in names if n.startswith(("campaign/logs/a-", "campaign/robustness"))], names
+
+
 def test_a_config_without_points_or_a_missing_config_is_refused_before_anything_starts(tree):
     for args, message in ((["configs/a.yaml", "configs/b.yaml", "q1"], "name at least one point of configs/a.yaml"),
                           (["configs/a.yaml", "p1", "configs/b.yaml"], "name at least one point of configs/b.yaml"),

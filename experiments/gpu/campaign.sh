@@ -179,6 +179,8 @@ case "${1:-}" in
     done
     if [ -f "$home/pid" ] && kill -0 "$(cat "$home/pid")" 2>/dev/null; then echo "campaign already running"; exit 0; fi
     rm -f "$home/done"
+    # A new campaign's record starts empty (an earlier one's came back with its last wait); unsent network parts stay.
+    rm -rf "$home/logs" "$home/robustness"; mkdir -p "$home/logs"
     for arg in "$@"; do [[ $arg == *.yaml ]] && basename "$arg" .yaml; done > "$home/names"
     setsid nohup bash "$0" drive "$@" > "$home/driver.log" 2>&1 < /dev/null & echo $! > "$home/pid"
     echo "campaign started (pid $(cat "$home/pid")): $*" ;;
