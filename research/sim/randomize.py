@@ -132,15 +132,15 @@ def _sample_lights(cfg: SceneConfig, rng: np.random.Generator) -> dict[str, np.n
     if cfg.randomize_lighting:
         ranges = cfg.lighting
         dirs[:, :2] += _uniform(rng, ranges.direction_jitter, (len(nominal), 2))
-        gain = light_gain(ranges, rng, (len(nominal), 1))
+        gain = _light_gain(ranges, rng, (len(nominal), 1))
         tint = 1.0 + _uniform(rng, ranges.tint, (len(nominal), 3))
         diffuse = np.clip(diffuse * gain * tint, 0.0, 1.0)
-        ambient = np.clip(ambient * light_gain(ranges, rng, (len(nominal), 1)), 0.0, 1.0)
+        ambient = np.clip(ambient * _light_gain(ranges, rng, (len(nominal), 1)), 0.0, 1.0)
     return dict(light_dir=dirs / np.linalg.norm(dirs, axis=1, keepdims=True), light_diffuse=diffuse,
                 light_ambient=ambient)
 
 
-def light_gain(ranges: LightingConfig, rng: np.random.Generator, size: tuple[int, ...]) -> np.ndarray:
+def _light_gain(ranges: LightingConfig, rng: np.random.Generator, size: tuple[int, ...]) -> np.ndarray:
     """Factors on the lights' colours, drawn in `ranges.gain` uniformly in the factor or in its logarithm."""
     low, high = ranges.gain
     if ranges.gain_draw == "log_uniform":
