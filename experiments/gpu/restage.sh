@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(git rev-parse --show-toplevel)"
 [ -f .device/STAGES ] || { echo "restage.sh: no .device/STAGES: run ../shared/device/pack.sh first" >&2; exit 1; }
 tree=$(git ls-files -z | xargs -0 stat -c %s | awk '{s += $1} END {print s}')
-extra=$(du -cb .gl .device_cache 2>/dev/null | tail -n 1 | cut -f 1)  # they ride with the last stage
+extra=$( (du -cb .gl .device_cache 2>/dev/null || true) | tail -n 1 | cut -f 1)  # they ride with the last stage (either may be absent)
 limit=$(( 60 * 1024 * 1024 - tree - ${extra:-0} ))  # 4 MiB to spare (a call of 44 MiB + 20.6 MB was refused)
 (( limit >= 8 * 1024 * 1024 )) || { echo "restage.sh: the working tree ($tree bytes) leaves no room for a stage" >&2; exit 1; }
 
