@@ -256,7 +256,8 @@ def test_a_finished_evaluation_collected_after_a_running_one_leaves_no_partial_r
 
 def test_collect_routes_each_configs_runs_to_its_own_run_root(tmp_path):
     """A campaign over two configs comes back as one archive: --route puts each config's run directories where
-    its results are made; the campaign's own logs and unrouted runs go to --run-root."""
+    its results are made; the campaign's own logs and unrouted runs go to --run-root; the device's lock files stay
+    behind."""
     import tarfile
 
     made = tmp_path / "made"
@@ -272,8 +273,7 @@ def test_collect_routes_each_configs_runs_to_its_own_run_root(tmp_path):
                "--route", f"paper_ablation_heads={tmp_path / 'ablations'}")
     assert done.returncode == 0, done.stderr
     assert sorted(p.name for p in (tmp_path / "paper").iterdir()) == ["campaign", "paper-det_sph"]
-    assert sorted(p.name for p in (tmp_path / "ablations").iterdir()) == ["paper_ablation_heads-heads1",
-                                                                          "paper_ablation_heads-heads1.lock"]
+    assert sorted(p.name for p in (tmp_path / "ablations").iterdir()) == ["paper_ablation_heads-heads1"]  # no lock
     refused = run("gpu/collect.py", archive, "--route", "paper_ablation_heads")
     assert refused.returncode == 1 and "write CONFIG=DIR" in refused.stderr
 

@@ -92,16 +92,19 @@ def parse_routes(routes: list[str]) -> dict[str, pathlib.Path]:
 
 def destinations(members: list[tarfile.TarInfo], run_root: pathlib.Path,
                  routes: dict[str, pathlib.Path]) -> dict[pathlib.Path, list[tarfile.TarInfo]]:
-    """The archive's members by the run root each goes to: a run directory CONFIG-<point>/ (or its lock file) to
-    its config's route, everything else (campaign/, unrouted configs' runs) to `run_root`."""
+    """The archive's members by the run root each goes to: a run directory CONFIG-<point>/ to its config's route,
+    everything else (campaign/, unrouted configs' runs) to `run_root`. Lock files stay behind: they marked a job
+    running on the device and mean nothing here."""
     chosen: dict[pathlib.Path, list[tarfile.TarInfo]] = {}
     for member in members:
+        if member.name.endswith(".lock"):
+            continue
         chosen.setdefault(root_of(pathlib.PurePosixPath(member.name).parts[0], run_root, routes), []).append(member)
     return chosen
 
 
 def root_of(top: str, run_root: pathlib.Path, routes: dict[str, pathlib.Path]) -> pathlib.Path:
-    """The run root of a run directory (or lock file) named `top` (CONFIG-<point>...): its config's route, else
+    """The run root of a run directory named `top` (CONFIG-<point>...): its config's route, else
     `run_root`."""
     return next((folder for name, folder in routes.items() if top.startswith(f"{name}-")), run_root)
 
