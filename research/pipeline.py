@@ -35,9 +35,10 @@ def _key(fields: dict) -> str:
 
 def _hashed(config: Config, section: str) -> dict:
     """The entries of one config section that determine a stage's result (all but `NOT_HASHED`, `train.online`
-    unless the training is online, `scene.fovea` unless it has a size, `scene.lighting` unless it differs from
-    the default ranges, and `data.splits` while it names them all)."""
+    unless the training is online, `train.micro_batches` while 1, `scene.fovea` unless it has a size,
+    `scene.lighting` unless it differs from the default ranges, and `data.splits` while it names them all)."""
     skip = (*NOT_HASHED.get(section, ()), *(("online",) if section == "train" and config.train.source == "file" else ()),
+            *(("micro_batches",) if section == "train" and config.train.micro_batches == 1 else ()),
             *(("fovea",) if section == "scene" and config.scene.fovea.size == 0 else ()),
             *(("lighting",) if section == "scene" and config.scene.lighting == LightingConfig() else ()),
             *(("splits",) if section == "data" and tuple(config.data.splits) == ALL_SPLITS else ()))
@@ -135,9 +136,9 @@ def run_point(config: Config, force: bool = False, until: str = "eval") -> dict:
     if not summary:
         data = ensure_dataset(config)
         out = point_dir(config) / "eval"
+        offline = offline_errors(config, data, out / "predictions.csv")  # first: the marker follows the trials at once
         summary = evaluate(config, point_dir(config), out)
-        summary["offline"] = offline_errors(config, data, out / "predictions.csv")
-        mark_done(config, "eval", summary)
+        mark_done(config, "eval", {**summary, "offline": offline})
         summary = stage_done(config, "eval")
     return summary
 

@@ -384,6 +384,39 @@ def test_benchmark_weight_scales_only_the_benchmarks_in_the_train_loss(dataset):
     assert max(np.abs(a - b).max() for a, b in zip(weighted, one_step(1.0))) > 1e-4
 
 
+def test_micro_batches_give_the_whole_batchs_step(dataset):
+    """train.micro_batches: a step over 2 or 3 micro-batches (padding rows and benchmark weights unevenly shared
+    between them, augmentation and shifts on) updates the parameters as the whole batch's step does and sums the
+    same metrics, up to float summation order (dropout off: its masks are drawn per micro-batch)."""
+    cfg = load_config(None, [*SMALL, "model.dropout=0.0"])
+    mesh = data_mesh(jax.local_devices()[:1])
+    batch = padded(next(Dataset.open(dataset).batches("train", 9, shuffle=False)), 12)  # 3 padding rows at the end
+    graphdef, params = nnx.split(registry.build(cfg.model, (H, W), registry.init_rngs(cfg.seed)))
+    params = jax.tree.map(np.array, params)
+    tx = make_optimizer(cfg.train, 1000)
+
+    def one_step(m):
+        s = Steps(graphdef, head_spec(cfg.model), tx, cfg.train.loss_k, True, jax_key(0, "noise"), mesh, 2, 0.25, m)
+        p, _, sums = s.train(s.replicate(params), s.replicate(tx.init(params)), s.shard_batch(batch), np.int32(0))
+        return [np.asarray(x) for x in jax.tree.leaves(p)], jax.tree.map(np.asarray, sums)
+
+    (whole, whole_sums), initial = one_step(1), jax.tree.leaves(params)
+    assert max(np.abs(a - b).max() for a, b in zip(whole, initial)) > 1e-5  # the step moves the parameters
+    for m in (2, 3):
+        split, split_sums = one_step(m)
+        for a, b in zip(split, whole):
+            np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6)
+        for key in whole_sums:
+            np.testing.assert_allclose(split_sums[key], whole_sums[key], rtol=1e-4, atol=1e-5)
+
+
+def test_micro_batches_that_do_not_divide_the_batch_are_refused():
+    with pytest.raises(ConfigError, match="train.micro_batches"):
+        load_config(None, ["train.batch_size=32", "train.micro_batches=3"])
+    with pytest.raises(ConfigError, match="train.micro_batches"):
+        load_config(None, ["train.micro_batches=0"])
+
+
 @pytest.mark.parametrize("value", ["-1", "inf", "nan"])
 def test_a_negative_or_nonfinite_benchmark_weight_is_refused(value):
     with pytest.raises(ConfigError, match="train.benchmark_weight"):

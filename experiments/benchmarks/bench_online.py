@@ -74,7 +74,8 @@ def measure(config, rounds: int, steps_only: int) -> dict:
                          fovea=config.scene.fovea.size > 0)  # as the trainer builds it
     graphdef, params = nnx.split(net)
     steps = Steps(graphdef, head_spec(config.model), tx, config.train.loss_k, config.train.augment,
-                  jax_key(config.seed, "noise"), mesh, config.train.shift_pixels)
+                  jax_key(config.seed, "noise"), mesh, config.train.shift_pixels, config.train.benchmark_weight,
+                  config.train.micro_batches)
     state = [steps.replicate(params), steps.replicate(tx.init(params))]
     phase("source and model built")
 

@@ -67,7 +67,7 @@ class TrainSteps:
         tx = make_optimizer(config.train, 1000)
         self.steps = Steps(self.graphdef, self.spec, tx, config.train.loss_k, config.train.augment,
                            jax_key(config.seed, "noise"), data_mesh(jax.local_devices()),
-                           config.train.shift_pixels)
+                           config.train.shift_pixels, micro_batches=config.train.micro_batches)
         self.state = {"params": self.steps.replicate(params), "opt": self.steps.replicate(tx.init(params))}
         self.data = self.steps.shard_batch(random_batch(batch, shape, np.random.default_rng(0), fovea))
 

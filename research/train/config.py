@@ -33,6 +33,10 @@ class TrainConfig:
     benchmark_weight: float = 1.0
     augment: bool = True  # small photometric augmentation of training images
     shift_pixels: int = 0  # random translation of each training image by up to this many pixels per axis
+    # Each train step's batch as this many micro-batches, their gradients summed before the one update (the same
+    # step as the whole batch's but for the dropout masks and float summation order): the activations of one
+    # micro-batch at a time, for inputs whose whole batch does not fit the device (640x480 at batch 256).
+    micro_batches: int = 1
     eval_every: int = 1  # epochs between validation passes
     checkpoint_every: int = 1  # epochs between checkpoints (and after the last); a resume repeats the epochs since
     prefetch: int = 2  # batches prepared ahead of the device
@@ -60,6 +64,8 @@ class TrainConfig:
         require(0 <= self.benchmark_weight < float("inf"), "train.benchmark_weight",
                 f"must be a finite number >= 0, got {self.benchmark_weight}")
         require(self.shift_pixels >= 0, "train.shift_pixels", f"must be >= 0, got {self.shift_pixels}")
+        require(self.micro_batches >= 1 and self.batch_size % self.micro_batches == 0, "train.micro_batches",
+                f"must be >= 1 and divide train.batch_size ({self.batch_size}), got {self.micro_batches}")
         require(self.eval_every >= 1, "train.eval_every", "must be >= 1")
         require(self.checkpoint_every >= 1, "train.checkpoint_every", "must be >= 1")
         require(self.prefetch >= 0, "train.prefetch", "must be >= 0")

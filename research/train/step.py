@@ -8,6 +8,9 @@ and weight (B,) (0 marks padding, so every batch has one shape and compiles once
 fovea_head, fovea_torso uint8 (B, S, S, 3) and fovea_centre (B, 4) (`research.data.schema.FOVEA_INPUTS`), each
 window augmented as its camera's view is. The train step's loss
 weighs the benchmark samples by `benchmark_weight` on top (`train.benchmark_weight`); its metrics do not.
+With `micro_batches` > 1 the augmented batch is cut into that many equal micro-batches run one after the other
+(`jax.lax.scan`), each loss normalised by the whole batch's weight so that their gradients sum to the whole
+batch's; only one micro-batch's activations are alive at a time (`train.micro_batches`).
 """
 
 from __future__ import annotations
@@ -64,13 +67,13 @@ class Steps:
 
     def __init__(self, graphdef: nnx.GraphDef, spec: HeadSpec, tx: optax.GradientTransformation, k: float,
                  augment_images: bool, noise_key: jax.Array, mesh: Mesh, shift_pixels: int = 0,
-                 benchmark_weight: float = 1.0):
+                 benchmark_weight: float = 1.0, micro_batches: int = 1):
         self.mesh = mesh
         self.replicated = NamedSharding(mesh, PartitionSpec())
         self.split = NamedSharding(mesh, PartitionSpec("data"))
         self._graphdef, self._spec, self._tx, self._k = graphdef, spec, tx, k
         self._augment, self._noise_key, self._shift = augment_images, noise_key, shift_pixels
-        self._benchmark_weight = benchmark_weight
+        self._benchmark_weight, self._micro_batches = benchmark_weight, micro_batches
         self.train = jax.jit(self._train, donate_argnums=(0, 1),
                              out_shardings=(self.replicated, self.replicated, self.replicated))
         self.eval = jax.jit(self._eval, out_shardings=self.replicated)
@@ -118,13 +121,43 @@ class Steps:
                 keys = [*jax.random.split(jax.random.fold_in(key, 2)), *jax.random.split(jax.random.fold_in(key, 3))]
                 images = {name: random_shift(images[name], keys[i], self._shift)
                           for i, name in enumerate(IMAGE_KEYS) if name in images}
-        grad_fn = jax.value_and_grad(self._forward, has_aux=True)
-        (_, (out, terms)), grads = grad_fn(params, batch, jax.random.fold_in(key, 0), images,
-                                           self._loss_weight(batch))
+        if self._micro_batches == 1:
+            grad_fn = jax.value_and_grad(self._forward, has_aux=True)
+            (_, (out, terms)), grads = grad_fn(params, batch, jax.random.fold_in(key, 0), images,
+                                               self._loss_weight(batch))
+            sums = metrics.batch_sums(out, terms, batch["label"], batch["weight"], self._spec, self._k)
+        else:
+            grads, sums = self._micro_batch_grads(params, batch, images, jax.random.fold_in(key, 0))
         with jax.named_scope("optimizer"):
             updates, opt_state = self._tx.update(grads, opt_state, params)
             params = optax.apply_updates(params, updates)
-        return params, opt_state, metrics.batch_sums(out, terms, batch["label"], batch["weight"], self._spec, self._k)
+        return params, opt_state, sums
+
+    def _micro_batch_grads(self, params: nnx.State, batch: dict, images: dict, dropout_key: jax.Array):
+        """The whole batch's loss gradient and metric sums, from `micro_batches` slices of (`batch`, its augmented
+        `images`) one after the other: each slice's weighted mean loss rescaled to its share of the batch's weight."""
+        m, weight = self._micro_batches, self._loss_weight(batch)
+        if weight.shape[0] % m:
+            raise ValueError(f"a batch of {weight.shape[0]} rows cannot be cut into {m} equal micro-batches "
+                             "(train.micro_batches must divide the batch size)")
+        total = jnp.maximum(jnp.sum(weight), 1.0)
+        cut = lambda x: x.reshape(m, x.shape[0] // m, *x.shape[1:])  # noqa: E731
+        slices = jax.tree.map(cut, ({k: batch[k] for k in batch if k not in IMAGE_KEYS}, images, weight))
+
+        def share(p, part, part_images, part_weight, k):  # this slice's part of the batch's weighted mean loss
+            loss, aux = self._forward(p, part, k, part_images, part_weight)
+            return loss * jnp.maximum(jnp.sum(part_weight), 1.0) / total, aux
+
+        def one(grads, xs):
+            (part, part_images, part_weight), i = xs
+            (_, (out, terms)), g = jax.value_and_grad(share, has_aux=True)(
+                params, part, part_images, part_weight, jax.random.fold_in(dropout_key, i))
+            sums = metrics.batch_sums(out, terms, part["label"], part["weight"], self._spec, self._k)
+            return jax.tree.map(jnp.add, grads, g), sums
+
+        zeros = jax.tree.map(jnp.zeros_like, params)
+        grads, sums = jax.lax.scan(one, zeros, (slices, jnp.arange(m)))
+        return grads, jax.tree.map(lambda x: jnp.sum(x, axis=0), sums)
 
     def _eval(self, params: nnx.State, batch: dict):
         images = {name: batch[name] for name in IMAGE_KEYS if name in batch}

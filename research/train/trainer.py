@@ -217,7 +217,7 @@ def _train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
                                                 fovea=config.scene.fovea.size > 0))
     tx = make_optimizer(cfg, cfg.epochs * epoch_steps)
     steps = Steps(graphdef, head_spec(config.model), tx, cfg.loss_k, cfg.augment, jax_key(config.seed, "noise"), mesh,
-                  cfg.shift_pixels, cfg.benchmark_weight)
+                  cfg.shift_pixels, cfg.benchmark_weight, cfg.micro_batches)
     source = FileSource(ds, config, steps) if cfg.source == "file" else OnlineTrainSource(config, steps)
     params = steps.replicate(params)
     opt_state = steps.replicate(tx.init(params))
