@@ -48,6 +48,22 @@ def chosen_points(points: list, names: list[str] | None, config: str) -> list:
     return [(name, by_name[name]) for name in names]
 
 
+def evaluated(name: str, config, path: str) -> dict:
+    """A point's evaluation summary: its eval_done.json, or, where only that marker is missing, the summary of a
+    closed loop that ran all its trials (eval/summary.json; without the open-loop test error, which a GPU call cut
+    short did not bring back: said on stderr)."""
+    done, closed = point_dir(config) / "eval_done.json", point_dir(config) / "eval" / "summary.json"
+    if done.exists():
+        return json.loads(done.read_text())
+    expected = config.eval.trials * len(config.scene.screws)
+    if closed.exists() and json.loads(closed.read_text()).get("trials") == expected:
+        print(f"note: point '{name}': {done} missing, but its closed loop ran all {expected} trials: shown without "
+              "its open-loop test error", file=sys.stderr)
+        return json.loads(closed.read_text())
+    sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first "
+             f"(or `sweep.py {path} --collect` to adopt finished twins), or leave it out with --points")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("figure", choices=["fig5", "ablation", "dataset", "training", "samples"])
@@ -70,11 +86,7 @@ def main() -> None:
         points = chosen_points(sweep_configs(args.config, args.overrides), args.points, args.config)
         rows, offline, trials = [], {}, {}
         for name, config in points:
-            done = point_dir(config) / "eval_done.json"
-            if not done.exists():
-                sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first "
-                         f"(or `sweep.py {args.config} --collect` to adopt finished twins), or leave it out with --points")
-            summary = json.loads(done.read_text())
+            summary = evaluated(name, config, args.config)
             trials[name] = stats.read_rows([point_dir(config) / "eval" / "trials.csv"])
             rows += [{"point": name, **r, **{f"offline_{k}": v for k, v in summary.get("offline", {}).items()}}
                      for r in stats.summarize(trials[name])]

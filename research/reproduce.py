@@ -215,10 +215,13 @@ def write_estimation_errors(tables: dict[str, estimation_error.ModelErrors], ste
 
 
 def point_errors(config: Config) -> estimation_error.ModelErrors:
-    """`estimation_error.model_errors` of one evaluated point, from its eval directory's CSV files."""
+    """`estimation_error.model_errors` of one evaluated point, from its eval directory's CSV files (a point whose
+    open-loop predictions never came back from the GPU has closed-loop rows only)."""
     eval_dir = point_dir(config) / "eval"
-    return estimation_error.model_errors(
-        *(files.read_csv(eval_dir / f"{name}.csv") for name in ("predictions", "trajectories", "trials")))
+    predictions = files.read_csv(eval_dir / "predictions.csv") if files.csv_file(eval_dir / "predictions.csv").is_file() \
+        else []
+    return estimation_error.model_errors(predictions, *(files.read_csv(eval_dir / f"{name}.csv")
+                                                        for name in ("trajectories", "trials")))
 
 
 def _paper(s: dict) -> tuple[int, float, float] | None:

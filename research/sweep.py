@@ -158,17 +158,18 @@ def _run_in_processes(points: list[tuple[str, Config]], force: bool,
 
 
 def write_table(rows: list[dict], path: pathlib.Path, preamble: str = "") -> None:
-    """Rows as CSV at `path` (.csv) and a Markdown table beside it (.md), after `preamble` (Markdown)."""
+    """Rows as CSV at `path` (.csv) and a Markdown table beside it (.md), after `preamble` (Markdown). The columns
+    are every row's keys in the order they first appear; a row without one leaves its cell empty."""
     path.parent.mkdir(parents=True, exist_ok=True)
     if not rows:
         return
-    keys = list(rows[0])
+    keys = list(dict.fromkeys(k for r in rows for k in r))
     with open(path.with_suffix(".csv"), "w", newline="") as f:
-        writer = csv.DictWriter(f, keys)
+        writer = csv.DictWriter(f, keys, restval="")
         writer.writeheader()
         writer.writerows(rows)
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    lines += ["| " + " | ".join(_fmt(r[k]) for k in keys) + " |" for r in rows]
+    lines += ["| " + " | ".join(_fmt(r.get(k, "")) for k in keys) + " |" for r in rows]
     path.with_suffix(".md").write_text((preamble.rstrip() + "\n\n" if preamble else "") + "\n".join(lines) + "\n")
 
 

@@ -311,6 +311,31 @@ def test_the_ablation_figure_draws_the_named_points_only(tiny_sweep, tmp_path):
     assert refused.returncode == 1 and "has no point det_mhp (its points: det_mph, det_sph)" in refused.stderr
 
 
+def test_the_ablation_figure_takes_a_closed_loop_whose_open_loop_errors_never_came_back(tiny_sweep, tmp_path):
+    """A point whose eval_done.json and predictions.csv are missing (a GPU call packed it between its last trial
+    and its marker) but whose closed loop ran every trial is drawn, with a note and empty open-loop cells; one
+    whose closed loop did not finish is refused by name."""
+    config, overrides, _ = tiny_sweep
+    runs = tmp_path / "runs"
+    shutil.copytree(pathlib.Path(next(o for o in overrides if o.startswith("run_root=")).split("=", 1)[1]), runs)
+    kept = [o for o in overrides if not o.startswith(("results_dir=", "run_root="))]
+    (name, cut), = [(n, c) for n, c in sweep_configs(config, [*kept, f"run_root={runs}"]) if n == "det_sph"]
+    for path in (point_dir(cut) / "eval_done.json", point_dir(cut) / "eval" / "predictions.csv"):
+        path.unlink()
+    script = pathlib.Path(__file__).resolve().parent.parent / "experiments" / "plot.py"
+    run = lambda: subprocess.run([sys.executable, str(script), "ablation", str(config), *kept, f"run_root={runs}",  # noqa: E731
+                                  f"results_dir={tmp_path}"], capture_output=True, text=True, timeout=600)
+    done = run()
+    assert done.returncode == 0, done.stderr
+    assert "note: point 'det_sph'" in done.stderr and "without its open-loop test error" in done.stderr
+    rows = list(csv.DictReader(open(tmp_path / "tiny_summary.csv")))
+    assert {r["point"] for r in rows} == {"det_mph", "det_sph"}
+    assert all((r["offline_error_mm"] == "") == (r["point"] == "det_sph") for r in rows)
+    (point_dir(cut) / "eval" / "summary.json").unlink()  # the closed loop itself unfinished
+    refused = run()
+    assert refused.returncode == 1 and "point 'det_sph' has not been evaluated" in refused.stderr
+
+
 def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_path, monkeypatch):
     config = tmp_path / "twins.yaml"
     config.write_text("name: twins\nsweep:\n  base: []\n  same: []\n  again: []\n  other: [train.lr=0.002]\n")
