@@ -17,4 +17,9 @@ sweep:
   fovea192: [model.name=det_mph, scene.fovea.size=192, scene.fovea.scale=1.0]
   # The whole frames at 640x480 (the paper's input, 4x the pixels): the issue's third point at equal samples. Not yet
   # run (UNTIL=train OVERRIDES="train.epochs=4" ... start configs/paper_fovea_short.yaml p640, ~6-8 min expected).
-  p640: [model.name=det_mph, scene.fovea.size=0, scene.image_scale=1.0, model.stem=space_to_depth, train.shift_pixels=16]
+  # Its batch of 256 runs as 8 micro-batches of 32: whole, the step beside the online buffer (480 groups at 640x480,
+  # ~40 GB with the batch in the making) ran out of an H100's memory. XLA's CPU plan of the step (results/bench/
+  # cpu_step_memory.md): 198 GiB of temporaries whole, 21 GiB in 8 micro-batches, against 66 GiB for fovea192's whole
+  # step, which fits beside its 15 GB buffer.
+  p640: [model.name=det_mph, scene.fovea.size=0, scene.image_scale=1.0, model.stem=space_to_depth, train.shift_pixels=16,
+         train.micro_batches=8]
