@@ -410,6 +410,20 @@ def test_micro_batches_give_the_whole_batchs_step(dataset):
             np.testing.assert_allclose(split_sums[key], whole_sums[key], rtol=1e-4, atol=1e-5)
 
 
+def test_a_training_in_micro_batches_follows_the_whole_batch_training(dataset, tmp_path):
+    """Two epochs trained with train.micro_batches=4 (dropout off) log the losses and validation errors of the
+    same training with whole batches, up to float summation order; the run's config records the split."""
+    lines = {}
+    for m in (1, 4):
+        run = train(config(tmp_path, f"m{m}", "train.epochs=2", "model.dropout=0.0", f"train.micro_batches={m}"),
+                    dataset)
+        lines[m] = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    assert "micro_batches: 4" in (tmp_path / "m4" / "config.yaml").read_text()
+    for whole, split in zip(lines[1], lines[4], strict=True):
+        for key in ("train/loss", "train/err_mm", "val/err_mm"):
+            assert abs(whole[key] - split[key]) <= 1e-3 * abs(whole[key]), (key, whole[key], split[key])
+
+
 def test_micro_batches_that_do_not_divide_the_batch_are_refused():
     with pytest.raises(ConfigError, match="train.micro_batches"):
         load_config(None, ["train.batch_size=32", "train.micro_batches=3"])
