@@ -431,6 +431,32 @@ def test_micro_batches_that_do_not_divide_the_batch_are_refused():
         load_config(None, ["train.micro_batches=0"])
 
 
+def test_a_device_out_of_memory_is_refused_naming_the_keys_that_size_it(dataset, tmp_path, monkeypatch):
+    """XLA's RESOURCE_EXHAUSTED in a training becomes one refusal naming the epoch, XLA's line and the keys to
+    change (train.micro_batches, train.batch_size; for an online training its buffer too); other runtime errors
+    pass unchanged."""
+    def exhausted(*args, **kwargs):
+        raise jax.errors.JaxRuntimeError("RESOURCE_EXHAUSTED: Out of memory while trying to allocate 49.98GiB\nmore")
+
+    monkeypatch.setattr(trainer_module, "_train_epoch", exhausted)
+    with pytest.raises(trainer_module.DeviceOutOfMemory) as refused:
+        train(config(tmp_path, "oom", "train.epochs=1"), dataset)
+    message = str(refused.value)
+    assert "ran out of memory in epoch 1" in message and "allocate 49.98GiB" in message and "more" not in message
+    assert "train.micro_batches (1;" in message and "train.batch_size (8)" in message
+    assert "buffer_groups" not in message and "the last good checkpoint (epoch 0) is kept" in message
+    paper = load_config(pathlib.Path(__file__).resolve().parent.parent / "configs" / "paper.yaml")
+    online = trainer_module.out_of_memory(jax.errors.JaxRuntimeError("RESOURCE_EXHAUSTED: x"), paper, tmp_path, 3, 2)
+    assert "train.online.buffer_groups (480: the online buffer" in str(online) and "GiB)" in str(online)
+
+    def broken(*args, **kwargs):
+        raise jax.errors.JaxRuntimeError("INTERNAL: something else")
+
+    monkeypatch.setattr(trainer_module, "_train_epoch", broken)
+    with pytest.raises(jax.errors.JaxRuntimeError, match="INTERNAL"):
+        train(config(tmp_path, "broken", "train.epochs=1"), dataset)
+
+
 @pytest.mark.parametrize("value", ["-1", "inf", "nan"])
 def test_a_negative_or_nonfinite_benchmark_weight_is_refused(value):
     with pytest.raises(ConfigError, match="train.benchmark_weight"):

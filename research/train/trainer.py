@@ -49,6 +49,30 @@ class NonFiniteLoss(Refusal, FloatingPointError):
     """The training loss became NaN or inf."""
 
 
+class DeviceOutOfMemory(Refusal, MemoryError):
+    """The device ran out of memory during training (XLA's RESOURCE_EXHAUSTED)."""
+
+
+def out_of_memory(error: Exception, config: Config, run_dir: pathlib.Path, epoch: int,
+                  saved_epoch: int) -> DeviceOutOfMemory | None:
+    """The refusal for an XLA out-of-memory `error` raised in `epoch` (1-based), naming the keys that size what
+    the device holds; None for any other error."""
+    if not (isinstance(error, jax.errors.JaxRuntimeError) and "RESOURCE_EXHAUSTED" in str(error)):
+        return None
+    cfg = config.train
+    xla = str(error).splitlines()[0][:160]
+    buffer = ""
+    if cfg.source == "online":
+        from research.data.online import online_plan
+
+        buffer = (f", or lower train.online.buffer_groups ({cfg.online.buffer_groups}: the online buffer and the "
+                  f"batch in the making take ~{online_plan(config).bytes_needed / 2**30:.1f} GiB)")
+    return DeviceOutOfMemory(f"the device ran out of memory in epoch {epoch} of {run_dir} ({xla}): raise "
+                             f"train.micro_batches ({cfg.micro_batches}; the step keeps one micro-batch's "
+                             f"activations) or lower train.batch_size ({cfg.batch_size}){buffer}; stopped, the last "
+                             f"good checkpoint (epoch {saved_epoch}) is kept")
+
+
 def padded(batch: dict[str, np.ndarray], size: int) -> dict[str, np.ndarray]:
     """The network inputs of `batch` padded to `size` rows, with 'weight' 1 for real rows and 0 for padding."""
     n = len(batch["label"])
@@ -246,6 +270,7 @@ def _train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
     log.info("training %s on %s (validation: %s): %d params, %d devices, %d steps/epoch", config.model.name,
              "fresh groups from the device executor" if cfg.source == "online" else dataset_path, dataset_path,
              sum(x.size for x in jax.tree.leaves(params)), mesh.size, epoch_steps)
+    epoch = meta["epoch"]
     try:
         for epoch in range(meta["epoch"], cfg.epochs):
             start = time.time()
@@ -277,6 +302,12 @@ def _train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
             log.info("epoch %d: loss %.4f, err %.2f mm (close %.2f mm), val close %.2f mm, %.0f samples/s",
                      epoch + 1, line["train/loss"], line["train/err_mm"], line["train/err_mm_close"],
                      line.get("val/err_mm_close", float("nan")), line["samples_per_s"])
+    except Exception as error:
+        refusal = out_of_memory(error, config, run_dir, epoch + 1, saved_epoch)
+        if refusal is None:
+            raise
+        log.error("%s", refusal)
+        raise refusal from error
     finally:
         checkpoints.close()
         source.close()
