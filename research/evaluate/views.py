@@ -13,7 +13,7 @@ Warp device. Either way the plant then applies its exposure gain and camera nois
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -22,7 +22,10 @@ from research.config import Config
 from research.sim import fovea, render, world
 from research.sim.config import SceneConfig
 
-PlantViews = Callable[[Sequence["SimPlant"]], list[tuple[np.ndarray, np.ndarray, dict | None]]]  # noqa: F821
+if TYPE_CHECKING:  # the plant calls its views: an import at run time would go round in a circle
+    from research.evaluate.plant import SimPlant
+
+PlantViews = Callable[[Sequence["SimPlant"]], list[tuple[np.ndarray, np.ndarray, dict | None]]]
 
 
 def eval_renderer(config: Config) -> str:
