@@ -30,7 +30,7 @@ import sys  # noqa: E402
 from research import cli  # noqa: E402
 from research.config import load_config  # noqa: E402
 from research.evaluate import estimation_error, stats  # noqa: E402
-from research.pipeline import point_dir  # noqa: E402
+from research.pipeline import closed_loop_only, point_dir  # noqa: E402
 from research.plots import figures  # noqa: E402
 from research.reproduce import point_errors, training_summary_markdown  # noqa: E402
 from research.runs import check_config, trained_on  # noqa: E402
@@ -50,16 +50,15 @@ def chosen_points(points: list, names: list[str] | None, config: str) -> list:
 
 def evaluated(name: str, config, path: str) -> dict:
     """A point's evaluation summary: its eval_done.json, or, where only that marker is missing, the summary of a
-    closed loop that ran all its trials (eval/summary.json; without the open-loop test error, which a GPU call cut
+    closed loop that ran all its trials (`closed_loop_only`; without the open-loop test error, which a GPU call cut
     short did not bring back: said on stderr)."""
-    done, closed = point_dir(config) / "eval_done.json", point_dir(config) / "eval" / "summary.json"
+    done = point_dir(config) / "eval_done.json"
     if done.exists():
         return json.loads(done.read_text())
-    expected = config.eval.trials * len(config.scene.screws)
-    if closed.exists() and json.loads(closed.read_text()).get("trials") == expected:
-        print(f"note: point '{name}': {done} missing, but its closed loop ran all {expected} trials: shown without "
-              "its open-loop test error", file=sys.stderr)
-        return json.loads(closed.read_text())
+    if (closed := closed_loop_only(config)) is not None:
+        print(f"note: point '{name}': {done} missing, but its closed loop ran all {closed['trials']} trials: shown "
+              "without its open-loop test error", file=sys.stderr)
+        return closed
     sys.exit(f"error: point '{name}' has not been evaluated ({done} missing): run the sweep first "
              f"(or `sweep.py {path} --collect` to adopt finished twins), or leave it out with --points")
 

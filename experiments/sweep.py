@@ -42,6 +42,9 @@ def main() -> None:
     out = pathlib.Path(config.run_root) / config.name / "sweep_summary.csv"
     write_table(result.rows, out)
     print(out.with_suffix(".md").read_text() if result.rows else "no finished point")
+    if result.closed_loop_only:
+        print("closed loop only (all trials ran; the eval marker and open-loop test error did not come back): "
+              + " ".join(result.closed_loop_only))
     if result.missing:
         print("not yet run: " + " ".join(result.missing))
     if result.failed:

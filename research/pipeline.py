@@ -93,6 +93,17 @@ def stage_done(config: Config, stage: str) -> dict | None:
     return summary
 
 
+def closed_loop_only(config: Config) -> dict | None:
+    """The closed loop's summary (eval/summary.json) of a point whose trials all ran but whose eval marker is
+    missing: a GPU call packed it in between, and its open-loop test error never came back. None otherwise (no
+    summary, fewer trials than the config's, or a marker, which `stage_done` reads)."""
+    if (point_dir(config) / DONE["eval"]).exists():
+        return None
+    path = point_dir(config) / "eval" / "summary.json"
+    summary = json.loads(path.read_text()) if path.is_file() else {}
+    return summary if summary.get("trials") == config.eval.trials * len(config.scene.screws) else None
+
+
 def mark_done(config: Config, stage: str, summary: dict) -> None:
     path = point_dir(config)
     path.mkdir(parents=True, exist_ok=True)

@@ -55,10 +55,12 @@ def seed_groups(points: Sequence[tuple[str, Config]]) -> dict[str, list[str]]:
 @dataclass
 class SweepResult:
     """What a sweep left: one row per finished point and screw, the points that failed (name: error) and, when
-    only collected, the points not yet run."""
+    only collected, the points not yet run and those whose closed loop came back without its eval marker (their
+    rows are in `rows`; `research.pipeline.closed_loop_only`)."""
     rows: list[dict] = field(default_factory=list)
     failed: dict[str, str] = field(default_factory=dict)
     missing: list[str] = field(default_factory=list)
+    closed_loop_only: list[str] = field(default_factory=list)
 
 
 def run_sweep(path: str | pathlib.Path, overrides: Sequence[str] = (), force: bool = False,
@@ -85,11 +87,13 @@ def collect_sweep(path: str | pathlib.Path, overrides: Sequence[str] = (), only:
     """The rows of every point (or `only`) that finished, here or through twins it adopts; runs and makes nothing,
     so points trained elsewhere (a GPU's, collected into the run root) become a table without a CPU training of
     the ones still missing, which it lists."""
-    from research.pipeline import adopt_finished
+    from research.pipeline import adopt_finished, closed_loop_only
 
     result = SweepResult()
     for name, config in sweep_configs(path, overrides, only):
         summary = adopt_finished(config)
+        if summary is None and (summary := closed_loop_only(config)) is not None:
+            result.closed_loop_only.append(name)
         if summary is None:
             result.missing.append(name)
         else:

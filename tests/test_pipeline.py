@@ -18,7 +18,7 @@ import pytest
 from research.config import ConfigError, load_config
 from research.pipeline import dataset_key, dataset_path, point_dir, run_point, stage_done, stage_key
 from research.reproduce import NOTES, TABLES, remake_tables, reproduce
-from research.sweep import run_sweep, sweep_configs
+from research.sweep import collect_sweep, run_sweep, sweep_configs
 from tiny_run import SCALE
 
 
@@ -331,9 +331,13 @@ def test_the_ablation_figure_takes_a_closed_loop_whose_open_loop_errors_never_ca
     rows = list(csv.DictReader(open(tmp_path / "tiny_summary.csv")))
     assert {r["point"] for r in rows} == {"det_mph", "det_sph"}
     assert all((r["offline_error_mm"] == "") == (r["point"] == "det_sph") for r in rows)
+    collected = collect_sweep(config, [*kept, f"run_root={runs}"])  # the sweep's table says the same
+    assert collected.closed_loop_only == ["det_sph"] and not collected.missing
+    assert {r["point"] for r in collected.rows} == {"det_mph", "det_sph"}
     (point_dir(cut) / "eval" / "summary.json").unlink()  # the closed loop itself unfinished
     refused = run()
     assert refused.returncode == 1 and "point 'det_sph' has not been evaluated" in refused.stderr
+    assert collect_sweep(config, [*kept, f"run_root={runs}"]).missing == ["det_sph"]
 
 
 def test_a_point_identical_to_a_finished_one_adopts_its_results(tiny_sweep, tmp_path, monkeypatch):
