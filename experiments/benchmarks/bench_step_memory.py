@@ -25,16 +25,12 @@ GIB = 2 ** 30
 
 def step_memory(config, batch: int) -> dict[str, float]:
     """The compiled train step's temporaries, arguments and outputs (GiB) and the compile time (s)."""
-    import numpy as np
-
     from common import TrainSteps
     from research.sim import cameras
 
     width, height = cameras.crop_size(config.scene.image_scale)
     start = time.perf_counter()
-    steps = TrainSteps(config, (height, width), batch)
-    lowered = steps.steps.train.lower(steps.state["params"], steps.state["opt"], steps.data, np.int32(0))
-    memory = lowered.compile().memory_analysis()
+    memory = TrainSteps(config, (height, width), batch).compiled().memory_analysis()
     return {"temp": memory.temp_size_in_bytes / GIB, "args": memory.argument_size_in_bytes / GIB,
             "out": memory.output_size_in_bytes / GIB, "compile_s": time.perf_counter() - start,
             "size": f"{width}x{height}"}

@@ -78,10 +78,13 @@ class TrainSteps:
                                                                             self.data, np.int32(0))
         jax.block_until_ready(sums)
 
+    def compiled(self):
+        """The train step compiled for this batch (nothing run): its `as_text()`, `memory_analysis()`."""
+        return self.steps.train.lower(self.state["params"], self.state["opt"], self.data, np.int32(0)).compile()
+
     def compiled_text(self) -> str:
         """The optimised HLO of the train step (instruction names as profiles show them)."""
-        return self.steps.train.lower(self.state["params"], self.state["opt"], self.data,
-                                      np.int32(0)).compile().as_text()
+        return self.compiled().as_text()
 
 
 def table_header(*names: str) -> str:
