@@ -12,7 +12,9 @@
                                                          (.png, .pdf and .md); --points P ... draws only these
                                                          (e.g. runs validated on the same file), --out STEM
                                                          writes STEM.{png,pdf,md} instead; --bench ONLINE.json
-                                                         (bench_online.py's) adds a panel against GPU minutes
+                                                         (bench_online.py's) adds a panel against GPU minutes;
+                                                         --as-trained takes runs trained otherwise than the
+                                                         config says now, naming what differs under the table
 
 (`reproduce.py` draws Table II, Fig. 6 and the error-vs-distance figure of its experiment itself.)
 """
@@ -33,7 +35,7 @@ from research.evaluate import estimation_error, stats  # noqa: E402
 from research.pipeline import closed_loop_only, point_dir  # noqa: E402
 from research.plots import figures  # noqa: E402
 from research.reproduce import point_errors, training_summary_markdown  # noqa: E402
-from research.runs import check_config, trained_on  # noqa: E402
+from research.runs import check_config, trained_on, training_differences  # noqa: E402
 from research.sweep import seed_groups, sweep_configs, write_table  # noqa: E402
 
 
@@ -73,6 +75,9 @@ def main() -> None:
     p.add_argument("--bench", default=None, metavar="ONLINE.json",
                    help="samples: bench_online.py's rows, for a panel against GPU minutes (each run at the online "
                         "rate of the row with its batch, reuse and groups per batch)")
+    p.add_argument("--as-trained", action="store_true",
+                   help="samples: plot a run whose config.yaml differs from its point's config too, naming the "
+                        "entries that differ under the table (default: refuse it)")
     cli.add_traceback_flag(p)
     args = p.parse_args()
     cli.one_line_refusals(args)
@@ -126,13 +131,16 @@ def main() -> None:
         runs = {name: path for name, path in runs.items() if path.exists()}  # all points: the trained ones
         if not runs:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
-        for name, path in runs.items():  # a run of another config (its config.yaml) is refused, naming what differs
-            check_config(path.parent, points[name], "plot it with the overrides it was trained with (its config.yaml)")
+        remedy = "plot it with the overrides it was trained with (its config.yaml), or pass --as-trained"
+        otherwise = {name: training_differences(path.parent, points[name], remedy) for name, path in runs.items()}
+        refused = [name for name, entries in otherwise.items() if entries and not args.as_trained]
+        if refused:  # a run of another config (its config.yaml) is refused, naming what differs
+            check_config(runs[refused[0]].parent, points[refused[0]], remedy)
         stem = pathlib.Path(args.out) if args.out else pathlib.Path(base.results_dir or f"results/{base.name}") / "error_vs_samples"
         stem.parent.mkdir(parents=True, exist_ok=True)
         rates = online_rates(args.bench, {name: points[name] for name in runs}) if args.bench else None
         print(figures.error_vs_samples(runs, stem, source, rates))
-        stem.with_suffix(".md").write_text(figures.samples_summary(runs, source, rates))
+        stem.with_suffix(".md").write_text(figures.samples_summary(runs, source, rates, otherwise))
         print(stem.with_suffix(".md"))
     else:
         from research.plots.dataset import dataset_overview

@@ -85,17 +85,25 @@ def claim(config: Config, dataset: Dataset) -> None:
 def check_config(path: pathlib.Path, config: Config, remedy: str = _AFRESH) -> None:
     """Refuse `config` for a run directory whose config.yaml has another training stage key, naming the entries
     that differ; `remedy` (formatted with `path`) says what to do instead (default: train afresh)."""
+    differ = training_differences(path, config, remedy)
+    if differ:
+        more = f" and {len(differ) - 5} more" if len(differ) > 5 else ""
+        raise RunMismatch(f"{path} holds a training of another config ({', '.join(differ[:5])}{more}): "
+                          f"{remedy.format(path=path)}")
+
+
+def training_differences(path: pathlib.Path, config: Config, remedy: str = _AFRESH) -> list[str]:
+    """'key run's value -> config's value' for the entries by which the training in run directory `path` (its
+    config.yaml) differs from `config`'s training stage; empty when the stage keys agree. An unreadable config.yaml
+    is refused (RunMismatch, with `remedy`)."""
     try:
         old = load_config(path / "config.yaml")
     except ConfigError as err:
         raise RunMismatch(f"{path} holds a training whose config.yaml cannot be read ({err}): "
                           f"{remedy.format(path=path)}") from None
     if stage_key(old, "train") == stage_key(config, "train"):
-        return
-    differ = _training_differences(old, config)
-    more = f" and {len(differ) - 5} more" if len(differ) > 5 else ""
-    raise RunMismatch(f"{path} holds a training of another config ({', '.join(differ[:5])}{more}): "
-                      f"{remedy.format(path=path)}")
+        return []
+    return _training_differences(old, config)
 
 
 def _training_differences(old: Config, new: Config) -> list[str]:

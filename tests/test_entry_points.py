@@ -149,6 +149,7 @@ def test_the_samples_figure_draws_the_named_points_only_and_refuses_unknown_ones
 
 
 def test_the_samples_figure_refuses_a_run_of_another_config_naming_what_differs(tmp_path):
+    """With --as-trained it is drawn instead, and what differs is named under the table."""
     _write_metrics(tmp_path / "paper_online-online_40", [1.9, 1.5], "train.loss_k=3")
     refused = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_40",
                   "--out", tmp_path / "fig")
@@ -156,6 +157,11 @@ def test_the_samples_figure_refuses_a_run_of_another_config_naming_what_differs(
     done = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "train.loss_k=3",
                "--points", "online_40", "--out", tmp_path / "fig")
     assert done.returncode == 0, done.stderr
+    assert "Trained otherwise" not in (tmp_path / "fig.md").read_text()
+    as_trained = run("plot.py", "samples", "configs/paper_online.yaml", f"run_root={tmp_path}", "--points", "online_40",
+                     "--out", tmp_path / "fig", "--as-trained")
+    assert as_trained.returncode == 0, as_trained.stderr
+    assert "- online_40: train.loss_k 3.0 -> 1.0" in (tmp_path / "fig.md").read_text()
 
 
 def test_the_samples_figure_puts_online_runs_against_gpu_minutes_from_the_benchmark(tmp_path):

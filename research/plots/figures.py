@@ -115,11 +115,13 @@ def error_vs_samples(runs: dict[str, pathlib.Path], path: pathlib.Path, source: 
     return save(fig, path, source)
 
 
-def samples_summary(runs: dict[str, pathlib.Path], source: str, rates: dict[str, float] | None = None) -> str:
+def samples_summary(runs: dict[str, pathlib.Path], source: str, rates: dict[str, float] | None = None,
+                    trained_otherwise: dict[str, list[str]] | None = None) -> str:
     """Markdown: per run, the close-range validation error (mm) at its last epoch and at its best, the error at
     0 < |d| < 2 mm, the samples and distinct groups it had seen by then, beside predicting zero's error on the same
     samples, the plateau rule's reading (research.train.plateau), and given `rates` (online samples/s alone) the
-    GPU minutes those samples take."""
+    GPU minutes those samples take. `trained_otherwise` (run -> 'key run's value -> config's value' entries) is
+    listed under the table: the runs that were trained otherwise than their point's config says now."""
     lines = ["# Close-range validation error against training samples seen (|d| < 16 mm)", "",
              f"Made by `{source}` from each run's metrics.jsonl.", "",
              "| run | epochs | samples seen | distinct groups seen | val err_mm_close, last (best, epoch) | "
@@ -142,6 +144,10 @@ def samples_summary(runs: dict[str, pathlib.Path], source: str, rates: dict[str,
                      f"{last['val/err_mm_close']:.2f} ({best['val/err_mm_close']:.2f}, {best['epoch']}) | {near} | "
                      f"{last['val/err_mm']:.2f} | {last['train/err_mm_close']:.2f} | {last['val/zero_err_mm_close']:.2f} | "
                      f"{verdict} | {rate:.0f} | {alone} |")
+    otherwise = {name: entries for name, entries in (trained_otherwise or {}).items() if entries}
+    if otherwise:
+        lines += ["", "Trained otherwise than the point's config (run's value -> config's value):", ""]
+        lines += [f"- {name}: {', '.join(entries)}" for name, entries in otherwise.items()]
     return "\n".join(lines) + "\n"
 
 
