@@ -270,8 +270,9 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         if values:
             ax_off.set_ylim(min(values) / 4, max(values) * 1.5)  # room below the points for the legend
         ax_off.legend(fontsize="x-small", loc="lower center")
-    for ax in axes:
+    for ax in axes:  # the same categorical axis in every panel, whichever points a panel has values for
         ax.set_xticks(x, points, rotation=20, ha="right")
+        ax.set_xlim(-0.5, len(points) - 0.5)
     return save(fig, path, source)
 
 
