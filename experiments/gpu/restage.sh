@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Re-splits the stages of .device/ (made by ../shared/device/pack.sh, 44 MiB each) so that each stage fits one device
-# call beside this working tree: a call carries at most 64 MiB, the tracked files included.
+# call beside this working tree: a call carries at most 64 MiB, the tracked files included. A piece larger than a
+# stage (warp.so.xz, the 36 MB cmeel_boost wheel) is cut into parts; the staged stage.sh joins them.
 #
 #   bash ../shared/device/pack.sh omegaconf==2.4.0 && bash experiments/gpu/restage.sh
 #
@@ -16,12 +17,23 @@ limit=$(( 60 * 1024 * 1024 - tree - ${extra:-0} ))  # 4 MiB to spare (a call of 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 mkdir "$work/files"
-cp .device/stage1/stage.sh "$work/"
+# stage.sh as pack.sh wrote it, plus one line: a wheel cut into parts here is joined there before it is installed
+join='for p in "$S"/*.whl.part00; do [[ -e $p ]] \&\& cat "${p%.part00}".part* > "${p%.part00}"; done  # restage.sh'
+grep -q 'restage.sh$' .device/stage1/stage.sh && cp .device/stage1/stage.sh "$work/" ||
+  sed "/^python3 -m pip install/i $join" .device/stage1/stage.sh > "$work/stage.sh"
+grep -q 'restage.sh$' "$work/stage.sh" || { echo "restage.sh: stage.sh has no pip install line to join wheels before" >&2; exit 1; }
 for f in .device/stage*/*; do
   case $(basename "$f") in stage.sh|MANIFEST) ;; *) mv "$f" "$work/files/" ;; esac
 done
-cat "$work"/files/warp.so.xz.part* > "$work/warp.so.xz" && rm "$work"/files/warp.so.xz.part*
-split -b "$limit" -d "$work/warp.so.xz" "$work/files/warp.so.xz.part" && rm "$work/warp.so.xz"
+for p in "$work"/files/*.part00; do  # every piece whole again (warp.so.xz, and wheels cut by an earlier restage)
+  whole=${p%.part00}; cat "$whole".part* > "$whole" && rm "$whole".part*
+done
+for f in "$work"/files/*; do  # then each piece larger than a stage cut into parts (stage.sh joins them)
+  if [[ $f == *.whl || $f == */warp.so.xz ]] && (( $(stat -c %s "$f") > limit )); then
+    split -b "$limit" -d "$f" "$f.part" && rm "$f"
+  fi
+done
+[[ -f $work/files/warp.so.xz ]] && mv "$work/files/warp.so.xz" "$work/files/warp.so.xz.part00"  # stage.sh reads parts
 (cd "$work/files" && sha256sum * > "$work/MANIFEST")
 
 rm -rf .device && mkdir .device
