@@ -66,7 +66,8 @@ def campaign(tree: pathlib.Path, *args: str, **env: str) -> subprocess.Completed
                           capture_output=True, text=True, timeout=120)
 
 
-def test_configs_run_one_after_the_other_and_a_failed_training_gets_no_closed_loop(tree):
+def test_serial_points_run_one_after_the_other_each_closed_loop_before_the_next_training(tree):
+    """SERIAL: a point's closed loop before the next point's training; a failed training gets no closed loop."""
     started = campaign(tree, "start", "configs/a.yaml", "p1", "broken", "p2", "configs/b.yaml", "q1", SERIAL="1")
     assert started.returncode == 0, started.stderr
     waited = campaign(tree, "wait", "60")
@@ -74,7 +75,7 @@ def test_configs_run_one_after_the_other_and_a_failed_training_gets_no_closed_lo
     calls = (tree / "calls.txt").read_text().split("\n")[:-1]
     trainings = [c for c in calls if c.endswith(" train")]
     assert calls[0] == "a p1 data" and trainings == ["a p1 train", "a broken train", "a p2 train", "b q1 train"]
-    assert "a broken eval" not in calls and {"a p1 eval", "a p2 eval", "b q1 eval"} <= set(calls)
+    assert calls[1:] == ["a p1 train", "a p1 eval", "a broken train", "a p2 train", "a p2 eval", "b q1 train", "b q1 eval"]
     with tarfile.open(tree / "out" / "campaign.tar.gz") as archive:
         packed = {pathlib.Path(n).parts[0] for n in archive.getnames()}
     assert packed == {"campaign", "a-p1", "a-p2", "b-q1"}

@@ -6,8 +6,10 @@
 #       [NETWORKS=1 | NETWORKS="CONFIG-POINT ..."] \
 #       bash experiments/gpu/campaign.sh start CONFIG POINT [POINT ...] [CONFIG POINT [POINT ...] ...]
 #       begins the campaign (setsid) and returns at once: the configs one after the other, each with its points
-#       (UNTIL=train: no closed loop; SERIAL=1: one training at a time, in the order given, so that what finished comes
-#       back with each wait even if the machine is taken back; OVERRIDES: for every point; ROBUSTNESS: after each
+#       (UNTIL=train: no closed loop; SERIAL=1: one point at a time, in the order given, its training and then its
+#       closed loop, so that what finished comes back with each wait even if the machine is taken back (a closed loop
+#       beside the next training slowed both: the training's first epoch 318 s against 121 s alone, the 90 trials
+#       334 s against 122 s, results/paper/gpu_sessions.md); OVERRIDES: for every point; ROBUSTNESS: after each
 #       point's closed loop (or, with UNTIL=train, its training), experiments/robustness.py SUITE.yaml
 #       $ROBUSTNESS_OVERRIDES --run runs/<config>-<point>, e.g. "eval.trials=30", its report, figure and trials in
 #       runs/campaign/robustness/; back here `robustness.py SUITE.yaml --run RUN_DIR --from-trials` re-makes them;
@@ -101,13 +103,13 @@ drive() {  # drive CONFIG POINT ... [CONFIG POINT ...]
       echo "[campaign] benchmark: exit $? at $(date +%T)"
     fi
   }
-  points() {  # points POINT ...: the points of $config, side by side (SERIAL: one training after the other)
+  points() {  # points POINT ...: the points of $config, side by side (SERIAL: one point after the other)
     if [ -n "$first" ]; then  # the validation file, unless the first point came up trained (stage_networks.py)
       [ -f "runs/$(basename "$config" .yaml)-$1/train_done.json" ] || point "$1" data
       benchmarks; first=""
     fi
-    if [ -n "${SERIAL:-}" ]; then  # each point's closed loop beside the next one's training
-      for p in "$@"; do if point "$p" train; then { keep_network "$p"; closed_loop "$p"; } & fi; done
+    if [ -n "${SERIAL:-}" ]; then  # each point's closed loop before the next one's training
+      for p in "$@"; do if point "$p" train; then keep_network "$p"; closed_loop "$p"; fi; done
     else
       for p in "$@"; do (point "$p" train && keep_network "$p" && closed_loop "$p") & done
       wait
