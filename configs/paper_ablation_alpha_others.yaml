@@ -4,7 +4,7 @@
 #   configs/paper_ablation_alpha_others.yaml run_root=results/ablations_paper/runs --collect (it adopts the finished
 #   points, runs nothing) and python experiments/plot.py ablation configs/paper_ablation_alpha_others.yaml
 #   run_root=results/ablations_paper/runs results_dir=results/ablations_paper
-# Machine: one H100 or H200. Time: ~2 x 5 min (alpha_1.0 is paper_ablation.yaml's DET-MPH: adopted once trained).
+# Machine: one H100 or H200. Time: ~2 x 7 min (alpha_1.0 is paper_ablation.yaml's DET-MPH: adopted once trained).
 # Expected result: not yet run. At the CPU scale (results/ablations/ablation_alpha_others.*) 5.0 / 5.1 / 5.5 mm test
 #   error |d| < 16 mm for 0.5 / 1 / 2: the narrowest weights worst at close range.
 base: paper_ablation.yaml

@@ -6,7 +6,7 @@
 #   adopts the finished points, runs nothing) and python experiments/plot.py ablation
 #   configs/paper_ablation_gain.yaml
 #   run_root=results/ablations_paper/runs results_dir=results/ablations_paper
-# Machine: one H100 or H200. Time: ~4 x 5 min (the unablated point: adopted).
+# Machine: one H100 or H200. Time: ~4 x 7 min (the unablated point: adopted).
 # Expected result: not yet run. At the CPU scale (results/ablations/ablation_gain.*) per-head gains beat one shared
 #   gain (5.1 against 5.8 mm test error |d| < 16 mm) and DET-SPH did not beat predicting zero at any gain.
 base: paper_ablation.yaml

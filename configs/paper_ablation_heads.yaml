@@ -8,7 +8,7 @@
 #   run_root=results/ablations_paper/runs --collect (it adopts the finished points, runs nothing) and python
 #   experiments/plot.py ablation configs/paper_ablation_heads.yaml run_root=results/ablations_paper/runs
 #   results_dir=results/ablations_paper (the seeds pooled, each seed drawn hollow; --points P ... for some).
-# Machine: one H100 or H200. Time: ~4 x 5 min a seed (paper_ablation.yaml's header).
+# Machine: one H100 or H200. Time: ~4 x 7 min a seed (paper_ablation.yaml's header).
 # Expected result: heads4 (paper_ablation.yaml itself) SR 87 / 93 / 100% (M4 / M6 / M8, 30 trials), val error
 #   |d| < 16 mm 0.62 mm; heads1 / heads2 / heads6 67 / 83 / 83%, 77 / 77 / 90%, 97 / 90 / 100% (test error |d| < 16 mm
 #   0.96 / 1.09 / 0.52 mm; results/ablations_paper/README.md); the _s1 points not yet run. At the CPU scale (results/ablations/ablation_heads.*) one or two

@@ -5,7 +5,7 @@
 #   configs/paper_ablation_loss_k.yaml run_root=results/ablations_paper/runs --collect (it adopts the finished
 #   points, runs nothing) and python experiments/plot.py ablation configs/paper_ablation_loss_k.yaml
 #   run_root=results/ablations_paper/runs results_dir=results/ablations_paper
-# Machine: one H100 or H200. Time: ~2 x 5 min (the unablated point: adopted).
+# Machine: one H100 or H200. Time: ~2 x 7 min (the unablated point: adopted).
 # Expected result: not yet run. At the CPU scale (results/ablations/ablation_loss_k.*) 5.7 / 5.1 / 4.4 mm test error
 #   |d| < 16 mm for k = 0.3 / 1 / 3; at batch 32 on the GPU k = 3 gave 0.99 mm against 1.22 (results/paper_online/).
 base: paper_ablation.yaml
