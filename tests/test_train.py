@@ -180,9 +180,12 @@ def test_resume_after_interrupt_is_bit_exact(dataset, tmp_path):
     whole_lines = [json.loads(line) for line in (whole / "metrics.jsonl").read_text().splitlines()]
     assert lines[2]["train/loss"] == whole_lines[2]["train/loss"]
     for key in ("train/loss", "train/dist_loss", "train/conf_acc", "train/err_mm", "train/err_mm_head1",
-                "train/err_mm_close", "val/loss", "val/err_mm", "val/err_mm_close", "val/zero_err_mm_close"):
+                "train/err_mm_close", "val/loss", "val/err_mm", "val/err_mm_close", "val/zero_err_mm_close",
+                "val_seconds"):
         assert key in lines[-1]
     assert (whole / "checkpoints" / "best").is_dir()
+    for run, starts in ((whole, 1), (resumed, 2)):  # each call's first epoch logs where its start went
+        assert (run / "train.log").read_text().count("start-up: the first batch after") == starts
 
 
 def test_a_finished_run_refuses_another_dataset_and_keeps_its_files(dataset, finished, tmp_path):

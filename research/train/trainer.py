@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import math
 import pathlib
 import time
@@ -198,14 +199,22 @@ def steps_per_epoch(config: Config, ds: Dataset) -> int:
 
 
 def _train_epoch(steps: Steps, params, opt_state, source: FileSource | OnlineTrainSource, config: Config,
-                 epoch: int, step: int, epoch_steps: int):
-    """One epoch of `source`'s batches: (params, opt_state, summed batch metrics, next step)."""
+                 epoch: int, step: int, epoch_steps: int, log: logging.Logger | None = None):
+    """One epoch of `source`'s batches: (params, opt_state, summed batch metrics, next step). Given `log` (the first
+    epoch of this process), it logs where the epoch's start went: the seconds until the first batch was ready, and
+    the seconds of the first step's call (tracing and compiling the step, or loading it from the compile cache; the
+    step itself then runs asynchronously)."""
     cfg = config.train
-    total = None
+    total, start = None, time.time()
     bar = tqdm(total=epoch_steps * cfg.batch_size, unit="sample", unit_scale=True,
                leave=False, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=jax.process_index() != 0)
     for batch in prefetch(source.epoch_batches(epoch), cfg.prefetch):  # made and sent ahead in a thread
+        ready = time.time()
         params, opt_state, sums = steps.train(params, opt_state, batch, np.int32(step))
+        if log is not None:
+            log.info("start-up: the first batch after %.1f s, the first step's call (tracing and compiling) %.1f s",
+                     ready - start, time.time() - ready)
+            log = None
         total = metrics.add(total, sums)
         step += 1
         bar.update(cfg.batch_size)
@@ -270,12 +279,13 @@ def _train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
     log.info("training %s on %s (validation: %s): %d params, %d devices, %d steps/epoch", config.model.name,
              "fresh groups from the device executor" if cfg.source == "online" else dataset_path, dataset_path,
              sum(x.size for x in jax.tree.leaves(params)), mesh.size, epoch_steps)
-    epoch = meta["epoch"]
+    epoch = first_epoch = meta["epoch"]
     try:
-        for epoch in range(meta["epoch"], cfg.epochs):
+        for epoch in range(first_epoch, cfg.epochs):
             start = time.time()
             params, opt_state, total, step = _train_epoch(steps, params, opt_state, source, config, epoch,
-                                                          meta["step"], epoch_steps)
+                                                          meta["step"], epoch_steps,
+                                                          log if epoch == first_epoch else None)
             line = {"epoch": epoch + 1, **metrics.summarise(total, "train"), "train/samples_seen": step * cfg.batch_size,
                     "train/groups_seen": source.groups_seen(epoch + 1)}
             if not (math.isfinite(line["train/loss"]) and bool(_all_finite(params))):
@@ -284,7 +294,9 @@ def _train(config: Config, dataset_path: str | pathlib.Path) -> pathlib.Path:
                                     f"(epoch {saved_epoch}) is kept")
             evaluated = (epoch + 1) % cfg.eval_every == 0 or epoch + 1 == cfg.epochs
             if evaluated:
+                validating = time.time()
                 line.update(_evaluate(steps, params, ds, "val", cfg.batch_size))
+                line["val_seconds"] = time.time() - validating  # the first one compiles the eval step
             line["seconds"] = time.time() - start
             line["samples_per_s"] = epoch_steps * cfg.batch_size / line["seconds"]
             score = _score(line) if evaluated else float("inf")
