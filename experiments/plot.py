@@ -132,10 +132,12 @@ def main() -> None:
         if not runs:
             sys.exit(f"error: no point of {args.config} has a metrics.jsonl under {base.run_root}/")
         remedy = "plot it with the overrides it was trained with (its config.yaml), or pass --as-trained"
-        otherwise = {name: training_differences(path.parent, points[name], remedy) for name, path in runs.items()}
-        refused = [name for name, entries in otherwise.items() if entries and not args.as_trained]
-        if refused:  # a run of another config (its config.yaml) is refused, naming what differs
-            check_config(runs[refused[0]].parent, points[refused[0]], remedy)
+        otherwise = {}  # a run of another config (its config.yaml) is refused, naming what differs, or drawn as trained
+        for name, path in runs.items():
+            if args.as_trained:
+                otherwise[name] = training_differences(path.parent, points[name], remedy)
+            else:
+                check_config(path.parent, points[name], remedy)
         stem = pathlib.Path(args.out) if args.out else pathlib.Path(base.results_dir or f"results/{base.name}") / "error_vs_samples"
         stem.parent.mkdir(parents=True, exist_ok=True)
         rates = online_rates(args.bench, {name: points[name] for name in runs}) if args.bench else None
