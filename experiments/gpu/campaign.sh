@@ -9,8 +9,8 @@
 #       (UNTIL=train: no closed loop; SERIAL=1: one point at a time, in the order given, its training and then its
 #       closed loop, so that what finished comes back with each wait even if the machine is taken back (a closed loop
 #       beside the next training slowed both: the training's first epoch 318 s against 121 s alone, the 90 trials
-#       334 s against 122 s, results/paper/gpu_sessions.md); OVERRIDES: for every point; ROBUSTNESS: after each
-#       point's closed loop (or, with UNTIL=train, its training), experiments/robustness.py SUITE.yaml
+#       334 s against 122 s alone in another call, results/paper/gpu_sessions.md); OVERRIDES: for every point;
+#       ROBUSTNESS: after each point's closed loop (or, with UNTIL=train, its training), experiments/robustness.py SUITE.yaml
 #       $ROBUSTNESS_OVERRIDES --run runs/<config>-<point>, e.g. "eval.trials=30", its report, figure and trials in
 #       runs/campaign/robustness/; back here `robustness.py SUITE.yaml --run RUN_DIR --from-trials` re-makes them;
 #       NETWORKS=1: each trained network comes back too, as a file in 15 MiB parts, see below; NETWORKS="paper-det_mph":
