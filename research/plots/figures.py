@@ -251,8 +251,9 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
                 ax.plot(xs, [float(r[key]) * scale for r in seeds], ls="none", marker="o", ms=3, mfc="none",
                         color=colour, label="each seed" if i == 0 and ax is ax_sr else None)
     pooled = ", seeds pooled" if seed_rows else ""
-    ax_sr.set(ylabel="success rate (%)", ylim=(0, 105), title=f"(a) SR: {title}{pooled}")
-    ax_ce.set(ylabel="convergence error, median (mm)", title=f"(b) CE, quartiles: {title}")
+    fig.suptitle(title, fontsize=8)
+    ax_sr.set(ylabel="success rate (%)", ylim=(0, 105), title=f"(a) SR, 95% interval{pooled}")
+    ax_ce.set(ylabel="convergence error, median (mm)", title="(b) CE, quartiles")
     ax_ce.set_ylim(bottom=0)
     ax_sr.legend()
     if offline:
