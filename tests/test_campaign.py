@@ -21,6 +21,8 @@ with open("calls.txt", "a") as f:
     f.write(f"{name} {point} {until}\\n")
 if point == "broken" and until == "train":
     sys.exit(1)
+if point == "slow":
+    import time; time.sleep(3)
 if until != "data":
     run = pathlib.Path("runs") / f"{name}-{point}"
     run.mkdir(parents=True, exist_ok=True)
@@ -174,3 +176,28 @@ def test_only_the_named_networks_are_kept_and_a_first_point_brought_up_trained_m
     assert "campaign done" in campaign(tree, "wait", "60").stdout
     assert [p.name for p in (tree / "runs" / "campaign" / "networks").glob("*.sha256")] == ["a-p2.npz.sha256"]
     assert "a p1 data" not in (tree / "calls.txt").read_text().split("\n")
+
+
+def test_each_wait_carries_the_compile_caches_this_machine_wrote_or_read(tree):
+    """device_cache.tar.gz comes back with every wait, the campaign done or not: Warp's kernels, and of XLA's
+    executables those written or read since the carried caches were unpacked (a read marks the access time)."""
+    warp = tree / "home" / ".cache" / "warp"
+    warp.mkdir(parents=True)
+    (warp / "kernel.cubin").write_text("k")
+    cache = tree / "runs" / "jax_cache"
+    cache.mkdir(parents=True)
+    marker = tree / "runs" / ".device_cache_unpacked"
+    for name, text in (("unused-cache", "u"), ("read-cache", "r"), ("new-cache", "n")):
+        (cache / name).write_text(text)
+    marker.touch()
+    os.utime(marker, (2000, 2000))  # the unpacking
+    os.utime(cache / "unused-cache", (1000, 1000))  # carried, never read here
+    os.utime(cache / "read-cache", (2500, 1000))  # carried, read after the unpacking
+    os.utime(cache / "new-cache", (3000, 3000))  # compiled here
+    assert campaign(tree, "start", "configs/a.yaml", "slow", HOME=str(tree / "home")).returncode == 0
+    waited = campaign(tree, "wait", "0", HOME=str(tree / "home"))
+    assert "campaign running" in waited.stdout, waited.stdout
+    with tarfile.open(tree / "out" / "device_cache.tar.gz") as archive:
+        assert sorted(archive.getnames()) == [
+            "jax_cache/new-cache", "jax_cache/read-cache", "warp", "warp/kernel.cubin"]
+    assert "campaign done" in campaign(tree, "wait", "60", HOME=str(tree / "home")).stdout

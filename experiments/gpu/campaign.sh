@@ -36,8 +36,9 @@
 #
 # Each wait returns campaign.tar.gz (per point: config, metrics.jsonl, logs, provenance, finished trials; no
 # checkpoints or datasets, which do not fit the trip back), online_train.{json,md} once the benchmark has run,
-# generate.md once the generator's stages have, gpu.txt, and once the campaign is done device_cache.tar.gz (the
-# compiled Warp kernels and XLA executables, when under DEVICE_CACHE_MB, default 16). Back here:
+# generate.md once the generator's stages have, gpu.txt, and device_cache.tar.gz (the compiled Warp kernels, and the
+# XLA executables this machine wrote or read: a fresh machine's first closed loop took 298 s against 87 s for the next
+# point's, results/paper/gpu_sessions.md), when under DEVICE_CACHE_MB (default 16) and beside the networks. Back here:
 #   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT [--route CONFIG=DIR]
 # With NETWORKS=1 each wait also returns the parts of the trained networks not yet sent (experiments/network_file.py's
 # file of a run's best checkpoint, split into 15 MiB parts with a .sha256 naming their count; DET-MPH's 116 MiB are
@@ -137,8 +138,8 @@ pack() {
   cp "$home"/online_train.json "$home"/online_train.md "$home"/generate.md "$OUT/" 2>/dev/null
   tar czf "$OUT/campaign.tar.gz" --exclude=checkpoints --exclude=campaign/networks --exclude='*.h5' --exclude='*.gif' --exclude='*.tar.gz' \
     --exclude=pid -C runs campaign $(cd runs && for name in $names; do ls -d "$name"-* 2>/dev/null; done)
-  [ -f "$home/done" ] && pack_device_cache
   send_networks
+  pack_device_cache
   ls -la "$OUT"
 }
 
@@ -156,14 +157,28 @@ send_networks() {  # the network parts not yet sent, while this call's files sta
   echo "networks: $(wc -l < "$dir/sent") of $(ls "$dir" | grep -c -v '^sent$') files sent"
 }
 
-pack_device_cache() {  # the compile caches for the next fresh machine, when small enough to carry
-  local file=$OUT/device_cache.tar.gz max=$(( ${DEVICE_CACHE_MB:-16} * 1024 * 1024 )) dirs=()
+pack_device_cache() {  # the compile caches this machine used, for the next fresh one, where they fit beside the rest
+  local file=$OUT/device_cache.tar.gz marker=$PWD/runs/.device_cache_unpacked list used room
+  local max=$(( ${DEVICE_CACHE_MB:-16} * 1024 * 1024 )) dirs=()
   [ -d "$HOME/.cache/warp" ] && dirs+=(-C "$HOME/.cache" warp)
-  [ -d runs/jax_cache ] && dirs+=(-C "$PWD/runs" jax_cache)  # -C is relative to the last -C
+  if [ -d runs/jax_cache ]; then  # XLA's executables written or read since the carried caches were unpacked (env.sh)
+    list=$(mktemp)
+    if [ -f "$marker" ]; then
+      (cd runs && find jax_cache -type f \( -newer "$marker" -o -anewer "$marker" \)) > "$list"
+    else
+      (cd runs && find jax_cache -type f) > "$list"
+    fi
+    dirs+=(-C "$PWD/runs" -T "$list")  # -C is relative to the last -C
+  fi
   [ ${#dirs[@]} -gt 0 ] || return 0
+  rm -f "$file"
+  used=$(du -cb "$OUT" | tail -n 1 | cut -f 1)
+  room=$(( 60 * 1024 * 1024 - used )); (( room < max )) && max=$room
+  (( $(ls "$OUT" | wc -l) < 8 && max > 0 )) || { echo "device cache: no room beside the rest: not packed"; return 0; }
   tar czf "$file" "${dirs[@]}"
   if [ "$(stat -c %s "$file")" -gt "$max" ]; then
-    echo "device cache: $(stat -c %s "$file") bytes, over DEVICE_CACHE_MB=${DEVICE_CACHE_MB:-16}: not packed"; rm -f "$file"
+    echo "device cache: $(stat -c %s "$file") bytes, over $max (DEVICE_CACHE_MB=${DEVICE_CACHE_MB:-16} or the room left): not packed"
+    rm -f "$file"
   fi
 }
 

@@ -207,11 +207,15 @@ def rounded_csv(text: str) -> str:
 
 
 def keep_device_cache(found: pathlib.Path) -> None:
-    """Copy a campaign's compile caches (`found`, if it exists) to DEVICE_CACHE, replacing older ones."""
+    """Copy a campaign's compile caches (`found`, if it exists) to DEVICE_CACHE, replacing older ones; a larger one
+    than before may no longer fit the last stage's call (restage.sh cut the stages for the old size)."""
     if found.is_file():
+        before = DEVICE_CACHE.stat().st_size if DEVICE_CACHE.is_file() else 0
         DEVICE_CACHE.parent.mkdir(exist_ok=True)
         shutil.copyfile(found, DEVICE_CACHE)
-        print(f"{found} -> {DEVICE_CACHE} (carry .device_cache with the last stage)")
+        grown = DEVICE_CACHE.stat().st_size > before
+        print(f"{found} -> {DEVICE_CACHE} (carry .device_cache with the last stage"
+              + ("; it grew: cut the stages again, bash experiments/gpu/restage.sh)" if grown else ")"))
 
 
 if __name__ == "__main__":

@@ -14,5 +14,7 @@ if [ -f "$device_cache" ] && [ ! -f runs/.device_cache_unpacked ]; then
   mkdir -p "$HOME/.cache" runs
   tar xzf "$device_cache" -C "$HOME/.cache" --wildcards 'warp/*' 2>/dev/null || true  # either part may be absent
   tar xzf "$device_cache" -C runs --wildcards 'jax_cache/*' 2>/dev/null || true
+  # access times before every modification time, so that a read marks an entry (relatime) for campaign.sh to carry on
+  [ -d runs/jax_cache ] && find runs/jax_cache -type f -exec touch -a -d @0 {} +
   touch runs/.device_cache_unpacked
 fi
