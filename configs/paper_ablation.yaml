@@ -9,8 +9,9 @@
 #   with each wait even if the machine is taken back). Back here: collect.py --run-root results/ablations_paper/runs,
 #   then plot.py ablation CONFIG run_root=results/ablations_paper/runs results_dir=results/ablations_paper.
 # Machine: one H100 or H200. Time (H100): a point ~300 s training (its first epoch ~120 s against ~18 s later:
-#   start-up and compiling), then its 90 trials ~125 s (SERIAL: before the next point's training); the validation
-#   file ~1.5 min first (once per seed).
+#   start-up and compiling), then its 90 trials ~90 s (SERIAL: before the next point's training; a fresh machine's
+#   first closed loop ~300 s, where the compile caches came without it); the validation file ~1.5 min first (once
+#   per seed).
 # Expected result: val error |d| < 16 mm 0.62 mm, SR 87 / 93 / 100% (M4 / M6 / M8, 30 trials; CE median 0.75 / 0.96 /
 #   0.78 mm; results/ablations_paper/runs/paper_ablation_heads-heads4). The full-length recipe (25 epochs) reaches
 #   0.47 mm and 96 / 98 / 98% (results/paper/).

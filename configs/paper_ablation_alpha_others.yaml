@@ -5,8 +5,9 @@
 #   points, runs nothing) and python experiments/plot.py ablation configs/paper_ablation_alpha_others.yaml
 #   run_root=results/ablations_paper/runs results_dir=results/ablations_paper
 # Machine: one H100 or H200. Time: ~2 x 7 min (alpha_1.0 is paper_ablation.yaml's DET-MPH: adopted once trained).
-# Expected result: not yet run. At the CPU scale (results/ablations/ablation_alpha_others.*) 5.0 / 5.1 / 5.5 mm test
-#   error |d| < 16 mm for 0.5 / 1 / 2: the narrowest weights worst at close range.
+# Expected result (H100, one training a point, 30 trials per screw; results/ablations_paper/README.md): SR 87 / 90 /
+#   100%, 87 / 93 / 100%, 93 / 90 / 100% for 0.5 / 1 / 2, CE median 0.95-1.11, 0.75-0.96, 0.87-0.99 mm; test error
+#   |d| < 16 mm 0.62 / 0.57 / 0.60 mm. At the CPU scale (results/ablations/ablation_alpha_others.*) 5.0 / 5.1 / 5.5 mm.
 base: paper_ablation.yaml
 name: paper_ablation_alpha_others
 sweep:

@@ -6,8 +6,9 @@
 #   points, runs nothing) and python experiments/plot.py ablation configs/paper_ablation_loss_k.yaml
 #   run_root=results/ablations_paper/runs results_dir=results/ablations_paper
 # Machine: one H100 or H200. Time: ~2 x 7 min (the unablated point: adopted).
-# Expected result: not yet run. At the CPU scale (results/ablations/ablation_loss_k.*) 5.7 / 5.1 / 4.4 mm test error
-#   |d| < 16 mm for k = 0.3 / 1 / 3; at batch 32 on the GPU k = 3 gave 0.99 mm against 1.22 (results/paper_online/).
+# Expected result (H100, one training a point, 30 trials per screw; results/ablations_paper/README.md): k = 1 / 3 SR
+#   83 / 90 / 97% and 87 / 93 / 100%, CE median 1.03-1.22 and 0.75-0.96 mm, test error |d| < 16 mm 0.71 / 0.57 mm;
+#   k = 0.3 not yet run. At the CPU scale (results/ablations/ablation_loss_k.*) 5.7 / 5.1 / 4.4 mm for 0.3 / 1 / 3.
 base: paper_ablation.yaml
 name: paper_ablation_loss_k
 sweep:
