@@ -37,7 +37,7 @@
 # Each wait returns campaign.tar.gz (per point: config, metrics.jsonl, logs, provenance, finished trials; no
 # checkpoints or datasets, which do not fit the trip back), online_train.{json,md} once the benchmark has run,
 # generate.md once the generator's stages have, gpu.txt, and device_cache.tar.gz (the compiled Warp kernels, and the
-# XLA executables this machine wrote or read: a fresh machine's first closed loop took 298 s against 87 s for the next
+# XLA executables this machine wrote or read: a fresh machine's first closed loop took ~300 s against ~90 s for the next
 # point's, results/paper/gpu_sessions.md), when under DEVICE_CACHE_MB (default 16) and beside the networks. Back here:
 #   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT [--route CONFIG=DIR]
 # With NETWORKS=1 each wait also returns the parts of the trained networks not yet sent (experiments/network_file.py's
@@ -162,7 +162,7 @@ pack_device_cache() {  # the compile caches this machine used, for the next fres
   local max=$(( ${DEVICE_CACHE_MB:-16} * 1024 * 1024 )) dirs=()
   [ -d "$HOME/.cache/warp" ] && dirs+=(-C "$HOME/.cache" warp)
   if [ -d runs/jax_cache ]; then  # XLA's executables written or read since the carried caches were unpacked (env.sh)
-    list=$(mktemp)
+    list=$PWD/runs/.device_cache_list  # one file, rewritten at each wait (outside what campaign.tar.gz packs)
     if [ -f "$marker" ]; then
       (cd runs && find jax_cache -type f \( -newer "$marker" -o -anewer "$marker" \)) > "$list"
     else
