@@ -5,13 +5,16 @@
 #
 #   bash ../shared/device/pack.sh omegaconf==2.4.0 && bash experiments/gpu/restage.sh
 #
-# Prints the new stages; carry them one per call as before (.device/stage1 ... .device/stageN, the last with .gl).
+# Prints the new stages; carry them one per call as before (.device/stage1 ... .device/stageN, the last with .gl and .device_cache).
 set -euo pipefail
 cd "$(git rev-parse --show-toplevel)"
 [ -f .device/STAGES ] || { echo "restage.sh: no .device/STAGES: run ../shared/device/pack.sh first" >&2; exit 1; }
-tree=$(git ls-files -z | xargs -0 stat -c %s | awk '{s += $1} END {print s}')
+# what a call carries: the tracked and the untracked, not ignored, files that exist (a deleted one is not carried)
+tree=$( { git ls-files -z --cached --others --exclude-standard | xargs -0 stat -c %s 2>/dev/null || true; } |
+  awk '{s += $1} END {print s + 0}')
 extra=$( (du -cb .gl .device_cache 2>/dev/null || true) | tail -n 1 | cut -f 1)  # they ride with the last stage (either may be absent)
-limit=$(( 60 * 1024 * 1024 - tree - ${extra:-0} ))  # 4 MiB to spare (a call of 44 MiB + 20.6 MB was refused)
+extra=${extra:-0}
+limit=$(( 60 * 1024 * 1024 - tree ))  # 4 MiB to spare (a call of 44 MiB + 20.6 MB was refused)
 (( limit >= 8 * 1024 * 1024 )) || { echo "restage.sh: the working tree ($tree bytes) leaves no room for a stage" >&2; exit 1; }
 
 work=$(mktemp -d)
@@ -45,7 +48,14 @@ while read -r size name; do  # largest first, each into the first stage with roo
   done
   if (( !placed )); then n=$((n + 1)); mkdir ".device/stage$n"; used[n]=$size; mv "$work/files/$name" ".device/stage$n/"; fi
 done < <(cd "$work/files" && stat -c '%s %n' * | sort -rn)
+least=1  # .gl and .device_cache ride with the last stage: the fullest stages go first, the emptiest last
+for ((i = 2; i <= n; i++)); do (( used[i] < used[least] )) && least=$i; done
+if (( used[least] + extra > limit )); then  # none has room beside them: a last stage of only MANIFEST and stage.sh
+  n=$((n + 1)); mkdir ".device/stage$n"; used[n]=0
+elif (( least != n )); then
+  mv ".device/stage$least" .device/swap && mv ".device/stage$n" ".device/stage$least" && mv .device/swap ".device/stage$n"
+fi
 for ((i = 1; i <= n; i++)); do cp "$work/MANIFEST" "$work/stage.sh" ".device/stage$i/"; done
 echo "$n" > .device/STAGES
 du -sb .device/stage*
-echo "stages: $n of at most $limit bytes beside a working tree of $tree bytes"
+echo "stages: $n of at most $limit bytes beside a working tree of $tree bytes; the last also carries .gl and .device_cache ($extra bytes)"
