@@ -11,8 +11,9 @@
 # Machine: one H100 or H200. Time: ~4 x 7 min a seed (paper_ablation.yaml's header).
 # Expected result: heads4 (paper_ablation.yaml itself) SR 87 / 93 / 100% (M4 / M6 / M8, 30 trials), val error
 #   |d| < 16 mm 0.62 mm; heads1 / heads2 / heads6 67 / 83 / 83%, 77 / 77 / 90%, 97 / 90 / 100% (test error |d| < 16 mm
-#   0.96 / 1.09 / 0.52 mm; results/ablations_paper/README.md); the _s1 points not yet run. At the CPU scale (results/ablations/ablation_heads.*) one or two
-#   heads did not learn the close range and four and six did (test error |d| < 16 mm 7.2 / 8.2 / 5.1 / 5.1 mm).
+#   0.96 / 1.09 / 0.52 mm; results/ablations_paper/README.md); heads4_s1 90 / 97 / 100% (0.70 mm), heads1_s1
+#   70 / 93 / 87% (1.08 mm); heads2_s1 and heads6_s1 not yet run. At the CPU scale (results/ablations/ablation_heads.*)
+#   one or two heads did not learn the close range and four and six did (test error |d| < 16 mm 7.2 / 8.2 / 5.1 / 5.1 mm).
 base: paper_ablation.yaml
 name: paper_ablation_heads
 sweep_seeds: [1]              # every point again at seed 1: heads4_s1, heads1_s1, ...
