@@ -47,6 +47,7 @@ def test_two_seeds_of_a_setting_are_drawn_as_one_entry_over_their_pooled_trials(
     assert points == ["a", "b"] and [(r["point"], r["trials"], r["sr"]) for r in shown] == [("a", 20, 0.4),
                                                                                             ("b", 10, 0.9)]
     assert [(r["point"], r["sr"]) for r in seeds] == [("a", 0.2), ("a", 0.6)]  # each seed, under its group
+    assert [r["offline_error_mm"] for r in seeds] == [4.0, 2.0]  # with its own open-loop error
     assert mean["a"]["error_mm"] == 3.0 and mean["b"] == offline["b"]
     png = figures.ablation(shown, points, "seeds", tmp_path / "seeds", "test", mean, seeds)
     assert png.exists() and png.with_suffix(".pdf").exists()

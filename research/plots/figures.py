@@ -203,13 +203,14 @@ def pool_seeds(rows: list[dict], offline: dict[str, dict], trials: dict[str, lis
                groups: dict[str, list[str]]) -> tuple[list[dict], list[str], dict[str, dict], list[dict]]:
     """`ablation`'s rows, points, offline errors and seed rows with each group of seeds (`research.sweep.seed_groups`:
     group name -> its points) as one entry: its pooled trials' statistics (`trials`: point -> its trial rows), the
-    mean of its seeds' offline errors, and each seed's own rows of `rows` (named by the group)."""
+    mean of its seeds' offline errors, and each seed's own rows of `rows` (named by the group, with its own offline
+    errors as `offline_<key>`)."""
     if all(len(names) == 1 for names in groups.values()):
         return rows, list(groups), offline, []
     pooled = [{"point": group, **r} for group, names in groups.items()
               for r in summarize([t for name in names for t in trials[name]])]
-    seeds = [{**r, "point": group} for group, names in groups.items() if len(names) > 1
-             for r in rows if r["point"] in names]
+    seeds = [{**r, **{f"offline_{k}": v for k, v in offline.get(r["point"], {}).items()}, "point": group}
+             for group, names in groups.items() if len(names) > 1 for r in rows if r["point"] in names]
     mean = {group: {key: sum(offline[n][key] for n in names) / len(names) for key in offline[names[0]]}
             for group, names in groups.items() if all(n in offline for n in names)}
     return pooled, list(groups), mean, seeds
@@ -225,7 +226,8 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
     the x axis (categorical, in sweep order); `offline[point]` has error_mm, error_close_mm and
     zero_predictor_close_mm (|d| < 16 mm; the error of always predicting zero). Where a point pools several
     seeds (`research.sweep.seed_groups`), `rows` hold the pooled trials' statistics and `seed_rows` each seed's own
-    rows under the pooled point's name, drawn as hollow markers beside it (their spread: the seeds' error bar).
+    rows under the pooled point's name (with their `offline_*` errors), drawn as hollow markers beside it in every
+    panel (their spread: the seeds' error bar).
     """
     fig, axes = figure(2.2, ncols=3 if offline else 2, width=7.16)
     ax_sr, ax_ce = axes[0], axes[1]
@@ -264,10 +266,15 @@ def ablation(rows: Sequence[dict], points: Sequence[str], title: str, path: path
         ax_off.plot(xs, [o["zero_predictor_close_mm"] for _, o in have], "_", ms=14, color="grey",
                     label="predict zero, |d| < 16 mm")
         ax_off.plot(xs, [o["error_mm"] for _, o in have], "s", color=HEAD_COLOURS[3], label="all")
+        seeds = [r for r in seed_rows if r["screw"] == screws[0] and "offline_error_mm" in r]  # one row a seed
+        for key, marker, colour in (("offline_error_close_mm", "o", HEAD_COLOURS[0]),
+                                    ("offline_error_mm", "s", HEAD_COLOURS[3])):
+            ax_off.plot([points.index(r["point"]) + 0.12 for r in seeds], [r[key] for r in seeds], ls="none",
+                        marker=marker, ms=3, mfc="none", color=colour)
         values = [v for _, o in have for v in (o["error_close_mm"], o["zero_predictor_close_mm"], o["error_mm"])
                   if np.isfinite(v) and v > 0]
         ax_off.set(ylabel="test estimation error (mm)", yscale="log",
-                   title="(c) open loop, test split" + (", seed mean" if seed_rows else ""))
+                   title="(c) open loop, " + ("seed mean and each" if seed_rows else "test split"))
         if values:
             ax_off.set_ylim(min(values) / 4, max(values) * 1.5)  # room below the points for the legend
         ax_off.legend(fontsize="x-small", loc="lower center")
