@@ -35,7 +35,7 @@ from research.evaluate import estimation_error, stats  # noqa: E402
 from research.pipeline import closed_loop_only, point_dir  # noqa: E402
 from research.plots import figures  # noqa: E402
 from research.reproduce import point_errors, training_summary_markdown  # noqa: E402
-from research.runs import check_config, trained_on, training_differences  # noqa: E402
+from research.runs import check_config, trained_card, trained_on, training_differences  # noqa: E402
 from research.sweep import seed_groups, sweep_configs, write_table  # noqa: E402
 
 
@@ -104,7 +104,9 @@ def main() -> None:
                     "the error of always predicting zero).")
         write_table(rows, out.with_name(base.name + "_summary.csv"), preamble)
         shown, names, shown_offline, seeds = figures.pool_seeds(rows, offline, trials, seed_groups(points))
-        print(figures.ablation(shown, names, base.name, out, source, shown_offline, seeds))
+        cards = sorted({card for _, c in points if (card := trained_card(pathlib.Path(c.run_root) / c.name))})
+        title = f"{base.name}: {base.eval.trials} trials per screw, trained on {' / '.join(cards) or 'unknown'}"
+        print(figures.ablation(shown, names, title, out, source, shown_offline, seeds))
         errors = {name: point_errors(config) for name, config in points}
         errors_md = out.with_name(base.name + "_estimation_error.md")
         errors_md.write_text(estimation_error.markdown(errors, source))

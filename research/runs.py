@@ -33,6 +33,18 @@ def trained_on(run_dir: pathlib.Path) -> str:
            f"jax on {machine['jax_devices']}"
 
 
+def trained_card(run_dir: pathlib.Path) -> str:
+    """The processor a run directory's training ran on, short: the accelerator (e.g. 'NVIDIA H100 80GB HBM3'), or
+    '<n> CPUs (<model>)' where jax ran on the CPU; '' if it has no provenance."""
+    path = run_dir / "train_provenance.json"
+    if not path.exists():
+        return ""
+    machine = json.loads(path.read_text())["machine"]
+    if machine["jax_devices"] != "cpu":
+        return machine["jax_devices"]
+    return f"{machine['cpus']} CPUs ({machine.get('cpu_model', 'model not recorded')})"
+
+
 class RunMismatch(Refusal):
     """A run directory holds a training of another config or another dataset."""
 

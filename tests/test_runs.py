@@ -5,7 +5,7 @@ import json
 import pathlib
 
 from research.provenance import provenance
-from research.runs import trained_on
+from research.runs import trained_card, trained_on
 
 
 def test_provenance_records_the_cpu_model(tmp_path):
@@ -17,3 +17,13 @@ def test_provenance_records_the_cpu_model(tmp_path):
     assert machine["cpu_vector_extensions"]  # e.g. 'fma sse4_1 sse4_2 avx avx2': what XLA compiles for
     (tmp_path / "train_provenance.json").write_text(json.dumps(provenance()))
     assert f"({machine['cpu_model']})" in trained_on(tmp_path)
+
+
+def test_the_card_of_a_training_is_its_accelerator_or_its_cpus(tmp_path):
+    record = provenance()
+    for devices, card in (("cpu", f"{record['machine']['cpus']} CPUs ({record['machine']['cpu_model']})"),
+                          ("NVIDIA H100 80GB HBM3", "NVIDIA H100 80GB HBM3")):
+        record["machine"]["jax_devices"] = devices
+        (tmp_path / "train_provenance.json").write_text(json.dumps(record))
+        assert trained_card(tmp_path) == card
+    assert trained_card(tmp_path / "no_run") == ""
