@@ -2,6 +2,7 @@
 its stages, what a failed training stops, and what each wait packs for the trip back."""
 
 import hashlib
+import importlib.util
 import os
 import pathlib
 import shutil
@@ -197,7 +198,50 @@ def test_each_wait_carries_the_compile_caches_this_machine_wrote_or_read(tree):
     assert campaign(tree, "start", "configs/a.yaml", "slow", HOME=str(tree / "home")).returncode == 0
     waited = campaign(tree, "wait", "0", HOME=str(tree / "home"))
     assert "campaign running" in waited.stdout, waited.stdout
-    with tarfile.open(tree / "out" / "device_cache.tar.gz") as archive:
+    parts = sorted((tree / "out").glob("device_cache.tar.gz.part*"))
+    assert [p.name for p in parts] == ["device_cache.tar.gz.part00"]
+    with tarfile.open(parts[0]) as archive:
         assert sorted(archive.getnames()) == [
             "jax_cache/new-cache", "jax_cache/read-cache", "warp", "warp/kernel.cubin"]
     assert "campaign done" in campaign(tree, "wait", "60", HOME=str(tree / "home")).stdout
+
+
+def load_collect():
+    spec = importlib.util.spec_from_file_location("collect", ROOT / "experiments" / "gpu" / "collect.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_cache_larger_than_a_file_back_comes_in_parts_that_collect_joins(tree, tmp_path, monkeypatch, capsys):
+    """Each file back from the device is at most 16 MiB: a 20 MiB cache comes as two parts, collect.py joins them
+    into the file env.sh unpacks; parts that do not join into an archive leave the earlier cache as it was."""
+    warp = tree / "home" / ".cache" / "warp"
+    warp.mkdir(parents=True)
+    kernel = os.urandom(20 * 2**20)  # compiled code does not compress much
+    (warp / "kernel.cubin").write_bytes(kernel)
+    assert campaign(tree, "start", "configs/a.yaml", "p1", HOME=str(tree / "home")).returncode == 0
+    assert "campaign done" in campaign(tree, "wait", "60", HOME=str(tree / "home")).stdout
+    files = sorted((tree / "out").iterdir())
+    parts = [f for f in files if f.name.startswith("device_cache.tar.gz.part")]
+    assert len(parts) == 2 and len(files) <= 8 and all(f.stat().st_size <= 16 * 2**20 for f in files)
+    collect = load_collect()
+    monkeypatch.setattr(collect, "DEVICE_CACHE", tmp_path / "kept" / "device_cache.tar.gz")
+    collect.keep_device_cache(parts)
+    with tarfile.open(collect.DEVICE_CACHE) as archive:
+        assert archive.extractfile("warp/kernel.cubin").read() == kernel
+    kept = collect.DEVICE_CACHE.read_bytes()
+    collect.keep_device_cache(parts[:1])  # the second part missing: no archive
+    assert "do not join into an archive" in capsys.readouterr().err
+    assert collect.DEVICE_CACHE.read_bytes() == kept and sorted(collect.DEVICE_CACHE.parent.iterdir()) == [
+        collect.DEVICE_CACHE]
+
+
+def test_a_cache_past_the_limit_is_not_packed(tree):
+    warp = tree / "home" / ".cache" / "warp"
+    warp.mkdir(parents=True)
+    (warp / "kernel.cubin").write_bytes(os.urandom(3 * 2**20))
+    assert campaign(tree, "start", "configs/a.yaml", "p1", HOME=str(tree / "home")).returncode == 0
+    waited = campaign(tree, "wait", "60", HOME=str(tree / "home"), DEVICE_CACHE_MB="2")
+    assert "campaign done" in waited.stdout and "not packed" in waited.stdout
+    assert not list((tree / "out").glob("device_cache*"))

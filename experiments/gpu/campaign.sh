@@ -38,13 +38,14 @@
 # checkpoints or datasets, which do not fit the trip back), online_train.{json,md} once the benchmark has run,
 # generate.md once the generator's stages have, gpu.txt, and device_cache.tar.gz (the compiled Warp kernels, and the
 # XLA executables this machine wrote or read: a fresh machine's first closed loop took ~300 s against ~90 s for the next
-# point's, results/paper/gpu_sessions.md), when under DEVICE_CACHE_MB (default 16) and beside the networks. Back here:
+# point's, results/paper/gpu_sessions.md) in 15 MiB parts (device_cache.tar.gz.partNN), when under DEVICE_CACHE_MB
+# (default 24) and beside the networks. Back here:
 #   python experiments/gpu/collect.py /work/.device/<call>/campaign.tar.gz --run-root RUN_ROOT [--route CONFIG=DIR]
 # With NETWORKS=1 each wait also returns the parts of the trained networks not yet sent (experiments/network_file.py's
 # file of a run's best checkpoint, split into 15 MiB parts with a .sha256 naming their count; DET-MPH's 116 MiB are
 # eight parts), as many as fit beside the rest (8 files, 60 MiB a call): `campaign.sh wait 1` calls bring the rest at
 # once, and `RESEND=1 campaign.sh wait 1` sends every part again. collect.py puts the network back into its run
-# directory. Back here collect.py also keeps device_cache.tar.gz in .device_cache/; carried with the last stage
+# directory. Back here collect.py also joins the cache's parts into .device_cache/device_cache.tar.gz; carried with the last stage
 # (carry=[".device/stageN", ".gl", ".device_cache"]), env.sh unpacks it there, and a fresh machine compiles less.
 set -uo pipefail
 home=runs/campaign; mkdir -p "$home/logs"
@@ -158,8 +159,8 @@ send_networks() {  # the network parts not yet sent, while this call's files sta
 }
 
 pack_device_cache() {  # the compile caches this machine used, for the next fresh one, where they fit beside the rest
-  local file=$OUT/device_cache.tar.gz marker=$PWD/runs/.device_cache_unpacked list used room
-  local max=$(( ${DEVICE_CACHE_MB:-16} * 1024 * 1024 )) dirs=()
+  local whole=$PWD/runs/.device_cache.tar.gz marker=$PWD/runs/.device_cache_unpacked list used room size parts
+  local max=$(( ${DEVICE_CACHE_MB:-24} * 1024 * 1024 )) part=$(( 15 * 1024 * 1024 )) dirs=()
   [ -d "$HOME/.cache/warp" ] && dirs+=(-C "$HOME/.cache" warp)
   if [ -d runs/jax_cache ]; then  # XLA's executables written or read since the carried caches were unpacked (env.sh)
     list=$PWD/runs/.device_cache_list  # one file, rewritten at each wait (outside what campaign.tar.gz packs)
@@ -171,15 +172,18 @@ pack_device_cache() {  # the compile caches this machine used, for the next fres
     dirs+=(-C "$PWD/runs" -T "$list")  # -C is relative to the last -C
   fi
   [ ${#dirs[@]} -gt 0 ] || return 0
-  rm -f "$file"
+  rm -f "$OUT"/device_cache.tar.gz.part*
+  tar czf "$whole" "${dirs[@]}"
+  size=$(stat -c %s "$whole"); parts=$(( (size + part - 1) / part ))  # a file back is at most 16 MiB
   used=$(du -cb "$OUT" | tail -n 1 | cut -f 1)
   room=$(( 60 * 1024 * 1024 - used )); (( room < max )) && max=$room
-  (( $(ls "$OUT" | wc -l) < 8 && max > 0 )) || { echo "device cache: no room beside the rest: not packed"; return 0; }
-  tar czf "$file" "${dirs[@]}"
-  if [ "$(stat -c %s "$file")" -gt "$max" ]; then
-    echo "device cache: $(stat -c %s "$file") bytes, over $max (DEVICE_CACHE_MB=${DEVICE_CACHE_MB:-16} or the room left): not packed"
-    rm -f "$file"
+  if (( size > max || $(ls "$OUT" | wc -l) + parts > 8 )); then
+    echo "device cache: $size bytes in $parts parts, over $max bytes (DEVICE_CACHE_MB=${DEVICE_CACHE_MB:-24}" \
+      "or the room left) or past 8 files: not packed"
+  else
+    split -b "$part" -d -a 2 "$whole" "$OUT/device_cache.tar.gz.part"
   fi
+  rm -f "$whole"
 }
 
 case "${1:-}" in

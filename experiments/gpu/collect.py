@@ -11,8 +11,8 @@ a point) are kept gzipped (trajectories.csv.gz; the readers take either), an eva
 A finished evaluation replaces the eval/partial/ rows an earlier call brought while it ran; an earlier campaign's
 campaign/ folder (its driver log, logs and suite reports) is kept as campaign.N/ when another campaign's arrives. --route sends the run
 directories of a config (CONFIG-<point>/) to their own run root, for a campaign over several configs (e.g. paper_ablation_heads=results/ablations_paper/runs).
-A device_cache.tar.gz beside an archive (campaign.sh's compile caches) is kept as .device_cache/device_cache.tar.gz,
-for the next machine's last stage call. Network parts beside an archive (campaign.sh's NETWORKS=1: RUN.npz.partNN
+The device_cache.tar.gz.partNN files beside an archive (campaign.sh's compile caches) are joined into
+.device_cache/device_cache.tar.gz, for the next machine's last stage call. Network parts beside an archive (campaign.sh's NETWORKS=1: RUN.npz.partNN
 and RUN.npz.sha256) are kept in --networks (.networks/) until every part of a network is there; it is then checked against its
 checksum, kept whole there as RUN.npz (for experiments/gpu/stage_networks.py) and put back as the best checkpoint
 of its run directory (collected from an archive first) under its run root: evaluable here.
@@ -26,6 +26,7 @@ import io
 import pathlib
 import re
 import shutil
+import sys
 import tarfile
 
 
@@ -73,7 +74,7 @@ def main() -> None:
                         compress(root / member.name, rounded=path.parent.name == "eval")
                 drop_stale_partials(root, chosen)
                 print(f"{archive} -> {root}")
-        keep_device_cache(pathlib.Path(archive).with_name(DEVICE_CACHE.name))
+        keep_device_cache(sorted(pathlib.Path(archive).parent.glob(DEVICE_CACHE.name + ".part*")))
         keep_network_parts(pathlib.Path(archive).parent, args.networks)
     restore_networks(args.networks, pathlib.Path(args.run_root), routes)
 
@@ -206,16 +207,30 @@ def rounded_csv(text: str) -> str:
     return out.getvalue()
 
 
-def keep_device_cache(found: pathlib.Path) -> None:
-    """Copy a campaign's compile caches (`found`, if it exists) to DEVICE_CACHE, replacing older ones; a larger one
-    than before may no longer fit the last stage's call (restage.sh cut the stages for the old size)."""
-    if found.is_file():
-        before = DEVICE_CACHE.stat().st_size if DEVICE_CACHE.is_file() else 0
-        DEVICE_CACHE.parent.mkdir(exist_ok=True)
-        shutil.copyfile(found, DEVICE_CACHE)
-        grown = DEVICE_CACHE.stat().st_size > before
-        print(f"{found} -> {DEVICE_CACHE} (carry .device_cache with the last stage"
-              + ("; it grew: cut the stages again, bash experiments/gpu/restage.sh)" if grown else ")"))
+def keep_device_cache(parts: list[pathlib.Path]) -> None:
+    """Join a campaign's compile caches (`parts`, in order; none: nothing to do) into DEVICE_CACHE, replacing the
+    older one only once the joined file reads as a whole archive; a larger one than before may no longer fit the
+    last stage's call (restage.sh cut the stages for the old size)."""
+    if not parts:
+        return
+    before = DEVICE_CACHE.stat().st_size if DEVICE_CACHE.is_file() else 0
+    DEVICE_CACHE.parent.mkdir(exist_ok=True)
+    joined = DEVICE_CACHE.with_name(DEVICE_CACHE.name + ".joining")
+    with open(joined, "wb") as out:
+        for part in parts:
+            out.write(part.read_bytes())
+    try:
+        with tarfile.open(joined) as archive:
+            archive.getmembers()
+    except (tarfile.TarError, EOFError, OSError) as err:
+        joined.unlink()
+        print(f"collect.py: the compile caches {[p.name for p in parts]} do not join into an archive ({err}): "
+              f"{DEVICE_CACHE} is left as it was", file=sys.stderr)
+        return
+    joined.replace(DEVICE_CACHE)
+    grown = DEVICE_CACHE.stat().st_size > before
+    print(f"{len(parts)} parts of {parts[0].parent / DEVICE_CACHE.name} -> {DEVICE_CACHE} (carry .device_cache with "
+          "the last stage" + ("; it grew: cut the stages again, bash experiments/gpu/restage.sh)" if grown else ")"))
 
 
 if __name__ == "__main__":

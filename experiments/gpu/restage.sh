@@ -16,6 +16,8 @@ extra=$( (du -cb .gl .device_cache 2>/dev/null || true) | tail -n 1 | cut -f 1) 
 extra=${extra:-0}
 limit=$(( 60 * 1024 * 1024 - tree ))  # 4 MiB to spare (a call of 44 MiB + 20.6 MB was refused)
 (( limit >= 8 * 1024 * 1024 )) || { echo "restage.sh: the working tree ($tree bytes) leaves no room for a stage" >&2; exit 1; }
+(( extra <= limit )) || { echo "restage.sh: .gl and .device_cache ($extra bytes) do not fit one call beside the working" \
+  "tree ($tree bytes): remove .device_cache (the next machine then compiles cold)" >&2; exit 1; }
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
