@@ -237,14 +237,19 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
     """One worker: build the estimator and the world (with `transform`'s objects) once, run `specs` in lockstep
     batches (rows so far to `partial/{trials,trajectories}_worker<worker>.csv` after each, if given). Trials
     already in those files (an earlier run of the same share, stopped) are taken from them, not run again: they
-    are the share's first batches, so the rest fall into the same batches as before."""
+    are the share's first batches, so the rest fall into the same batches as before. Prints where its start-up
+    went: the estimator (loading a network), the world and the views, and the first batch (its first estimator and
+    render calls compile)."""
     rows, traces = finished_batches(partial, worker) if partial is not None else ([], [])
     done = {(r["screw"], r["seed"]) for r in rows}
     specs = [s for s in specs if (s.screw, s.seed) not in done]
+    started = time.perf_counter()
     estimator = worker_estimator(factory, worker)
+    ready = time.perf_counter()
     scene = trial_world(config, transform)
     kin = Kinematics(scene.kinematics_xml, world.ARM_JOINTS, world.EE_SITE)
     views = plant_views(config, scene.model, config.eval.batch) if estimator.uses_images and specs else None
+    built = time.perf_counter()
     period = 1.0 / config.control.control_hz
     for first in range(0, len(specs), config.eval.batch):
         batch = specs[first:first + config.eval.batch]
@@ -275,6 +280,10 @@ def run_share(config: Config, factory: EstimatorFactory, label: str, specs: Sequ
             rows.append(judge(label, spec, offset, ce, trial.start_distance, trial.servo.log, seconds,
                               bit_for(spec.screw, config.eval), config.eval.max_tilt).row())
             trial.plant.close()
+        if first == 0:
+            print(f"[eval] worker {worker}: the estimator after {ready - started:.1f} s, the world and views "
+                  f"{built - ready:.1f} s more, the first batch of {len(batch)} trials "
+                  f"{time.perf_counter() - built:.1f} s", flush=True)
         if partial is not None:
             partial.mkdir(parents=True, exist_ok=True)
             for name, done in (("trials", rows), ("trajectories", traces)):
