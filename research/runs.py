@@ -23,26 +23,29 @@ from research.provenance import provenance
 from research.sim import cameras
 
 
+def _training_machine(run_dir: pathlib.Path) -> dict | None:
+    """The `machine` record of a run directory's train_provenance.json (research.provenance), None if it has none."""
+    path = run_dir / "train_provenance.json"
+    return json.loads(path.read_text())["machine"] if path.exists() else None
+
+
+def _cpus(machine: dict) -> str:
+    return f"{machine['cpus']} CPUs ({machine.get('cpu_model', 'model not recorded')})"
+
+
 def trained_on(run_dir: pathlib.Path) -> str:
     """The machine a run directory's training ran on, in words ('' if it has no provenance)."""
-    path = run_dir / "train_provenance.json"
-    if not path.exists():
-        return ""
-    machine = json.loads(path.read_text())["machine"]
-    return f"{machine['host']}, {machine['cpus']} CPUs ({machine.get('cpu_model', 'model not recorded')}), " \
-           f"jax on {machine['jax_devices']}"
+    machine = _training_machine(run_dir)
+    return f"{machine['host']}, {_cpus(machine)}, jax on {machine['jax_devices']}" if machine else ""
 
 
 def trained_card(run_dir: pathlib.Path) -> str:
     """The processor a run directory's training ran on, short: the accelerator (e.g. 'NVIDIA H100 80GB HBM3'), or
     '<n> CPUs (<model>)' where jax ran on the CPU; '' if it has no provenance."""
-    path = run_dir / "train_provenance.json"
-    if not path.exists():
+    machine = _training_machine(run_dir)
+    if machine is None:
         return ""
-    machine = json.loads(path.read_text())["machine"]
-    if machine["jax_devices"] != "cpu":
-        return machine["jax_devices"]
-    return f"{machine['cpus']} CPUs ({machine.get('cpu_model', 'model not recorded')})"
+    return _cpus(machine) if machine["jax_devices"] == "cpu" else machine["jax_devices"]
 
 
 class RunMismatch(Refusal):

@@ -218,7 +218,8 @@ def keep_device_cache(parts: list[pathlib.Path]) -> None:
     joined = DEVICE_CACHE.with_name(DEVICE_CACHE.name + ".joining")
     with open(joined, "wb") as out:
         for part in parts:
-            out.write(part.read_bytes())
+            with open(part, "rb") as piece:
+                shutil.copyfileobj(piece, out)
     try:
         with tarfile.open(joined) as archive:
             archive.getmembers()
