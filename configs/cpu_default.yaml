@@ -3,8 +3,9 @@
 # Machine: 2 CPU cores, no GPU (like CI). Time: ~25-30 min including the set-up (dataset of 960 groups ~1-2 min,
 # three trainings of 3 epochs, 3 x 3 x 30 closed-loop trials with tool contacts ~3 min per model).
 # Expected result (results/cpu_default/): the close range only partly learnt at 160x120 with a slim network
-# (DET-MPH's validation error for |d| < 16 mm ~4.8 mm against 6.5 for predicting zero), few trials converge, SR
-# 0-3% (30 trials per screw, a timeout fails). Many groups and few epochs: at equal steps 960 groups instead of
+# (DET-MPH's validation error for |d| < 16 mm ~4.7-4.9 mm against 6.5 for predicting zero; the figure depends on
+# the processor's vector instructions, README "What reproduces where"), few trials converge, SR 0-7% (30 trials per
+# screw, a timeout fails). Many groups and few epochs: at equal steps 960 groups instead of
 # 240 halved the close-range error; the networks overfit the scenes of a small dataset.
 name: cpu_default
 seed: 0
