@@ -173,10 +173,11 @@ pack_device_cache() {  # the compile caches this machine used, for the next fres
   fi
   [ ${#dirs[@]} -gt 0 ] || return 0
   rm -f "$OUT"/device_cache.tar.gz.part*
-  tar czf "$whole" "${dirs[@]}"
-  size=$(stat -c %s "$whole"); parts=$(( (size + part - 1) / part ))  # a file back is at most 16 MiB
   used=$(du -cb "$OUT" | tail -n 1 | cut -f 1)
   room=$(( 60 * 1024 * 1024 - used )); (( room < max )) && max=$room
+  (( max > 0 && $(ls "$OUT" | wc -l) < 8 )) || { echo "device cache: no room beside the rest: not packed"; return 0; }
+  tar czf "$whole" "${dirs[@]}"
+  size=$(stat -c %s "$whole"); parts=$(( (size + part - 1) / part ))  # a file back is at most 16 MiB
   if (( size > max || $(ls "$OUT" | wc -l) + parts > 8 )); then
     echo "device cache: $size bytes in $parts parts, over $max bytes (DEVICE_CACHE_MB=${DEVICE_CACHE_MB:-24}" \
       "or the room left) or past 8 files: not packed"
